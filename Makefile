@@ -1,0 +1,34 @@
+# The two commands a newcomer runs: `make run` (the main job) and `make test`.
+# Both install the Debian packages they need first (scripts/ensure-deps.sh).
+
+CARGO ?= cargo
+OUT ?= out
+SEED_CALIBRATION ?= 1
+SEED_EVALUATION ?= 2
+RUNG = $(CARGO) run --release --quiet -p rung-cli --
+
+.PHONY: deps run test bench paper clean
+
+deps:
+	@scripts/ensure-deps.sh
+
+## The main job: until the hooking trials exist, the paper's experiment in simulation:
+## calibrate on one seed, evaluate on another, print the accuracy table.
+run: deps paper
+
+paper:
+	$(RUNG) simulate --preset paper-calibration --seed $(SEED_CALIBRATION) -o $(OUT)/paper-calibration
+	$(RUNG) simulate --preset paper-evaluation --seed $(SEED_EVALUATION) -o $(OUT)/paper-evaluation
+	$(RUNG) calibrate $(OUT)/paper-calibration -o $(OUT)/calibration.toml --plots $(OUT)
+	$(RUNG) estimate $(OUT)/paper-evaluation --calibration $(OUT)/calibration.toml -o $(OUT)/paper-evaluation-results.csv
+
+test: deps
+	check_urdf urdf/rung_robot.urdf
+	$(CARGO) test --workspace --all-targets
+	$(CARGO) test --workspace --doc
+
+bench: deps
+	$(CARGO) bench --workspace
+
+clean:
+	rm -rf $(OUT)

@@ -1,0 +1,302 @@
+//! The calibrated count-to-diameter model of the paper: per distance a line of diameter against
+//! count (Fig. 3), the lines' coefficients against distance as quadratics (Fig. 4).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{fit_powers, group_by_gaps, mean_std, CylinderError, PointCountMeasurement, PolyFit};
+
+/// One calibration frame: the true diameter and what the counter measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationSample {
+    pub diameter_m: f64,
+    pub distance_m: f64,
+    /// The measurement's `equivalent_points`.
+    pub points: f64,
+    /// `fx * fy` of the camera that took it, px^2.
+    pub focal_px2: f64,
+}
+
+impl CalibrationSample {
+    /// The sample of a measurement of a cylinder of known diameter.
+    pub fn new(diameter_m: f64, m: &PointCountMeasurement) -> Self {
+        CalibrationSample { diameter_m, distance_m: m.distance_m, points: m.equivalent_points, focal_px2: m.focal_px2 }
+    }
+}
+
+/// The line fitted at one distance (one point of Fig. 4, one line of Fig. 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DistanceLine {
+    pub distance_m: f64,
+    pub slope_m_per_point: f64,
+    pub intercept_m: f64,
+    pub r2: f64,
+    pub rms_mm: f64,
+    pub frames: usize,
+    /// `[diameter_mm, mean points, std points]` of each diameter at this distance.
+    pub cells: Vec<[f64; 3]>,
+}
+
+/// A fitted calibration, as `calibration.toml` stores it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// Sphere diameter the counts were taken with, m.
+    pub sphere_diameter_m: f64,
+    /// `fx * fy` of the calibration camera, px^2; other cameras' counts are scaled to it.
+    pub focal_px2: f64,
+    /// Whether the counts were corrected for inclination and obliquity.
+    pub inclination_corrected: bool,
+    /// `diameter_m = slope(z) * points + intercept(z)`, each `c0 + c1 z + c2 z^2` with `z`
+    /// the representative point's depth in metres.
+    pub slope_m_per_point: [f64; 3],
+    pub intercept_m: [f64; 3],
+    /// The calibration's depth range, m; estimates outside it are extrapolations.
+    pub distance_range_m: [f64; 2],
+    pub lines: Vec<DistanceLine>,
+}
+
+/// A calibration and how well it fits its data.
+#[derive(Debug, Clone)]
+pub struct CalibrationFit {
+    pub calibration: Calibration,
+    /// Fig. 4: slope against distance.
+    pub slope_fit: PolyFit,
+    /// Intercept against distance, when the data shows an intercept.
+    pub intercept_fit: Option<PolyFit>,
+    /// Per sample, the model's diameter minus the truth, mm.
+    pub residuals_mm: Vec<f64>,
+}
+
+/// Options of [`Calibration::fit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationOptions {
+    /// Depths closer than this belong to the same distance, m.
+    pub distance_gap_m: f64,
+    /// An intercept is kept when it differs from zero by more than this many standard errors
+    /// at some distance.
+    pub intercept_significance: f64,
+}
+
+impl Default for CalibrationOptions {
+    fn default() -> Self {
+        CalibrationOptions { distance_gap_m: 0.06, intercept_significance: 3.0 }
+    }
+}
+
+impl Calibration {
+    /// Fits the model to samples of known diameters at three or more distances.
+    pub fn fit(
+        samples: &[CalibrationSample],
+        sphere_diameter_m: f64,
+        inclination_corrected: bool,
+        options: CalibrationOptions,
+    ) -> Result<CalibrationFit, CylinderError> {
+        let bad = |m: String| CylinderError::Calibration(m);
+        if samples.is_empty() {
+            return Err(bad("no frames with a known diameter; calibrate on a folder whose frames.csv has diameter_mm".into()));
+        }
+        let focal_px2 = samples[0].focal_px2;
+        let points: Vec<f64> = samples.iter().map(|s| s.points * focal_px2 / s.focal_px2).collect();
+        let depths: Vec<f64> = samples.iter().map(|s| s.distance_m).collect();
+        let labels = group_by_gaps(&depths, options.distance_gap_m);
+        let groups = labels.iter().max().map_or(0, |m| m + 1);
+        if groups < 3 {
+            return Err(bad(format!(
+                "frames at {groups} distance(s); the quadratic against distance needs cylinders at 3 or more distances"
+            )));
+        }
+        // Per distance: counts brought to the group's mean depth by the z^2 law, then the line.
+        let mut group_data = Vec::new();
+        for g in 0..groups {
+            let idx: Vec<usize> = (0..samples.len()).filter(|&i| labels[i] == g).collect();
+            let z = idx.iter().map(|&i| depths[i]).sum::<f64>() / idx.len() as f64;
+            let x: Vec<f64> = idx.iter().map(|&i| points[i] * (depths[i] / z).powi(2)).collect();
+            let y: Vec<f64> = idx.iter().map(|&i| samples[i].diameter_m).collect();
+            let mut diameters: Vec<f64> = y.clone();
+            diameters.sort_by(f64::total_cmp);
+            diameters.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+            if diameters.len() < 2 {
+                return Err(bad(format!("at {z:.2} m every frame has the same diameter; a line needs 2 or more diameters")));
+            }
+            group_data.push((z, x, y, diameters));
+        }
+        let with_intercept = group_data.iter().any(|(_, x, y, _)| {
+            fit_powers(x, y, &[0, 1])
+                .is_some_and(|f| f.coefficients[0].abs() > options.intercept_significance * f.standard_errors[0])
+        });
+        let powers: &[i32] = if with_intercept { &[0, 1] } else { &[1] };
+        let mut lines = Vec::new();
+        for (z, x, y, diameters) in &group_data {
+            let fit = fit_powers(x, y, powers).ok_or_else(|| bad(format!("the line at {z:.2} m is degenerate")))?;
+            let cells = diameters
+                .iter()
+                .map(|d| {
+                    let n: Vec<f64> = x.iter().zip(y).filter(|(_, yy)| (*yy - d).abs() < 1e-6).map(|(xx, _)| *xx).collect();
+                    let (mean, std) = mean_std(&n);
+                    [d * 1e3, mean, std]
+                })
+                .collect();
+            lines.push(DistanceLine {
+                distance_m: *z,
+                slope_m_per_point: fit.coefficients[1],
+                intercept_m: fit.coefficients[0],
+                r2: fit.r2,
+                rms_mm: fit.rms() * 1e3,
+                frames: x.len(),
+                cells,
+            });
+        }
+        let zs: Vec<f64> = lines.iter().map(|l| l.distance_m).collect();
+        let slopes: Vec<f64> = lines.iter().map(|l| l.slope_m_per_point).collect();
+        let slope_fit = fit_powers(&zs, &slopes, &[0, 1, 2]).ok_or_else(|| bad("slope against distance is degenerate".into()))?;
+        let intercept_fit = if with_intercept {
+            let intercepts: Vec<f64> = lines.iter().map(|l| l.intercept_m).collect();
+            Some(fit_powers(&zs, &intercepts, &[0, 1, 2]).ok_or_else(|| bad("intercept against distance is degenerate".into()))?)
+        } else {
+            None
+        };
+        let quadratic = |f: &PolyFit| [f.coefficients[0], f.coefficients[1], f.coefficients[2]];
+        let calibration = Calibration {
+            sphere_diameter_m,
+            focal_px2,
+            inclination_corrected,
+            slope_m_per_point: quadratic(&slope_fit),
+            intercept_m: intercept_fit.as_ref().map_or([0.0; 3], quadratic),
+            distance_range_m: [zs.iter().cloned().fold(f64::INFINITY, f64::min), zs.iter().cloned().fold(0.0, f64::max)],
+            lines,
+        };
+        let residuals_mm = samples
+            .iter()
+            .zip(&points)
+            .map(|(s, &n)| (calibration.diameter_from(n, s.distance_m) - s.diameter_m) * 1e3)
+            .collect();
+        Ok(CalibrationFit { calibration, slope_fit, intercept_fit, residuals_mm })
+    }
+
+    /// Diameter (m) of `points` (counted with the calibration camera's focal lengths) at depth `z`.
+    ///
+    /// ```
+    /// let c = rung_cylinder::Calibration {
+    ///     sphere_diameter_m: 0.16, focal_px2: 570.0 * 570.0, inclination_corrected: true,
+    ///     slope_m_per_point: [0.0, 0.0, 2e-5], intercept_m: [0.0, 1e-3, 0.0],
+    ///     distance_range_m: [0.8, 1.6], lines: vec![],
+    /// };
+    /// // 2e-5 * 1.0^2 * 1000 points + 1e-3 * 1.0 = 0.021 m.
+    /// assert!((c.diameter_from(1000.0, 1.0) - 0.021).abs() < 1e-12);
+    /// ```
+    pub fn diameter_from(&self, points: f64, z: f64) -> f64 {
+        let q = |c: &[f64; 3]| c[0] + c[1] * z + c[2] * z * z;
+        q(&self.slope_m_per_point) * points + q(&self.intercept_m)
+    }
+
+    /// The diameter (m) of a measurement, scaling its count to the calibration camera.
+    pub fn diameter_of(&self, m: &PointCountMeasurement) -> f64 {
+        self.diameter_from(m.equivalent_points * self.focal_px2 / m.focal_px2, m.distance_m)
+    }
+
+    /// Reads a calibration TOML written by [`Calibration::save`].
+    pub fn load(path: &Path) -> Result<Self, CylinderError> {
+        let config_error = |message: String| CylinderError::Config { path: path.to_path_buf(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| config_error(format!("{e} (run `rung calibrate` to make one)")))?;
+        let c: Calibration = toml::from_str(&text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
+        if !(c.sphere_diameter_m > 0.0 && c.focal_px2 > 0.0) || c.slope_m_per_point.iter().chain(&c.intercept_m).any(|x| !x.is_finite()) {
+            return Err(config_error("not a usable calibration (non-positive sphere or focal, or a non-finite coefficient); recalibrate".into()));
+        }
+        Ok(c)
+    }
+
+    /// Writes the calibration as TOML.
+    pub fn save(&self, path: &Path) -> Result<(), CylinderError> {
+        let text = toml::to_string(self).expect("a calibration always serialises");
+        std::fs::write(path, text).map_err(|e| CylinderError::Config { path: path.to_path_buf(), message: e.to_string() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Samples from a known law: d = k z^2 n + b z  =>  n = (d - b z) / (k z^2).
+    fn synthetic(k: f64, b: f64) -> Vec<CalibrationSample> {
+        let mut s = Vec::new();
+        for z in [0.8, 1.0, 1.2, 1.4, 1.6] {
+            for d in [0.018, 0.026, 0.032, 0.048] {
+                for j in 0..3 {
+                    let dz = (j as f64 - 1.0) * 0.004;
+                    let zz: f64 = z + dz;
+                    s.push(CalibrationSample { diameter_m: d, distance_m: zz, points: (d - b * zz) / (k * zz * zz), focal_px2: 570.0 * 570.0 });
+                }
+            }
+        }
+        s
+    }
+
+    fn measurement(z: f64) -> PointCountMeasurement {
+        use nalgebra::{Matrix3, Point3};
+        let point = Point3::new(0.0, 0.0, z);
+        PointCountMeasurement {
+            representative: crate::RepresentativePoint { u: 0.0, v: 0.0, point, readings: 1 },
+            sphere: crate::SphereSample { center: point, radius: 0.08, count: 0, mean: point, covariance: Matrix3::zeros() },
+            axis: None,
+            distance_m: z,
+            points: 0,
+            equivalent_points: 0.0,
+            focal_px2: 1.0,
+        }
+    }
+
+    #[test]
+    fn recovers_a_quadratic_law_without_intercept() {
+        let fit = Calibration::fit(&synthetic(2e-5, 0.0), 0.16, true, Default::default()).unwrap();
+        let c = &fit.calibration;
+        assert!(fit.intercept_fit.is_none());
+        assert!((c.slope_m_per_point[2] - 2e-5).abs() < 1e-12 && c.slope_m_per_point[0].abs() < 1e-12);
+        assert_eq!(c.lines.len(), 5);
+        assert!(fit.residuals_mm.iter().all(|r| r.abs() < 1e-6));
+        assert!((c.distance_range_m[0] - 0.8).abs() < 1e-9 && (c.distance_range_m[1] - 1.6).abs() < 1e-9);
+        assert_eq!(c.lines[0].cells.len(), 4);
+    }
+
+    #[test]
+    fn keeps_an_intercept_the_data_shows() {
+        let fit = Calibration::fit(&synthetic(2e-5, 0.002), 0.16, true, Default::default()).unwrap();
+        let c = &fit.calibration;
+        assert!(fit.intercept_fit.is_some());
+        assert!((c.intercept_m[1] - 0.002).abs() < 1e-4, "{:?}", c.intercept_m);
+        // The intercept varies by b * 4 mm within a distance group: micrometres of residual.
+        assert!(fit.residuals_mm.iter().all(|r| r.abs() < 0.02), "{:?}", fit.residuals_mm);
+        // A count of another camera is scaled to this one: half the focal area, half the points.
+        let n = (0.026 - 0.002 * 1.1) / (2e-5 * 1.21);
+        assert!((c.diameter_from(n, 1.1) - 0.026).abs() < 2e-5);
+        let m = PointCountMeasurement { equivalent_points: n / 2.0, focal_px2: c.focal_px2 / 2.0, ..measurement(1.1) };
+        assert!((c.diameter_of(&m) - 0.026).abs() < 2e-5);
+    }
+
+    #[test]
+    fn refuses_data_that_cannot_determine_it() {
+        let two_distances: Vec<_> = synthetic(2e-5, 0.0).into_iter().filter(|s| s.distance_m < 1.1).collect();
+        let e = Calibration::fit(&two_distances, 0.16, true, Default::default()).unwrap_err().to_string();
+        assert!(e.contains("2 distance(s)"), "{e}");
+        let one_diameter: Vec<_> = synthetic(2e-5, 0.0).into_iter().filter(|s| s.diameter_m == 0.018).collect();
+        let e = Calibration::fit(&one_diameter, 0.16, true, Default::default()).unwrap_err().to_string();
+        assert!(e.contains("same diameter"), "{e}");
+        assert!(Calibration::fit(&[], 0.16, true, Default::default()).is_err());
+    }
+
+    #[test]
+    fn toml_round_trip_and_bad_files() {
+        let fit = Calibration::fit(&synthetic(2e-5, 0.002), 0.16, true, Default::default()).unwrap();
+        let dir = std::env::temp_dir().join(format!("rung-cal-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("calibration.toml");
+        fit.calibration.save(&path).unwrap();
+        assert_eq!(Calibration::load(&path).unwrap(), fit.calibration);
+        std::fs::write(&path, "sphere_diameter_m = 0.16\n").unwrap();
+        let e = Calibration::load(&path).unwrap_err().to_string();
+        assert!(e.contains("calibration.toml") && e.contains("missing field"), "{e}");
+        let e = Calibration::load(&dir.join("absent.toml")).unwrap_err().to_string();
+        assert!(e.contains("absent.toml") && e.contains("rung calibrate"), "{e}");
+    }
+}

@@ -1,0 +1,114 @@
+//! The point count of §IV-A for one frame: representative point, sphere, axis, and the count
+//! brought to the viewing geometry the models are written for.
+
+use rung_rgbd::{CameraModel, DepthImage, PixelRays};
+
+use crate::{representative_point, sample_sphere, CylinderAxis, CylinderError, PointCountConfig, RepresentativePoint, SphereSample};
+
+/// One frame's point-count measurement, before any diameter model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointCountMeasurement {
+    pub representative: RepresentativePoint,
+    pub sphere: SphereSample,
+    pub axis: Option<CylinderAxis>,
+    /// Depth of the representative point (the paper's distance), metres.
+    pub distance_m: f64,
+    /// Points inside the sphere, as measured.
+    pub points: usize,
+    /// The count this cylinder would give lying across the optical axis at the same depth,
+    /// facing the camera: `points * cos(beta) / cos(inclination)` where `beta` is the angle of
+    /// the representative ray from the optical axis (pixel density falls as `cos^3 beta / rho^2`
+    /// on a surface facing the ray) and the inclination foreshortens the strip along the axis.
+    pub equivalent_points: f64,
+    /// `fx * fy` of the camera, px^2 (counts scale with it).
+    pub focal_px2: f64,
+}
+
+impl PointCountMeasurement {
+    /// The axis's inclination toward the camera, radians (0 without an axis).
+    pub fn inclination(&self) -> f64 {
+        self.axis.map_or(0.0, |a| a.inclination_toward(&self.representative.point.coords))
+    }
+}
+
+/// Counts points in a sphere around clicked pixels of one camera's depth images.
+#[derive(Debug, Clone)]
+pub struct PointCounter {
+    pub camera: CameraModel,
+    pub config: PointCountConfig,
+    rays: PixelRays,
+}
+
+impl PointCounter {
+    /// A counter for images of `camera`.
+    pub fn new(camera: CameraModel, config: PointCountConfig) -> Self {
+        let rays = PixelRays::new(&camera);
+        PointCounter { camera, config, rays }
+    }
+
+    /// The sphere's radius in metres.
+    pub fn radius(&self) -> f64 {
+        0.5 * self.config.sphere_diameter_m
+    }
+
+    /// Measures the count at the click `(u, v)` of `depth`.
+    ///
+    /// ```
+    /// use rung_rgbd::{CameraModel, DepthImage};
+    /// let camera = CameraModel::pinhole(64, 48, 50.0, 50.0, 31.5, 23.5);
+    /// let mut depth = DepthImage::new(64, 48);
+    /// for u in 0..64 { for v in 20..24 { depth.set(u, v, 1.0); } } // a 4-row band at 1 m
+    /// let counter = rung_cylinder::PointCounter::new(camera, Default::default());
+    /// let m = counter.measure(&depth, 31.5, 21.5).unwrap();
+    /// assert_eq!(m.points, 4 * 8); // 8 columns (2 cm apart) within the 16 cm sphere
+    /// ```
+    pub fn measure(&self, depth: &DepthImage, u: f64, v: f64) -> Result<PointCountMeasurement, CylinderError> {
+        if (depth.width, depth.height) != (self.camera.width, self.camera.height) {
+            return Err(rung_rgbd::RgbdError::SizeMismatch {
+                what: "depth image".into(),
+                found_width: depth.width,
+                found_height: depth.height,
+                against: "the camera".into(),
+                width: self.camera.width,
+                height: self.camera.height,
+            }
+            .into());
+        }
+        let representative = representative_point(&self.camera, depth, u, v, &self.config)?;
+        let sphere = sample_sphere(&self.camera, &self.rays, depth, &representative.point, self.radius());
+        if sphere.count < self.config.min_points {
+            return Err(CylinderError::TooFewPoints {
+                u,
+                v,
+                found: sphere.count,
+                needed: self.config.min_points,
+                sphere_mm: self.config.sphere_diameter_m * 1e3,
+            });
+        }
+        let axis = CylinderAxis::from_sample(&sphere);
+        let p = representative.point.coords;
+        let mut equivalent_points = sphere.count as f64;
+        if self.config.correct_inclination {
+            let cos_beta = p.z / p.norm();
+            let inclination = axis.map_or(0.0, |a| a.inclination_toward(&p));
+            if inclination.to_degrees() > self.config.max_inclination_deg {
+                return Err(CylinderError::AlongTheRay {
+                    u,
+                    v,
+                    angle_deg: 90.0 - inclination.to_degrees(),
+                    limit_deg: 90.0 - self.config.max_inclination_deg,
+                });
+            }
+            equivalent_points *= cos_beta / inclination.cos();
+        }
+        Ok(PointCountMeasurement {
+            representative,
+            sphere,
+            axis,
+            distance_m: p.z,
+            points: sphere.count,
+            equivalent_points,
+            focal_px2: self.camera.fx * self.camera.fy,
+        })
+    }
+}
