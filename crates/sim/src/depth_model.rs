@@ -1,0 +1,151 @@
+//! The structured-light depth model: which pixels read, and what they read.
+//!
+//! Per pixel and frame, in this order: a depth-edge pixel reads nothing, a mixed depth, the
+//! foreground or the background (config `edge_*`); a point the projector does not light reads
+//! nothing (occlusion shadow); grazing incidence and random dropouts remove readings; the depth
+//! is turned into disparity `fx * baseline / z`, the frame's spatially correlated disparity
+//! noise is added, the disparity is quantised to `disparity_step_px` and turned back into depth;
+//! depths outside `[min_range_m, max_range_m]` read nothing.
+
+use rand::Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use rung_rgbd::DepthImage;
+
+use crate::config::DepthConfig;
+use crate::filter::{gaussian_kernel, Blur};
+use crate::render::{Layer, Trace, NO_EDGE};
+use crate::seed::{row_rng, Stream};
+
+pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64) -> DepthImage {
+    let (width, height) = (trace.width, trace.height);
+    let config = &trace.sensor.depth;
+    let fb = trace.sensor.camera.fx_px * config.baseline_m;
+    let noise = (config.disparity_noise_px > 0.0)
+        .then(|| unit_noise_field(width, height, config.noise_correlation_px, seed, frame));
+    let sigma = config.disparity_noise_px;
+    let step = config.disparity_step_px;
+    let cos_start = config.grazing_dropout_start_deg.to_radians().cos() as f32;
+    let mut data = vec![0f32; width * height];
+    data.par_chunks_mut(width).enumerate().for_each(|(v, row)| {
+        let mut rng = row_rng(seed, frame, Stream::DepthEvents, v as u64);
+        for (u, out) in row.iter_mut().enumerate() {
+            let i = v * width + u;
+            let Some(z) = reading(trace, i, config, cos_start, &mut rng) else { continue };
+            let mut disparity = fb / z;
+            if let Some(noise) = &noise {
+                disparity += sigma * noise[i] as f64;
+            }
+            let quantised = (disparity / step).round() * step;
+            if quantised <= 0.0 {
+                continue;
+            }
+            let measured = fb / quantised;
+            if measured >= config.min_range_m && measured <= config.max_range_m {
+                *out = measured as f32;
+            }
+        }
+    });
+    DepthImage { width: width as u32, height: height as u32, data }
+}
+
+/// The noise-free depth pixel `i` reads this frame, or `None`.
+fn reading(trace: &Trace, i: usize, config: &DepthConfig, cos_start: f32, rng: &mut impl Rng) -> Option<f64> {
+    let g = &trace.pixels[i];
+    let layer = if g.edge != NO_EDGE {
+        let edge = &trace.edges[g.edge as usize];
+        let r: f64 = rng.random();
+        if r < config.edge_dropout_probability {
+            return None;
+        } else if r < config.edge_dropout_probability + config.edge_mixed_probability {
+            (edge.mixed_z > 0.0).then_some(Layer { z: edge.mixed_z, cos: 1.0 })?
+        } else if rng.random::<f32>() < edge.foreground_share {
+            edge.foreground?
+        } else {
+            edge.background?
+        }
+    } else if g.z > 0.0 && g.lit {
+        Layer { z: g.z, cos: g.cos }
+    } else {
+        return None;
+    };
+    if layer.cos < cos_start {
+        let p_grazing = grazing_dropout_probability(layer.cos as f64, config);
+        if rng.random::<f64>() < p_grazing {
+            return None;
+        }
+    }
+    if config.dropout_probability > 0.0 && rng.random::<f64>() < config.dropout_probability {
+        return None;
+    }
+    Some(layer.z as f64)
+}
+
+/// Probability of no reading at incidence cosine `cos` (ray to surface normal).
+///
+/// ```
+/// use rung_sim::{grazing_dropout_probability, SensorConfig};
+/// let depth = SensorConfig::default().depth; // starts at 60 deg, exponent 2
+/// assert_eq!(grazing_dropout_probability(1.0, &depth), 0.0);
+/// let p = grazing_dropout_probability(75f64.to_radians().cos(), &depth);
+/// assert!((p - 0.25).abs() < 1e-9);
+/// ```
+pub fn grazing_dropout_probability(cos: f64, config: &DepthConfig) -> f64 {
+    let start = config.grazing_dropout_start_deg;
+    let angle = cos.clamp(0.0, 1.0).acos().to_degrees();
+    ((angle - start) / (90.0 - start)).clamp(0.0, 1.0).powf(config.grazing_dropout_exponent)
+}
+
+/// A zero-mean, unit-variance noise field: white Gaussian noise smoothed by a Gaussian of
+/// `correlation_px` and renormalised (exactly, from the kernel) to unit standard deviation.
+pub(crate) fn unit_noise_field(width: usize, height: usize, correlation_px: f64, seed: u64, frame: u64) -> Vec<f32> {
+    let white = |w: usize, h: usize| {
+        let mut field = vec![0f32; w * h];
+        field.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            let mut rng = row_rng(seed, frame, Stream::DepthNoise, y as u64);
+            for x in row.iter_mut() {
+                *x = rng.sample(StandardNormal);
+            }
+        });
+        field
+    };
+    if correlation_px <= 0.0 {
+        return white(width, height);
+    }
+    let blur = Blur::new(gaussian_kernel(correlation_px));
+    let r = blur.radius();
+    let padded = white(width + 2 * r, height + 2 * r);
+    let gain = 1.0 / blur.white_noise_gain();
+    let mut field = blur.apply_padded(&padded, width, height);
+    field.iter_mut().for_each(|x| *x *= gain);
+    field
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_field_has_unit_std_and_correlation_of_its_kernel() {
+        let (w, h) = (200, 150);
+        let field = unit_noise_field(w, h, 1.5, 3, 0);
+        let n = field.len() as f64;
+        let mean = field.iter().map(|&x| x as f64).sum::<f64>() / n;
+        let var = field.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / n;
+        assert!(mean.abs() < 0.15 && (var.sqrt() - 1.0).abs() < 0.05, "mean {mean} std {}", var.sqrt());
+        // Neighbour correlation of white noise smoothed by a Gaussian of sigma: exp(-1 / (4 sigma^2)).
+        let mut c = 0.0;
+        for y in 0..h {
+            for x in 0..w - 1 {
+                c += field[y * w + x] as f64 * field[y * w + x + 1] as f64;
+            }
+        }
+        let rho = c / (h * (w - 1)) as f64 / var;
+        let expected = (-1.0f64 / (4.0 * 1.5 * 1.5)).exp();
+        assert!((rho - expected).abs() < 0.03, "rho {rho} expected {expected}");
+        let white = unit_noise_field(w, h, 0.0, 3, 0);
+        let c0: f64 = (0..w - 1).map(|x| white[x] as f64 * white[x + 1] as f64).sum::<f64>() / (w - 1) as f64;
+        assert!(c0.abs() < 0.25);
+        assert_ne!(unit_noise_field(w, h, 1.5, 3, 1), field, "fresh per frame");
+    }
+}

@@ -1,0 +1,43 @@
+//! The simulated RGB-D sensor: scenes of primitives ray-cast into Xtion-like colour + depth
+//! frames, and the paper's measurement protocol written as dataset folders.
+//!
+//! Frames are in the camera's optical frame (REP-103: x right, y down, z forward); depth is z in
+//! metres, 0 = no reading. Every sensor effect is a named parameter of [`SensorConfig`]
+//! (`config/sensor.toml`).
+//!
+//! ```
+//! use nalgebra::{Point3, Vector3};
+//! use rung_sim::{trace, Material, Scene, SensorConfig, Shape};
+//! let mut scene = Scene::new(Scene::level_camera_pose(1.0));
+//! scene.add(Shape::plane(Point3::new(2.0, 0.0, 0.0), -Vector3::x()).unwrap(), Material::matte([0.8; 3]));
+//! // A 32 mm pipe, 1 m long, across the view 1.2 m ahead at the camera's height.
+//! scene.add(Shape::pipe(Point3::new(1.2, 0.0, 1.0), Vector3::y(), 0.032, 1.0).unwrap(), Material::pvc([0.5; 3]));
+//! let traced = trace(&scene, &SensorConfig::default()).unwrap();
+//! assert_eq!(traced.primitive_at(320, 240), Some(1));
+//! let frames: Vec<_> = (0..5).map(|k| traced.sense(42, k)).collect();
+//! assert_ne!(frames[0].depth, frames[1].depth); // fresh noise per frame
+//! ```
+
+mod config;
+mod depth_model;
+mod error;
+mod filter;
+mod noise_report;
+mod presets;
+mod primitive;
+mod ray;
+mod render;
+mod scene;
+mod seed;
+mod shading;
+
+pub use config::{CameraConfig, ColorConfig, DepthConfig, ProjectorSide, SensorConfig};
+pub use depth_model::grazing_dropout_probability;
+pub use error::SimError;
+pub use noise_report::{noise_report, NoiseReportRow, PAPER_REPEATABILITY};
+pub use presets::{write_dataset, DatasetSummary, Orientation, Placement, Preset, Protocol};
+pub use primitive::{Primitive, Shape};
+pub use ray::{Hit, Ray};
+pub use render::{render, trace, Frame, Trace};
+pub use scene::Scene;
+pub use shading::{Light, Lighting, Material};

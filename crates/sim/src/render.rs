@@ -1,0 +1,767 @@
+//! Ray casting a scene into per-pixel geometry ([`Trace`]), then through the sensor models into
+//! a colour + depth [`Frame`].
+//!
+//! Tracing is exact and noise-free and is done once per placement; [`Trace::sense`] draws one
+//! frame of sensor noise from it, so the frames of one measurement share the tracing cost.
+
+use nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
+use rung_rgbd::{CameraModel, ColorImage, DepthImage};
+
+use crate::config::SensorConfig;
+use crate::depth_model::sense_depth;
+use crate::shading::{sense_color, Lighting, Material};
+use crate::{Ray, Scene, Shape, SimError};
+
+pub(crate) const NO_PRIMITIVE: u32 = u32::MAX;
+pub(crate) const NO_EDGE: u32 = u32::MAX;
+/// Screen bounds are widened by this much so sub-rays up to a pixel from the centre are covered.
+const BOUNDS_MARGIN_PX: f64 = 1.0;
+/// Shadow rays start this far off the surface.
+const SHADOW_OFFSET_M: f64 = 1e-6;
+
+/// One simulated RGB-D frame: colour and depth registered to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub color: ColorImage,
+    pub depth: DepthImage,
+}
+
+/// What the centre ray of a pixel sees.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PixelGeometry {
+    /// Depth along the optical axis; 0 = the ray hits nothing.
+    pub z: f32,
+    /// Cosine of the angle between the ray and the surface normal.
+    pub cos: f32,
+    /// The projector lights the point (no occlusion shadow).
+    pub lit: bool,
+    pub primitive: u32,
+    /// Index into [`Trace::edges`] when the pixel straddles a depth edge.
+    pub edge: u32,
+}
+
+/// One side of a depth edge inside a pixel's window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Layer {
+    pub z: f32,
+    pub cos: f32,
+}
+
+/// A pixel whose window straddles a depth discontinuity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct EdgePixel {
+    /// The nearer side (`None`: shadowed from the projector).
+    pub foreground: Option<Layer>,
+    /// The farther side (`None`: shadowed, or nothing there).
+    pub background: Option<Layer>,
+    /// Share of the window's sub-rays on the foreground.
+    pub foreground_share: f32,
+    /// Mean depth of every sub-ray with a reading (0: none).
+    pub mixed_z: f32,
+}
+
+/// The noise-free geometry and radiance of every pixel of a scene, ready to be sensed.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    pub(crate) camera: CameraModel,
+    pub(crate) sensor: SensorConfig,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) pixels: Vec<PixelGeometry>,
+    pub(crate) edges: Vec<EdgePixel>,
+    pub(crate) radiance: Vec<[f32; 3]>,
+}
+
+/// Traces `scene` and senses one frame: the same as `trace(scene, sensor)?.sense(seed, frame)`.
+///
+/// ```
+/// use nalgebra::{Point3, Vector3};
+/// use rung_sim::{render, Material, Scene, SensorConfig, Shape};
+/// let mut scene = Scene::new(Scene::level_camera_pose(1.0));
+/// // A wall 1.2 m ahead of the camera (world +x), facing it.
+/// scene.add(Shape::plane(Point3::new(1.2, 0.0, 0.0), -Vector3::x()).unwrap(), Material::matte([0.7; 3]));
+/// let frame = render(&scene, &SensorConfig::default(), 1, 0).unwrap();
+/// let z = frame.depth.get(320, 240) as f64;
+/// assert!(z == 0.0 || (z - 1.2).abs() < 0.05);
+/// assert!(frame.depth.valid_count() > 290_000);
+/// ```
+pub fn render(scene: &Scene, sensor: &SensorConfig, seed: u64, frame: u64) -> Result<Frame, SimError> {
+    Ok(trace(scene, sensor)?.sense(seed, frame))
+}
+
+/// Casts the rays of every pixel of the sensor's camera into `scene` (exact, noise-free), with
+/// sub-rays where primitives meet, and the projector's shadow test.
+pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
+    sensor.validate("sensor config")?;
+    let camera = sensor.camera_model();
+    let prepared = Prepared::new(scene, sensor, &camera)?;
+    let (width, height) = (camera.width as usize, camera.height as usize);
+
+    let empty = PixelGeometry { z: 0.0, cos: 0.0, lit: false, primitive: NO_PRIMITIVE, edge: NO_EDGE };
+    let mut pixels = vec![empty; width * height];
+    let mut radiance = vec![[0f32; 3]; width * height];
+    pixels.par_chunks_mut(width).zip(radiance.par_chunks_mut(width)).enumerate().for_each(|(v, (geometry, color))| {
+        for (u, (g, c)) in geometry.iter_mut().zip(color.iter_mut()).enumerate() {
+            (*g, *c) = prepared.centre_sample(u, v);
+        }
+    });
+
+    // Pixels where primitives meet (8-neighbourhood) get sub-rays.
+    // Pixels where primitives meet (8-neighbourhood) get sub-rays for colour, and for depth
+    // where a neighbour's depth differs by more than the edge jump (no hit: infinitely far).
+    let jump = sensor.depth.edge_jump_m as f32;
+    let far = |z: f32| if z > 0.0 { z } else { f32::INFINITY };
+    let classify = |u: usize, v: usize| {
+        let p = &pixels[v * width + u];
+        let (u0, u1) = (u.saturating_sub(1), (u + 1).min(width - 1));
+        let (v0, v1) = (v.saturating_sub(1), (v + 1).min(height - 1));
+        let (mut meets, mut depth_jump) = (false, false);
+        for y in v0..=v1 {
+            for x in u0..=u1 {
+                let q = &pixels[y * width + x];
+                if q.primitive != p.primitive {
+                    meets = true;
+                    let (a, b) = (far(p.z), far(q.z));
+                    depth_jump |= a.is_infinite() != b.is_infinite() || (a - b).abs() > jump;
+                }
+            }
+        }
+        meets.then_some((v * width + u, depth_jump))
+    };
+    let mixed: Vec<(usize, bool)> =
+        (0..height).into_par_iter().flat_map_iter(|v| (0..width).filter_map(move |u| classify(u, v))).collect();
+    let refined: Vec<(Option<EdgePixel>, [f32; 3])> =
+        mixed.par_iter().map(|&(i, jump)| prepared.refine(i % width, i / width, jump)).collect();
+    let mut edges = Vec::new();
+    for (&(i, _), (edge, color)) in mixed.iter().zip(refined) {
+        radiance[i] = color;
+        if let Some(edge) = edge {
+            pixels[i].edge = edges.len() as u32;
+            edges.push(edge);
+        }
+    }
+    Ok(Trace { camera, sensor: sensor.clone(), width, height, pixels, edges, radiance })
+}
+
+impl Trace {
+    /// One frame of sensor noise: frame `frame` of the random streams of `seed`. The same
+    /// arguments give the same bytes, whatever the thread count.
+    pub fn sense(&self, seed: u64, frame: u64) -> Frame {
+        Frame { color: self.sense_color(seed, frame), depth: self.sense_depth(seed, frame) }
+    }
+
+    /// The depth image of frame `frame` under `seed` (as in [`Trace::sense`]).
+    pub fn sense_depth(&self, seed: u64, frame: u64) -> DepthImage {
+        sense_depth(self, seed, frame)
+    }
+
+    /// The colour image of frame `frame` under `seed` (as in [`Trace::sense`]).
+    pub fn sense_color(&self, seed: u64, frame: u64) -> ColorImage {
+        sense_color(&self.radiance, self.width, self.height, &self.sensor.color, seed, frame)
+    }
+
+    /// The camera the trace was made with.
+    pub fn camera(&self) -> &CameraModel {
+        &self.camera
+    }
+
+    /// The index of the primitive the centre ray of pixel `(u, v)` hits; `None` outside the
+    /// image or when it hits nothing.
+    pub fn primitive_at(&self, u: u32, v: u32) -> Option<usize> {
+        let g = self.pixel(u, v)?;
+        (g.primitive != NO_PRIMITIVE).then_some(g.primitive as usize)
+    }
+
+    /// The exact depth the centre ray of pixel `(u, v)` hits, if any.
+    pub fn true_depth(&self, u: u32, v: u32) -> Option<f64> {
+        let g = self.pixel(u, v)?;
+        (g.z > 0.0).then_some(g.z as f64)
+    }
+
+    /// True when the projector lights what the centre ray of pixel `(u, v)` hits.
+    pub fn is_lit(&self, u: u32, v: u32) -> bool {
+        self.pixel(u, v).is_some_and(|g| g.z > 0.0 && g.lit)
+    }
+
+    /// How many pixels straddle a depth edge.
+    pub fn edge_pixel_count(&self) -> usize {
+        self.edges.len()
+    }
+
+    fn pixel(&self, u: u32, v: u32) -> Option<&PixelGeometry> {
+        ((u as usize) < self.width && (v as usize) < self.height)
+            .then(|| &self.pixels[v as usize * self.width + u as usize])
+    }
+}
+
+/// Conservative image-space bounds of a primitive (pixels), and its nearest depth.
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    u0: f64,
+    u1: f64,
+    v0: f64,
+    v1: f64,
+    z_min: f64,
+    z_max: f64,
+}
+
+impl Bounds {
+    /// `1 / z_min`, infinite when the bounds reach the camera plane.
+    fn inv_near(&self) -> f64 {
+        if self.z_min > 1e-9 {
+            1.0 / self.z_min
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+impl Bounds {
+    const EVERYWHERE: Bounds = Bounds {
+        u0: f64::NEG_INFINITY,
+        u1: f64::INFINITY,
+        v0: f64::NEG_INFINITY,
+        v1: f64::INFINITY,
+        z_min: f64::NEG_INFINITY,
+        z_max: f64::INFINITY,
+    };
+
+    fn of(shape: &Shape, camera: &CameraModel) -> Bounds {
+        let Some((lo, hi)) = shape.aabb() else { return Bounds::EVERYWHERE };
+        if camera.is_distorted() {
+            return Bounds { z_min: lo.z, z_max: hi.z, ..Bounds::EVERYWHERE };
+        }
+        let mut b = Bounds {
+            u0: f64::INFINITY,
+            u1: f64::NEG_INFINITY,
+            v0: f64::INFINITY,
+            v1: f64::NEG_INFINITY,
+            z_min: lo.z,
+            z_max: hi.z,
+        };
+        for corner in 0..8 {
+            let p = Point3::new(
+                if corner & 1 == 0 { lo.x } else { hi.x },
+                if corner & 2 == 0 { lo.y } else { hi.y },
+                if corner & 4 == 0 { lo.z } else { hi.z },
+            );
+            // A box reaching behind the image plane may cover any pixel.
+            let Some((u, v)) = (p.z > 1e-6).then(|| camera.project(&p)).flatten() else {
+                return Bounds { z_min: lo.z, z_max: hi.z, ..Bounds::EVERYWHERE };
+            };
+            b.u0 = b.u0.min(u);
+            b.u1 = b.u1.max(u);
+            b.v0 = b.v0.min(v);
+            b.v1 = b.v1.max(v);
+        }
+        b.u0 -= BOUNDS_MARGIN_PX;
+        b.u1 += BOUNDS_MARGIN_PX;
+        b.v0 -= BOUNDS_MARGIN_PX;
+        b.v1 += BOUNDS_MARGIN_PX;
+        b
+    }
+}
+
+/// A ray's hit for shading: primitive, point and normal facing the camera.
+type SurfaceHit = (u32, Point3<f64>, Vector3<f64>);
+
+/// What a single ray sees, for the depth model.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    z: f64,
+    lit: bool,
+    cos: f64,
+}
+
+/// The scene in the optical frame, with per-row candidate lists for primary and shadow rays.
+struct Prepared<'a> {
+    camera: &'a CameraModel,
+    sensor: &'a SensorConfig,
+    shapes: Vec<Shape>,
+    materials: Vec<Material>,
+    bounds: Vec<Bounds>,
+    /// Per image row: primitives whose bounds cover it, nearest first.
+    rows: Vec<Vec<u32>>,
+    lighting: Lighting,
+    background: [f64; 3],
+    projector: Point3<f64>,
+    side: f64,
+    /// `fx * baseline`.
+    fb: f64,
+    /// Per primitive: `1 / z_min` and `1 / z_max` of its bounds (shadow-ray culling).
+    inv_near: Vec<f64>,
+    inv_far: Vec<f64>,
+    /// Per primitive that is a plane: its normal, `normal . point`, and which side of it the
+    /// projector is on.
+    planes: Vec<Option<(Vector3<f64>, f64, f64)>>,
+    /// Pixel to normalised coordinates without lens distortion: `(1/fx, 1/fy)`.
+    pinhole: Option<(f64, f64)>,
+}
+
+impl<'a> Prepared<'a> {
+    fn new(scene: &Scene, sensor: &'a SensorConfig, camera: &'a CameraModel) -> Result<Self, SimError> {
+        if scene.primitives.len() >= NO_PRIMITIVE as usize {
+            return Err(SimError::InvalidScene {
+                message: format!("{} primitives; use fewer", scene.primitives.len()),
+            });
+        }
+        let optical_from_world = scene.camera_pose.inverse();
+        let shapes: Vec<Shape> = scene.primitives.iter().map(|p| p.shape.transformed(&optical_from_world)).collect();
+        let materials = scene.primitives.iter().map(|p| p.material).collect();
+        let bounds: Vec<Bounds> = shapes.iter().map(|s| Bounds::of(s, camera)).collect();
+        let rows = (0..camera.height)
+            .map(|v| {
+                let v = v as f64;
+                let mut list: Vec<u32> = (0..shapes.len() as u32)
+                    .filter(|&i| bounds[i as usize].v0 <= v && bounds[i as usize].v1 >= v)
+                    .collect();
+                list.sort_by(|&a, &b| bounds[a as usize].z_min.total_cmp(&bounds[b as usize].z_min));
+                list
+            })
+            .collect();
+        let side = sensor.depth.projector_side.sign();
+        let projector = Point3::new(side * sensor.depth.baseline_m, 0.0, 0.0);
+        let inv_near = bounds.iter().map(Bounds::inv_near).collect();
+        let inv_far = bounds.iter().map(|b| 1.0 / b.z_max).collect();
+        let planes = shapes
+            .iter()
+            .map(|s| match s {
+                Shape::Plane { point, normal } => {
+                    let offset = normal.dot(&point.coords);
+                    Some((normal.into_inner(), offset, normal.dot(&projector.coords) - offset))
+                }
+                _ => None,
+            })
+            .collect();
+        Ok(Prepared {
+            camera,
+            sensor,
+            shapes,
+            materials,
+            bounds,
+            rows,
+            lighting: scene.lighting.transformed(&optical_from_world),
+            background: scene.background,
+            projector,
+            side,
+            fb: camera.fx * sensor.depth.baseline_m,
+            inv_near,
+            inv_far,
+            planes,
+            pinhole: (!camera.is_distorted()).then(|| (1.0 / camera.fx, 1.0 / camera.fy)),
+        })
+    }
+
+    /// The nearest hit of the ray through image point `(x, y)` (a sub-ray of pixel `(pu, pv)`).
+    fn cast(&self, x: f64, y: f64, pu: usize, pv: usize) -> Option<(f64, u32, Vector3<f64>, Vector3<f64>)> {
+        let (nx, ny) = match self.pinhole {
+            Some((ifx, ify)) => ((x - self.camera.cx) * ifx, (y - self.camera.cy) * ify),
+            None => self.camera.normalized(x, y),
+        };
+        let ray = Ray::new(Point3::origin(), Vector3::new(nx, ny, 1.0));
+        let pu = pu as f64;
+        let mut best: Option<(f64, u32, Vector3<f64>)> = None;
+        for &i in &self.rows[pv] {
+            let b = &self.bounds[i as usize];
+            let t_max = best.map_or(f64::INFINITY, |h| h.0);
+            if t_max <= b.z_min {
+                break;
+            }
+            if pu < b.u0 || pu > b.u1 {
+                continue;
+            }
+            if let Some(hit) = self.shapes[i as usize].intersect(&ray, 1e-9, t_max) {
+                best = Some((hit.t, i, hit.normal));
+            }
+        }
+        best.map(|(t, i, n)| (t, i, n, ray.dir))
+    }
+
+    /// True when no primitive blocks the segment from `point` to the projector. The segment
+    /// images on the point's own row: at depth `z` it is at column
+    /// `x + side * fx * baseline * (1/z - 1/point.z)`, so only primitives whose bounds meet that
+    /// column range over their depth range are tested.
+    fn lit(&self, point: &Point3<f64>, normal_to_camera: &Vector3<f64>, x: f64, pv: usize) -> bool {
+        let origin = point + normal_to_camera * SHADOW_OFFSET_M;
+        let ray = Ray::new(origin, self.projector - origin);
+        let inv_pz = 1.0 / point.z;
+        for &i in &self.rows[pv] {
+            let i = i as usize;
+            let b = &self.bounds[i];
+            if b.z_min >= point.z {
+                continue;
+            }
+            if let Some((normal, offset, projector_side)) = self.planes[i] {
+                // A plane blocks the segment only when the point is on its other side.
+                if (normal.dot(&origin.coords) - offset) * projector_side < 0.0 {
+                    return false;
+                }
+                continue;
+            }
+            let near = self.fb * (self.inv_near[i] - inv_pz);
+            let far = self.fb * (self.inv_far[i].max(inv_pz) - inv_pz);
+            let (lo, hi) = if self.side > 0.0 { (x + far, x + near) } else { (x - near, x - far) };
+            if b.u1 < lo || b.u0 > hi {
+                continue;
+            }
+            if self.shapes[i].intersect(&ray, 1e-12, 1.0).is_some() {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Depth, projector visibility and incidence of the ray through `(x, y)`, and its hit for
+    /// shading.
+    fn sample(&self, x: f64, y: f64, pu: usize, pv: usize) -> (Sample, Option<SurfaceHit>) {
+        match self.cast(x, y, pu, pv) {
+            None => (Sample { z: f64::INFINITY, lit: false, cos: 0.0 }, None),
+            Some((t, i, normal, dir)) => {
+                let point = Point3::from(dir * t);
+                let facing = if normal.dot(&dir) > 0.0 { -normal } else { normal };
+                let cos = (-facing.dot(&dir) / dir.norm()).clamp(0.0, 1.0);
+                let lit = self.lit(&point, &facing, x, pv);
+                (Sample { z: t, lit, cos }, Some((i, point, facing)))
+            }
+        }
+    }
+
+    /// Linear radiance of a hit (or of the background).
+    fn radiance(&self, hit: Option<SurfaceHit>) -> [f64; 3] {
+        match hit {
+            None => self.background,
+            Some((i, point, normal)) => {
+                self.lighting.shade(&self.materials[i as usize], &point, &normal, &Point3::origin())
+            }
+        }
+    }
+
+    fn centre_sample(&self, u: usize, v: usize) -> (PixelGeometry, [f32; 3]) {
+        let (s, hit) = self.sample(u as f64, v as f64, u, v);
+        let g = PixelGeometry {
+            z: if hit.is_some() { s.z as f32 } else { 0.0 },
+            cos: s.cos as f32,
+            lit: s.lit,
+            primitive: hit.map_or(NO_PRIMITIVE, |h| h.0),
+            edge: NO_EDGE,
+        };
+        (g, self.radiance(hit).map(|c| c as f32))
+    }
+
+    /// Sub-rays over a pixel where primitives meet: the depth edge it straddles (when a
+    /// neighbour's depth differs by more than the edge jump) and its anti-aliased colour.
+    fn refine(&self, u: usize, v: usize, depth_jump: bool) -> (Option<EdgePixel>, [f32; 3]) {
+        let depth = &self.sensor.depth;
+        let edge = depth_jump
+            .then(|| {
+                let n = depth.edge_samples_per_axis as usize;
+                let mut samples: Vec<Sample> = sub_pixel_offsets(n, depth.edge_window_px)
+                    .map(|(dx, dy)| self.sample(u as f64 + dx, v as f64 + dy, u, v).0)
+                    .collect();
+                classify_edge(&mut samples, depth.edge_jump_m)
+            })
+            .flatten();
+        let m = self.sensor.color.samples_per_axis as usize;
+        let mut color = [0f64; 3];
+        for (dx, dy) in sub_pixel_offsets(m, 1.0) {
+            let hit = self
+                .cast(u as f64 + dx, v as f64 + dy, u, v)
+                .map(|(t, i, normal, dir)| (i, Point3::from(dir * t), normal));
+            let radiance = self.radiance(hit);
+            for c in 0..3 {
+                color[c] += radiance[c];
+            }
+        }
+        let k = 1.0 / (m * m) as f64;
+        (edge, color.map(|c| (c * k) as f32))
+    }
+}
+
+/// `n * n` sub-ray offsets over a square `window` (pixels) centred on the pixel: a skewed grid
+/// whose samples all have distinct x and distinct y (`n^2` levels of coverage along either image
+/// axis, for edges near horizontal or vertical).
+fn sub_pixel_offsets(n: usize, window: f64) -> impl Iterator<Item = (f64, f64)> {
+    let nf = n as f64;
+    (0..n).flat_map(move |j| {
+        (0..n).map(move |i| {
+            let x = (i as f64 + (j as f64 + 0.5) / nf) / nf - 0.5;
+            let y = (j as f64 + (i as f64 + 0.5) / nf) / nf - 0.5;
+            (x * window, y * window)
+        })
+    })
+}
+
+/// Splits a window's samples at their largest depth gap; an edge when it exceeds `jump_m`.
+fn classify_edge(samples: &mut [Sample], jump_m: f64) -> Option<EdgePixel> {
+    samples.sort_by(|a, b| a.z.total_cmp(&b.z));
+    let mut split = None;
+    let mut largest = jump_m;
+    for k in 0..samples.len().saturating_sub(1) {
+        let (a, b) = (samples[k].z, samples[k + 1].z);
+        if a.is_infinite() {
+            break;
+        }
+        let gap = b - a;
+        if gap > largest {
+            largest = gap;
+            split = Some(k + 1);
+        }
+    }
+    let split = split?;
+    let layer = |s: &[Sample]| {
+        let lit: Vec<&Sample> = s.iter().filter(|x| x.lit && x.z.is_finite()).collect();
+        if lit.is_empty() || lit.len() * 2 < s.len() {
+            return None;
+        }
+        let k = 1.0 / lit.len() as f64;
+        Some(Layer {
+            z: (lit.iter().map(|x| x.z).sum::<f64>() * k) as f32,
+            cos: (lit.iter().map(|x| x.cos).sum::<f64>() * k) as f32,
+        })
+    };
+    let readable: Vec<f64> = samples.iter().filter(|x| x.lit && x.z.is_finite()).map(|x| x.z).collect();
+    let mixed_z = if readable.is_empty() { 0.0 } else { readable.iter().sum::<f64>() / readable.len() as f64 };
+    Some(EdgePixel {
+        foreground: layer(&samples[..split]),
+        background: layer(&samples[split..]),
+        foreground_share: split as f32 / samples.len() as f32,
+        mixed_z: mixed_z as f32,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ProjectorSide;
+    use nalgebra::Isometry3;
+
+    /// A sensor with no noise and no random dropouts: only geometry, shadows and quantisation.
+    fn ideal() -> SensorConfig {
+        let mut s = SensorConfig::default();
+        s.depth.disparity_noise_px = 0.0;
+        s.depth.dropout_probability = 0.0;
+        s.depth.grazing_dropout_start_deg = 89.999;
+        s.depth.edge_dropout_probability = 0.0;
+        s.depth.edge_mixed_probability = 0.0;
+        s.color.noise_std_levels = 0.0;
+        s.color.blur_sigma_px = 0.0;
+        s
+    }
+
+    /// A scene built directly in the optical frame (camera pose = identity).
+    fn optical_scene() -> Scene {
+        Scene::new(Isometry3::identity())
+    }
+
+    #[test]
+    fn sub_pixel_offsets_are_distinct_along_both_axes_and_centred() {
+        let offsets: Vec<(f64, f64)> = sub_pixel_offsets(4, 1.5).collect();
+        assert_eq!(offsets.len(), 16);
+        let mut xs: Vec<f64> = offsets.iter().map(|o| o.0).collect();
+        let mut ys: Vec<f64> = offsets.iter().map(|o| o.1).collect();
+        xs.sort_by(f64::total_cmp);
+        ys.sort_by(f64::total_cmp);
+        for w in [&xs, &ys] {
+            for k in 0..16 {
+                // Evenly spread over the window: (k + 0.5) / 16 of it.
+                assert!((w[k] - ((k as f64 + 0.5) / 16.0 - 0.5) * 1.5).abs() < 1e-12, "{w:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn plane_depth_equals_the_analytic_value_within_a_quantisation_step() {
+        let sensor = ideal();
+        let mut scene = optical_scene();
+        let normal = Vector3::new(0.2, -0.3, -1.0);
+        let p0 = Point3::new(0.0, 0.0, 1.3);
+        scene.add(Shape::plane(p0, normal).unwrap(), Material::matte([0.5; 3]));
+        let frame = render(&scene, &sensor, 0, 0).unwrap();
+        let camera = sensor.camera_model();
+        let fb = sensor.camera.fx_px * sensor.depth.baseline_m;
+        for (u, v) in [(0u32, 0u32), (320, 240), (639, 479), (100, 400), (600, 30)] {
+            let (x, y) = camera.normalized(u as f64, v as f64);
+            let d = Vector3::new(x, y, 1.0);
+            let z = normal.dot(&p0.coords) / normal.dot(&d);
+            let got = frame.depth.get(u, v) as f64;
+            let half_step = 0.5 * sensor.depth_step_m(z) + 1e-5;
+            assert!((got - z).abs() <= half_step, "({u},{v}): {got} vs {z}");
+            // And exactly the depth of the nearest 1/8 px disparity.
+            let expected = fb / ((fb / z / 0.125).round() * 0.125);
+            assert!((got - expected).abs() < 1e-5, "({u},{v}): {got} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn pipe_silhouette_width_matches_f_d_over_z() {
+        let sensor = ideal();
+        let (d, z) = (0.032, 1.2);
+        let mut scene = optical_scene();
+        scene.add(Shape::plane(Point3::new(0.0, 0.0, 2.0), -Vector3::z()).unwrap(), Material::matte([0.8; 3]));
+        // Horizontal pipe whose axis passes through the optical axis at depth z, slightly
+        // rolled so that the edge's sub-pixel phase varies along it.
+        let axis = Vector3::new(1.0, 0.01, 0.0);
+        scene.add(Shape::pipe(Point3::new(0.0, 0.0, z), axis, d, 1.0).unwrap(), Material::pvc([0.4; 3]));
+        let traced = trace(&scene, &sensor).unwrap();
+        let f = sensor.camera.fx_px;
+        let analytic = 2.0 * f * (d / 2.0 / z).asin().tan();
+        assert!((analytic - f * d / z).abs() < 0.01);
+        let columns = 200..440u32;
+        let mut depth_count = 0usize;
+        let frame = traced.sense(5, 0);
+        for u in columns.clone() {
+            let n = (0..480).filter(|&v| traced.primitive_at(u, v) == Some(1)).count() as f64;
+            assert!((n - analytic).abs() <= 1.0, "column {u}: {n} px vs {analytic}");
+            depth_count +=
+                (0..480).filter(|&v| (frame.depth.get(u, v) as f64) < 1.5 && frame.depth.get(u, v) > 0.0).count();
+        }
+        // With foreground chosen by coverage, the mean width in depth is unbiased.
+        let mean = depth_count as f64 / columns.len() as f64;
+        assert!((mean - analytic).abs() < 0.35, "{mean} vs {analytic}");
+        assert!(traced.edge_pixel_count() > 2 * columns.len());
+    }
+
+    /// The occlusion shadow left (projector right) or right of a box 1 m away on a wall at 2 m.
+    fn shadow_run(side: ProjectorSide) -> (usize, usize, f64) {
+        let mut sensor = ideal();
+        sensor.depth.projector_side = side;
+        let (zp, zw) = (1.0, 2.0);
+        let mut scene = optical_scene();
+        scene.add(Shape::plane(Point3::new(0.0, 0.0, zw), -Vector3::z()).unwrap(), Material::matte([0.8; 3]));
+        // Box spanning x in [-0.02, 0.08] (its side faces hidden from the camera at x = 0 only
+        // partly; the row used is through its front face).
+        let pose = Isometry3::translation(0.03, 0.0, zp + 0.05);
+        scene.add(Shape::cuboid(pose, Vector3::new(0.1, 0.2, 0.1)).unwrap(), Material::matte([0.3; 3]));
+        let traced = trace(&scene, &sensor).unwrap();
+        let v = 240;
+        let on_box: Vec<u32> = (0..640).filter(|&u| traced.primitive_at(u, v) == Some(1)).collect();
+        let (first, last) = (on_box[0], *on_box.last().unwrap());
+        let left = (0..first).rev().take_while(|&u| !traced.is_lit(u, v)).count();
+        let right = (last + 1..640).take_while(|&u| !traced.is_lit(u, v)).count();
+        let f = sensor.camera.fx_px;
+        let predicted = f * sensor.depth.baseline_m * (1.0 / zp - 1.0 / zw);
+        (left, right, predicted)
+    }
+
+    #[test]
+    fn shadow_falls_on_the_predicted_side_with_the_predicted_width() {
+        let (left, right, predicted) = shadow_run(ProjectorSide::Right);
+        assert!((predicted - 21.39).abs() < 0.01);
+        assert!((left as f64 - predicted).abs() <= 1.0, "left {left} vs {predicted}");
+        assert_eq!(right, 0);
+        let (left, right, predicted) = shadow_run(ProjectorSide::Left);
+        assert!((right as f64 - predicted).abs() <= 1.0, "right {right} vs {predicted}");
+        assert_eq!(left, 0);
+    }
+
+    #[test]
+    fn pipe_shadow_width_follows_the_baseline_formula() {
+        let sensor = ideal();
+        let (d, zp, zw) = (0.048, 0.9, 1.7);
+        let mut scene = optical_scene();
+        scene.add(Shape::plane(Point3::new(0.0, 0.0, zw), -Vector3::z()).unwrap(), Material::matte([0.8; 3]));
+        scene.add(Shape::pipe(Point3::new(0.0, 0.0, zp), Vector3::y(), d, 1.0).unwrap(), Material::pvc([0.4; 3]));
+        let traced = trace(&scene, &sensor).unwrap();
+        let f = sensor.camera.fx_px;
+        let b = sensor.depth.baseline_m;
+        let predicted = b * (zw - zp) / zp * f / zw;
+        let v = 240;
+        let on_pipe: Vec<u32> = (0..640).filter(|&u| traced.primitive_at(u, v) == Some(1)).collect();
+        let wall_shadow = (0..on_pipe[0]).rev().take_while(|&u| !traced.is_lit(u, v)).count();
+        assert!((wall_shadow as f64 - predicted).abs() <= 1.5, "{wall_shadow} vs {predicted}");
+        let right = (on_pipe.last().unwrap() + 1..640).take_while(|&u| !traced.is_lit(u, v)).count();
+        assert_eq!(right, 0);
+    }
+
+    fn wall_scene(z: f64) -> Scene {
+        let mut scene = optical_scene();
+        scene.add(Shape::plane(Point3::new(0.0, 0.0, z), -Vector3::z()).unwrap(), Material::matte([0.7; 3]));
+        scene
+    }
+
+    #[test]
+    fn random_and_grazing_dropouts_happen_at_their_rates() {
+        let mut sensor = ideal();
+        sensor.depth.dropout_probability = 0.1;
+        let frame = render(&wall_scene(1.2), &sensor, 9, 0).unwrap();
+        let dropped = 1.0 - frame.depth.valid_count() as f64 / (640.0 * 480.0);
+        assert!((dropped - 0.1).abs() < 0.005, "{dropped}");
+
+        // A plane seen at 75 deg incidence at the image centre: p = ((75-60)/30)^2 = 0.25.
+        let mut sensor = ideal();
+        sensor.depth.grazing_dropout_start_deg = 60.0;
+        let mut scene = optical_scene();
+        let a = 75f64.to_radians();
+        scene.add(
+            Shape::plane(Point3::new(0.0, 0.0, 1.5), Vector3::new(a.sin(), 0.0, -a.cos())).unwrap(),
+            Material::matte([0.7; 3]),
+        );
+        let frame = render(&scene, &sensor, 9, 0).unwrap();
+        let patch: Vec<f32> =
+            (230..250).flat_map(|v| (318..322).map(move |u| (u, v))).map(|(u, v)| frame.depth.get(u, v)).collect();
+        let dropped = patch.iter().filter(|&&z| z == 0.0).count() as f64 / patch.len() as f64;
+        assert!((dropped - 0.25).abs() < 0.1, "{dropped}");
+    }
+
+    #[test]
+    fn edge_pixels_drop_or_mix_by_their_probabilities() {
+        let scene = {
+            let mut s = wall_scene(2.0);
+            s.add(Shape::pipe(Point3::new(0.0, 0.0, 1.0), Vector3::x(), 0.04, 1.0).unwrap(), Material::pvc([0.4; 3]));
+            s
+        };
+        let mut sensor = ideal();
+        sensor.depth.edge_mixed_probability = 1.0;
+        let traced = trace(&scene, &sensor).unwrap();
+        let frame = traced.sense(1, 0);
+        let between = frame.depth.data.iter().filter(|&&z| z > 1.1 && z < 1.9).count();
+        assert!(between > 400, "{between} mixed pixels");
+        let mut sensor = ideal();
+        sensor.depth.edge_dropout_probability = 1.0;
+        let traced = trace(&scene, &sensor).unwrap();
+        let frame = traced.sense(1, 0);
+        let zeros = frame.depth.data.iter().filter(|&&z| z == 0.0).count();
+        let shadowed = traced.pixels.iter().filter(|g| !g.lit && g.edge == NO_EDGE).count();
+        assert_eq!(zeros, traced.edge_pixel_count() + shadowed);
+        assert_eq!(frame.depth.data.iter().filter(|&&z| z > 1.1 && z < 1.9).count(), 0);
+    }
+
+    #[test]
+    fn lambertian_colour_at_a_known_pixel() {
+        let sensor = ideal();
+        let mut scene = Scene::new(Scene::level_camera_pose(1.0));
+        scene.add(Shape::plane(Point3::new(1.5, 0.0, 0.0), -Vector3::x()).unwrap(), Material::matte([0.6, 0.5, 0.4]));
+        let frame = render(&scene, &sensor, 0, 0).unwrap();
+        let towards = Vector3::new(-0.6f64, 0.4, 0.7).normalize();
+        let diffuse = 0.35 + 0.7 * towards.dot(&-Vector3::x());
+        let expected = [0.6, 0.5, 0.4].map(|a: f64| ((a * diffuse).powf(1.0 / 2.2) * 255.0).round() as u8);
+        assert_eq!(frame.color.get(320, 240), expected);
+    }
+
+    #[test]
+    fn same_seed_gives_identical_bytes_serial_or_parallel() {
+        let mut scene = wall_scene(1.6);
+        scene.add(
+            Shape::pipe(Point3::new(0.05, 0.0, 0.9), Vector3::new(1.0, 0.1, 0.2), 0.026, 0.8).unwrap(),
+            Material::pvc([0.5; 3]),
+        );
+        let sensor = SensorConfig::default();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| render(&scene, &sensor, 77, 3).unwrap())
+        };
+        let (serial, parallel) = (run(1), run(2));
+        assert_eq!(serial, parallel);
+        let dir = tempfile::tempdir().unwrap();
+        let bytes = |f: &Frame, name: &str| {
+            let path = dir.path().join(name);
+            f.depth.write_png(&path).unwrap();
+            std::fs::read(&path).unwrap()
+        };
+        assert_eq!(bytes(&serial, "a.png"), bytes(&render(&scene, &sensor, 77, 3).unwrap(), "b.png"));
+        let other = render(&scene, &sensor, 78, 3).unwrap();
+        assert_ne!(other.depth, serial.depth);
+        assert_ne!(other.color, serial.color);
+    }
+}
