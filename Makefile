@@ -7,7 +7,7 @@ SEED_CALIBRATION ?= 1
 SEED_EVALUATION ?= 2
 RUNG = $(CARGO) run --release --quiet -p rung-cli --
 
-.PHONY: deps run test bench paper clean
+.PHONY: deps run test bench paper accuracy clean
 
 deps:
 	@scripts/ensure-deps.sh
@@ -26,6 +26,11 @@ test: deps
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
+
+## Every accuracy table of the estimator (horizontal, vertical, unseen diameters, tilts,
+## intrinsics-only), on seeds the development did not use.
+accuracy: deps
+	scripts/accuracy-tables.sh $(OUT)/accuracy
 
 bench: deps
 	$(CARGO) bench --workspace

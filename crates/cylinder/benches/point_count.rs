@@ -2,7 +2,7 @@
 //! intrinsics-only inversion.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCounter};
+use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCounter, SensorLosses};
 use rung_rgbd::{CameraModel, DepthImage};
 
 /// A horizontal pipe of radius `r` with its axis at depth `z`, in front of a wall at 2 m.
@@ -25,7 +25,10 @@ fn bench(c: &mut Criterion) {
     let camera = CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5);
     let depth = pipe_depth(&camera, 0.013, 0.9);
     let counter = PointCounter::new(camera, Default::default());
-    let model = DiameterModel::Intrinsics(IntrinsicsModel { sphere_radius_m: counter.radius() });
+    let model = DiameterModel::Intrinsics(IntrinsicsModel {
+        sphere_radius_m: counter.radius(),
+        losses: SensorLosses::default(),
+    });
     c.bench_function("point_count_measure_26mm_at_0.9m", |b| {
         b.iter(|| counter.measure(std::hint::black_box(&depth), 320.0, 239.5).unwrap())
     });

@@ -54,9 +54,11 @@ impl AccuracyTable {
         let groups = labels.iter().max().map_or(0, |m| m + 1);
         let distances_mm: Vec<f64> = (0..groups)
             .map(|g| {
-                let members: Vec<&Measured> = measured.iter().zip(&labels).filter(|(_, &l)| l == g).map(|(m, _)| m).collect();
+                let members: Vec<&Measured> =
+                    measured.iter().zip(&labels).filter(|(_, &l)| l == g).map(|(m, _)| m).collect();
                 let truth: Vec<f64> = members.iter().filter_map(|m| m.true_distance_m).collect();
-                let source = if truth.len() == members.len() { truth } else { members.iter().map(|m| m.distance_m).collect() };
+                let source =
+                    if truth.len() == members.len() { truth } else { members.iter().map(|m| m.distance_m).collect() };
                 (mean_std(&source).0 * 1e3).round()
             })
             .collect();
@@ -76,7 +78,14 @@ impl AccuracyTable {
                     continue;
                 }
                 let (mean_mm, std_mm) = mean_std(&values);
-                cells.push(AccuracyCell { diameter_mm: d, distance_mm, measurements: values.len(), mean_mm, std_mm, error_mm: mean_mm - d });
+                cells.push(AccuracyCell {
+                    diameter_mm: d,
+                    distance_mm,
+                    measurements: values.len(),
+                    mean_mm,
+                    std_mm,
+                    error_mm: mean_mm - d,
+                });
             }
         }
         AccuracyTable { diameters_mm, distances_mm, cells }

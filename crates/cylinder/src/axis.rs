@@ -21,7 +21,7 @@ impl CylinderAxis {
     /// use nalgebra::{Matrix3, Point3};
     /// let sample = rung_cylinder::SphereSample {
     ///     center: Point3::origin(), radius: 0.08, count: 100, mean: Point3::origin(),
-    ///     covariance: Matrix3::from_diagonal(&nalgebra::Vector3::new(1e-5, 2e-3, 1e-5)),
+    ///     covariance: Matrix3::from_diagonal(&nalgebra::Vector3::new(1e-5, 2e-3, 1e-5)), pixels: Default::default(),
     /// };
     /// let axis = rung_cylinder::CylinderAxis::from_sample(&sample).unwrap();
     /// assert!((axis.direction.y - 1.0).abs() < 1e-12 && (axis.elongation - 200f64.sqrt()).abs() < 1e-9);
@@ -61,7 +61,14 @@ mod tests {
     use nalgebra::{Matrix3, Point3};
 
     fn sample(cov: Matrix3<f64>) -> SphereSample {
-        SphereSample { center: Point3::origin(), radius: 0.08, count: 50, mean: Point3::origin(), covariance: cov }
+        SphereSample {
+            center: Point3::origin(),
+            radius: 0.08,
+            count: 50,
+            mean: Point3::origin(),
+            covariance: cov,
+            pixels: Default::default(),
+        }
     }
 
     #[test]

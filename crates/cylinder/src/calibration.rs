@@ -5,7 +5,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{fit_powers, group_by_gaps, mean_std, CylinderError, PointCountMeasurement, PolyFit};
+use crate::{
+    fit_powers, group_by_gaps, mean_std, CylinderError, IntrinsicsModel, PointCountMeasurement, PolyFit, SensorLosses,
+};
 
 /// One calibration frame: the true diameter and what the counter measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,7 +27,8 @@ impl CalibrationSample {
     }
 }
 
-/// The line fitted at one distance (one point of Fig. 4, one line of Fig. 3).
+/// The line of effective width against count fitted at one distance (one line of Fig. 3, one
+/// point of Fig. 4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DistanceLine {
     pub distance_m: f64,
@@ -48,8 +51,12 @@ pub struct Calibration {
     pub focal_px2: f64,
     /// Whether the counts were corrected for inclination and obliquity.
     pub inclination_corrected: bool,
-    /// `diameter_m = slope(z) * points + intercept(z)`, each `c0 + c1 z + c2 z^2` with `z`
-    /// the representative point's depth in metres.
+    /// `w = slope(z) * points + intercept(z)`, each `c0 + c1 z + c2 z^2` with `z` the sphere
+    /// centre's depth in metres, and `w` the cylinder's effective width (m): its diameter times
+    /// the mean length of the strip the sphere cuts, over the sphere's diameter (eq. 1's `h/D`,
+    /// integrated exactly), so that the count is linear in `w` where it bends in `d` for thick
+    /// cylinders. Fitted to all frames at once; the per-distance `lines` (diameter against
+    /// count) are the paper's Fig. 3, for inspection.
     pub slope_m_per_point: [f64; 3],
     pub intercept_m: [f64; 3],
     /// The calibration's depth range, m; estimates outside it are extrapolations.
@@ -61,9 +68,9 @@ pub struct Calibration {
 #[derive(Debug, Clone)]
 pub struct CalibrationFit {
     pub calibration: Calibration,
-    /// Fig. 4: slope against distance.
+    /// Fig. 4: the per-distance slopes against distance (the two-stage fit of the paper).
     pub slope_fit: PolyFit,
-    /// Intercept against distance, when the data shows an intercept.
+    /// The per-distance intercepts against distance, when the data shows an intercept.
     pub intercept_fit: Option<PolyFit>,
     /// Per sample, the model's diameter minus the truth, mm.
     pub residuals_mm: Vec<f64>,
@@ -95,11 +102,15 @@ impl Calibration {
     ) -> Result<CalibrationFit, CylinderError> {
         let bad = |m: String| CylinderError::Calibration(m);
         if samples.is_empty() {
-            return Err(bad("no frames with a known diameter; calibrate on a folder whose frames.csv has diameter_mm".into()));
+            return Err(bad(
+                "no frames with a known diameter; calibrate on a folder whose frames.csv has diameter_mm".into()
+            ));
         }
         let focal_px2 = samples[0].focal_px2;
         let points: Vec<f64> = samples.iter().map(|s| s.points * focal_px2 / s.focal_px2).collect();
         let depths: Vec<f64> = samples.iter().map(|s| s.distance_m).collect();
+        let shape = ideal_shape(sphere_diameter_m);
+        let widths: Vec<f64> = samples.iter().map(|s| effective_width(&shape, s.diameter_m, s.distance_m)).collect();
         let labels = group_by_gaps(&depths, options.distance_gap_m);
         let groups = labels.iter().max().map_or(0, |m| m + 1);
         if groups < 3 {
@@ -113,27 +124,31 @@ impl Calibration {
             let idx: Vec<usize> = (0..samples.len()).filter(|&i| labels[i] == g).collect();
             let z = idx.iter().map(|&i| depths[i]).sum::<f64>() / idx.len() as f64;
             let x: Vec<f64> = idx.iter().map(|&i| points[i] * (depths[i] / z).powi(2)).collect();
-            let y: Vec<f64> = idx.iter().map(|&i| samples[i].diameter_m).collect();
-            let mut diameters: Vec<f64> = y.clone();
+            let y: Vec<f64> = idx.iter().map(|&i| widths[i]).collect();
+            let mut diameters: Vec<f64> = idx.iter().map(|&i| samples[i].diameter_m).collect();
             diameters.sort_by(f64::total_cmp);
             diameters.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
             if diameters.len() < 2 {
-                return Err(bad(format!("at {z:.2} m every frame has the same diameter; a line needs 2 or more diameters")));
+                return Err(bad(format!(
+                    "at {z:.2} m every frame has the same diameter; a line needs 2 or more diameters"
+                )));
             }
-            group_data.push((z, x, y, diameters));
+            let ds: Vec<f64> = idx.iter().map(|&i| samples[i].diameter_m).collect();
+            group_data.push((z, x, y, ds, diameters));
         }
-        let with_intercept = group_data.iter().any(|(_, x, y, _)| {
+        let with_intercept = group_data.iter().any(|(_, x, y, _, _)| {
             fit_powers(x, y, &[0, 1])
                 .is_some_and(|f| f.coefficients[0].abs() > options.intercept_significance * f.standard_errors[0])
         });
         let powers: &[i32] = if with_intercept { &[0, 1] } else { &[1] };
         let mut lines = Vec::new();
-        for (z, x, y, diameters) in &group_data {
+        for (z, x, y, ds, diameters) in &group_data {
             let fit = fit_powers(x, y, powers).ok_or_else(|| bad(format!("the line at {z:.2} m is degenerate")))?;
             let cells = diameters
                 .iter()
                 .map(|d| {
-                    let n: Vec<f64> = x.iter().zip(y).filter(|(_, yy)| (*yy - d).abs() < 1e-6).map(|(xx, _)| *xx).collect();
+                    let n: Vec<f64> =
+                        x.iter().zip(ds).filter(|(_, dd)| (*dd - d).abs() < 1e-6).map(|(xx, _)| *xx).collect();
                     let (mean, std) = mean_std(&n);
                     [d * 1e3, mean, std]
                 })
@@ -148,23 +163,44 @@ impl Calibration {
                 cells,
             });
         }
+        // Fig. 4: the per-distance slopes (and intercepts) against distance.
         let zs: Vec<f64> = lines.iter().map(|l| l.distance_m).collect();
         let slopes: Vec<f64> = lines.iter().map(|l| l.slope_m_per_point).collect();
-        let slope_fit = fit_powers(&zs, &slopes, &[0, 1, 2]).ok_or_else(|| bad("slope against distance is degenerate".into()))?;
+        let slope_fit =
+            fit_powers(&zs, &slopes, &[0, 1, 2]).ok_or_else(|| bad("slope against distance is degenerate".into()))?;
         let intercept_fit = if with_intercept {
             let intercepts: Vec<f64> = lines.iter().map(|l| l.intercept_m).collect();
-            Some(fit_powers(&zs, &intercepts, &[0, 1, 2]).ok_or_else(|| bad("intercept against distance is degenerate".into()))?)
+            Some(
+                fit_powers(&zs, &intercepts, &[0, 1, 2])
+                    .ok_or_else(|| bad("intercept against distance is degenerate".into()))?,
+            )
         } else {
             None
         };
-        let quadratic = |f: &PolyFit| [f.coefficients[0], f.coefficients[1], f.coefficients[2]];
+        // The model itself: the same form (quadratic slope, quadratic intercept) fitted to every
+        // frame at its own depth at once, which weighs each frame equally and keeps the
+        // correlation between a line's slope and intercept that the two-stage fit drops.
+        let mut columns: Vec<Vec<f64>> =
+            (0..3).map(|p| points.iter().zip(&depths).map(|(n, z)| n * z.powi(p)).collect()).collect();
+        if with_intercept {
+            columns.extend((0..3).map(|p| depths.iter().map(|z| z.powi(p)).collect::<Vec<f64>>()));
+        }
+        let (coefficients, _) = crate::least_squares(&columns, &widths)
+            .ok_or_else(|| bad("the joint fit over all frames is degenerate".into()))?;
+        let mut intercept_m = [0.0; 3];
+        if with_intercept {
+            intercept_m.copy_from_slice(&coefficients[3..6]);
+        }
         let calibration = Calibration {
             sphere_diameter_m,
             focal_px2,
             inclination_corrected,
-            slope_m_per_point: quadratic(&slope_fit),
-            intercept_m: intercept_fit.as_ref().map_or([0.0; 3], quadratic),
-            distance_range_m: [zs.iter().cloned().fold(f64::INFINITY, f64::min), zs.iter().cloned().fold(0.0, f64::max)],
+            slope_m_per_point: [coefficients[0], coefficients[1], coefficients[2]],
+            intercept_m,
+            distance_range_m: [
+                zs.iter().cloned().fold(f64::INFINITY, f64::min),
+                zs.iter().cloned().fold(0.0, f64::max),
+            ],
             lines,
         };
         let residuals_mm = samples
@@ -183,12 +219,28 @@ impl Calibration {
     ///     slope_m_per_point: [0.0, 0.0, 2e-5], intercept_m: [0.0, 1e-3, 0.0],
     ///     distance_range_m: [0.8, 1.6], lines: vec![],
     /// };
-    /// // 2e-5 * 1.0^2 * 1000 points + 1e-3 * 1.0 = 0.021 m.
-    /// assert!((c.diameter_from(1000.0, 1.0) - 0.021).abs() < 1e-12);
+    /// // w = 2e-5 * 1.0^2 * 1000 points + 1e-3 * 1.0 = 0.021 m, a diameter 1 % wider.
+    /// let d = c.diameter_from(1000.0, 1.0);
+    /// assert!((c.effective_width_m(d, 1.0) - 0.021).abs() < 1e-9 && d > 0.021 && d < 0.0213);
     /// ```
     pub fn diameter_from(&self, points: f64, z: f64) -> f64 {
         let q = |c: &[f64; 3]| c[0] + c[1] * z + c[2] * z * z;
-        q(&self.slope_m_per_point) * points + q(&self.intercept_m)
+        let width = q(&self.slope_m_per_point) * points + q(&self.intercept_m);
+        let shape = ideal_shape(self.sphere_diameter_m);
+        shape.diameter_m(width * self.sphere_diameter_m / (z * z), z, 1.0, 1.0)
+    }
+
+    /// The diameter (m) that `line` (one distance of Fig. 3) gives for `points`.
+    pub fn diameter_on_line(&self, line: &DistanceLine, points: f64) -> f64 {
+        let width = line.slope_m_per_point * points + line.intercept_m;
+        let z = line.distance_m;
+        ideal_shape(self.sphere_diameter_m).diameter_m(width * self.sphere_diameter_m / (z * z), z, 1.0, 1.0)
+    }
+
+    /// The effective width (m) the calibration's lines are written in, of a cylinder of
+    /// `diameter_m` with the sphere's centre at depth `z`.
+    pub fn effective_width_m(&self, diameter_m: f64, z: f64) -> f64 {
+        effective_width(&ideal_shape(self.sphere_diameter_m), diameter_m, z)
     }
 
     /// The diameter (m) of a measurement, scaling its count to the calibration camera.
@@ -199,10 +251,17 @@ impl Calibration {
     /// Reads a calibration TOML written by [`Calibration::save`].
     pub fn load(path: &Path) -> Result<Self, CylinderError> {
         let config_error = |message: String| CylinderError::Config { path: path.to_path_buf(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| config_error(format!("{e} (run `rung calibrate` to make one)")))?;
-        let c: Calibration = toml::from_str(&text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
-        if !(c.sphere_diameter_m > 0.0 && c.focal_px2 > 0.0) || c.slope_m_per_point.iter().chain(&c.intercept_m).any(|x| !x.is_finite()) {
-            return Err(config_error("not a usable calibration (non-positive sphere or focal, or a non-finite coefficient); recalibrate".into()));
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| config_error(format!("{e} (run `rung calibrate` to make one)")))?;
+        let c: Calibration =
+            toml::from_str(&text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
+        if !(c.sphere_diameter_m > 0.0 && c.focal_px2 > 0.0)
+            || c.slope_m_per_point.iter().chain(&c.intercept_m).any(|x| !x.is_finite())
+        {
+            return Err(config_error(
+                "not a usable calibration (non-positive sphere or focal, or a non-finite coefficient); recalibrate"
+                    .into(),
+            ));
         }
         Ok(c)
     }
@@ -210,23 +269,42 @@ impl Calibration {
     /// Writes the calibration as TOML.
     pub fn save(&self, path: &Path) -> Result<(), CylinderError> {
         let text = toml::to_string(self).expect("a calibration always serialises");
-        std::fs::write(path, text).map_err(|e| CylinderError::Config { path: path.to_path_buf(), message: e.to_string() })
+        std::fs::write(path, text)
+            .map_err(|e| CylinderError::Config { path: path.to_path_buf(), message: e.to_string() })
     }
+}
+
+/// The geometry of a cylinder in the sphere, free of sensor losses.
+fn ideal_shape(sphere_diameter_m: f64) -> IntrinsicsModel {
+    IntrinsicsModel { sphere_radius_m: 0.5 * sphere_diameter_m, losses: SensorLosses::none() }
+}
+
+/// `d` times the mean strip length over `D`: the ideal count per unit focal area at depth `z`,
+/// times `z^2 / D`.
+fn effective_width(shape: &IntrinsicsModel, diameter_m: f64, z: f64) -> f64 {
+    shape.expected_points(0.5 * diameter_m, z, 1.0, 1.0) * z * z / (2.0 * shape.sphere_radius_m)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Samples from a known law: d = k z^2 n + b z  =>  n = (d - b z) / (k z^2).
+    /// Samples from a known law: w(d) = k z^2 n + b z  =>  n = (w(d) - b z) / (k z^2).
     fn synthetic(k: f64, b: f64) -> Vec<CalibrationSample> {
+        let shape = ideal_shape(0.16);
         let mut s = Vec::new();
         for z in [0.8, 1.0, 1.2, 1.4, 1.6] {
             for d in [0.018, 0.026, 0.032, 0.048] {
                 for j in 0..3 {
                     let dz = (j as f64 - 1.0) * 0.004;
                     let zz: f64 = z + dz;
-                    s.push(CalibrationSample { diameter_m: d, distance_m: zz, points: (d - b * zz) / (k * zz * zz), focal_px2: 570.0 * 570.0 });
+                    let w = effective_width(&shape, d, zz);
+                    s.push(CalibrationSample {
+                        diameter_m: d,
+                        distance_m: zz,
+                        points: (w - b * zz) / (k * zz * zz),
+                        focal_px2: 570.0 * 570.0,
+                    });
                 }
             }
         }
@@ -238,12 +316,20 @@ mod tests {
         let point = Point3::new(0.0, 0.0, z);
         PointCountMeasurement {
             representative: crate::RepresentativePoint { u: 0.0, v: 0.0, point, readings: 1 },
-            sphere: crate::SphereSample { center: point, radius: 0.08, count: 0, mean: point, covariance: Matrix3::zeros() },
+            sphere: crate::SphereSample {
+                center: point,
+                radius: 0.08,
+                count: 0,
+                mean: point,
+                covariance: Matrix3::zeros(),
+                pixels: Default::default(),
+            },
             axis: None,
             distance_m: z,
             points: 0,
             equivalent_points: 0.0,
             focal_px2: 1.0,
+            focal_px: (1.0, 1.0),
         }
     }
 
@@ -253,6 +339,10 @@ mod tests {
         let c = &fit.calibration;
         assert!(fit.intercept_fit.is_none());
         assert!((c.slope_m_per_point[2] - 2e-5).abs() < 1e-12 && c.slope_m_per_point[0].abs() < 1e-12);
+        // The effective width of a 48 mm pipe: eq. 1 gives h/D = 0.954 for a sphere centred on
+        // the axis; centred near the front, the mean strip is a little longer.
+        let ratio = c.effective_width_m(0.048, 1.0) / 0.048;
+        assert!(ratio > 0.954 && ratio < 0.99, "{ratio}");
         assert_eq!(c.lines.len(), 5);
         assert!(fit.residuals_mm.iter().all(|r| r.abs() < 1e-6));
         assert!((c.distance_range_m[0] - 0.8).abs() < 1e-9 && (c.distance_range_m[1] - 1.6).abs() < 1e-9);
@@ -264,14 +354,13 @@ mod tests {
         let fit = Calibration::fit(&synthetic(2e-5, 0.002), 0.16, true, Default::default()).unwrap();
         let c = &fit.calibration;
         assert!(fit.intercept_fit.is_some());
-        assert!((c.intercept_m[1] - 0.002).abs() < 1e-4, "{:?}", c.intercept_m);
-        // The intercept varies by b * 4 mm within a distance group: micrometres of residual.
-        assert!(fit.residuals_mm.iter().all(|r| r.abs() < 0.02), "{:?}", fit.residuals_mm);
+        assert!((c.intercept_m[1] - 0.002).abs() < 1e-9, "{:?}", c.intercept_m);
+        assert!(fit.residuals_mm.iter().all(|r| r.abs() < 1e-6));
         // A count of another camera is scaled to this one: half the focal area, half the points.
-        let n = (0.026 - 0.002 * 1.1) / (2e-5 * 1.21);
-        assert!((c.diameter_from(n, 1.1) - 0.026).abs() < 2e-5);
+        let n = (c.effective_width_m(0.026, 1.1) - 0.002 * 1.1) / (2e-5 * 1.21);
+        assert!((c.diameter_from(n, 1.1) - 0.026).abs() < 1e-9);
         let m = PointCountMeasurement { equivalent_points: n / 2.0, focal_px2: c.focal_px2 / 2.0, ..measurement(1.1) };
-        assert!((c.diameter_of(&m) - 0.026).abs() < 2e-5);
+        assert!((c.diameter_of(&m) - 0.026).abs() < 1e-9);
     }
 
     #[test]

@@ -5,28 +5,37 @@
 //!
 //! The flow: [`PointCounter::measure`] (representative point, sphere, axis, corrected count),
 //! then a [`DiameterModel`]: a [`Calibration`] fitted with [`Calibration::fit`] or the
-//! [`IntrinsicsModel`] of the camera alone.
+//! [`IntrinsicsModel`] of the camera alone. The colour image gives a second estimate
+//! ([`EdgeEstimator`], §IV-B, seeded by the point count), and [`fuse`] combines both over the
+//! frames of one approach (§IV-C, eq. 3); [`DiameterEstimator::estimate_window`] runs the whole
+//! chain on the frames of one approach.
 
 mod accuracy;
 mod axis;
 mod calibration;
 mod config;
+mod edge;
 mod error;
+mod fusion;
 mod intrinsics;
 mod model;
 mod point_count;
 mod representative;
 mod sphere;
 mod stats;
+mod window;
 
 pub use accuracy::{AccuracyCell, AccuracyTable, Measured};
 pub use axis::CylinderAxis;
 pub use calibration::{Calibration, CalibrationFit, CalibrationOptions, CalibrationSample, DistanceLine};
-pub use config::{EstimatorConfig, PointCountConfig};
+pub use config::{EdgeConfig, EstimatorConfig, FusionConfig, PointCountConfig};
+pub use edge::{silhouette_radius, EdgeEstimate, EdgeEstimator, EdgeSeed, ImageLine};
 pub use error::CylinderError;
-pub use intrinsics::IntrinsicsModel;
+pub use fusion::{fuse, point_verdicts, FrameDiameters, FrameVerdict, Fusion, MethodStats, PointVerdict};
+pub use intrinsics::{IntrinsicsModel, SensorLosses};
 pub use model::DiameterModel;
-pub use point_count::{PointCountMeasurement, PointCounter};
+pub use point_count::{PointCountMeasurement, PointCounter, CENTROID_DEPTH_FRACTION};
 pub use representative::{representative_point, RepresentativePoint};
-pub use sphere::{sample_sphere, sphere_window, SphereSample};
-pub use stats::{fit_powers, group_by_gaps, mean_std, median, PolyFit};
+pub use sphere::{sample_sphere, sphere_window, PixelMoments, SphereSample};
+pub use stats::{fit_powers, group_by_gaps, least_squares, mean_std, median, PolyFit};
+pub use window::{DiameterEstimator, FrameEstimate, Method, WindowEstimate, WindowFrame};

@@ -3,7 +3,15 @@
 
 use rung_rgbd::{CameraModel, DepthImage, PixelRays};
 
-use crate::{representative_point, sample_sphere, CylinderAxis, CylinderError, PointCountConfig, RepresentativePoint, SphereSample};
+/// For a cylinder seen across the view, the mean depth of its visible surface lies this
+/// fraction of a radius behind the front: `1 - pi/4`, the mean of `1 - cos(phi)` over a
+/// projected width uniform in `sin(phi)`.
+pub const CENTROID_DEPTH_FRACTION: f64 = 1.0 - std::f64::consts::FRAC_PI_4;
+
+use crate::{
+    representative_point, sample_sphere, CylinderAxis, CylinderError, PointCountConfig, RepresentativePoint,
+    SphereSample,
+};
 
 /// One frame's point-count measurement, before any diameter model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,7 +19,8 @@ pub struct PointCountMeasurement {
     pub representative: RepresentativePoint,
     pub sphere: SphereSample,
     pub axis: Option<CylinderAxis>,
-    /// Depth of the representative point (the paper's distance), metres.
+    /// Depth of the sphere's centre (the paper's distance), metres: on the click's ray, at the
+    /// depth of the centroid of the points inside, about a fifth of a radius behind the front.
     pub distance_m: f64,
     /// Points inside the sphere, as measured.
     pub points: usize,
@@ -22,12 +31,15 @@ pub struct PointCountMeasurement {
     pub equivalent_points: f64,
     /// `fx * fy` of the camera, px^2 (counts scale with it).
     pub focal_px2: f64,
+    /// `(fx, fy)` of the camera, px.
+    pub focal_px: (f64, f64),
 }
 
 impl PointCountMeasurement {
-    /// The axis's inclination toward the camera, radians (0 without an axis).
+    /// The axis's inclination toward the camera at the sphere's centre, radians (0 without an
+    /// axis).
     pub fn inclination(&self) -> f64 {
-        self.axis.map_or(0.0, |a| a.inclination_toward(&self.representative.point.coords))
+        self.axis.map_or(0.0, |a| a.inclination_toward(&self.sphere.center.coords))
     }
 }
 
@@ -75,7 +87,18 @@ impl PointCounter {
             .into());
         }
         let representative = representative_point(&self.camera, depth, u, v, &self.config)?;
-        let sphere = sample_sphere(&self.camera, &self.rays, depth, &representative.point, self.radius());
+        let first = sample_sphere(&self.camera, &self.rays, depth, &representative.point, self.radius());
+        // The clicked pixel's own reading is as noisy as one pixel (12 mm at 1.5 m), and a
+        // sphere centred that far in front of or behind the surface cuts a shorter strip. The
+        // centroid of the points in the sphere has the depth noise of hundreds of points:
+        // re-centre the sphere on the click's ray at the centroid's depth (about
+        // `CENTROID_DEPTH_FRACTION` of a radius behind the front surface).
+        let sphere = if first.count >= self.config.min_points {
+            let centre = self.camera.back_project(u, v, first.mean.z);
+            sample_sphere(&self.camera, &self.rays, depth, &centre, self.radius())
+        } else {
+            first
+        };
         if sphere.count < self.config.min_points {
             return Err(CylinderError::TooFewPoints {
                 u,
@@ -86,7 +109,11 @@ impl PointCounter {
             });
         }
         let axis = CylinderAxis::from_sample(&sphere);
-        let p = representative.point.coords;
+        let elongation = axis.map_or(0.0, |a| a.elongation);
+        if elongation < self.config.min_elongation {
+            return Err(CylinderError::NotACylinder { u, v, elongation, needed: self.config.min_elongation });
+        }
+        let p = sphere.center.coords;
         let mut equivalent_points = sphere.count as f64;
         if self.config.correct_inclination {
             let cos_beta = p.z / p.norm();
@@ -109,6 +136,7 @@ impl PointCounter {
             points: sphere.count,
             equivalent_points,
             focal_px2: self.camera.fx * self.camera.fy,
+            focal_px: (self.camera.fx, self.camera.fy),
         })
     }
 }

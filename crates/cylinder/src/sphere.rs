@@ -13,6 +13,36 @@ pub struct SphereSample {
     pub mean: Point3<f64>,
     /// Covariance of the points inside (m^2).
     pub covariance: Matrix3<f64>,
+    /// Moments of the pixel coordinates of the points inside (the ellipse of §IV-B).
+    pub pixels: PixelMoments,
+}
+
+/// Mean and covariance of pixel coordinates `(u, v)`: an ellipse in the image.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PixelMoments {
+    pub mean_u: f64,
+    pub mean_v: f64,
+    pub cov_uu: f64,
+    pub cov_uv: f64,
+    pub cov_vv: f64,
+}
+
+impl PixelMoments {
+    /// The image angle of the ellipse's long axis from the image's x axis, radians in
+    /// `[0, pi)`, and the ratio of its axes (standard deviations, >= 1).
+    ///
+    /// ```
+    /// let m = rung_cylinder::PixelMoments { mean_u: 0.0, mean_v: 0.0, cov_uu: 4.0, cov_uv: 0.0, cov_vv: 1.0 };
+    /// assert_eq!(m.long_axis(), (0.0, 2.0));
+    /// ```
+    pub fn long_axis(&self) -> (f64, f64) {
+        let angle = (0.5 * (2.0 * self.cov_uv).atan2(self.cov_uu - self.cov_vv)).rem_euclid(std::f64::consts::PI);
+        let half_trace = 0.5 * (self.cov_uu + self.cov_vv);
+        let spread = (0.25 * (self.cov_uu - self.cov_vv).powi(2) + self.cov_uv * self.cov_uv).sqrt();
+        let (long, short) = (half_trace + spread, (half_trace - spread).max(0.0));
+        let ratio = if short > 0.0 { (long / short).sqrt() } else { f64::INFINITY };
+        (angle, ratio)
+    }
 }
 
 /// The inclusive pixel window `(u0, v0, u1, v1)` that holds the projection of the sphere, or
@@ -32,7 +62,12 @@ pub fn sphere_window(camera: &CameraModel, center: &Point3<f64>, radius: f64) ->
     // x/z is monotonic in x and in z, so its extremes over the sphere's bounding box lie at the
     // box's corners: a conservative bound in normalised coordinates.
     let bound = |c: f64| {
-        let values = [(c - radius) / near, (c + radius) / near, (c - radius) / (center.z + radius), (c + radius) / (center.z + radius)];
+        let values = [
+            (c - radius) / near,
+            (c + radius) / near,
+            (c - radius) / (center.z + radius),
+            (c + radius) / (center.z + radius),
+        ];
         (values.iter().cloned().fold(f64::INFINITY, f64::min), values.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
     };
     let (x0, x1) = bound(center.x);
@@ -84,7 +119,11 @@ pub fn sample_sphere(
     let mut count = 0usize;
     let mut sum = Vector3::zeros();
     let mut outer = Matrix3::zeros();
+    // Pixel sums relative to the window's corner (small numbers, no cancellation).
+    let (mut su, mut sv, mut suu, mut suv, mut svv) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    let mut corner = (0, 0);
     if let Some((u0, v0, u1, v1)) = sphere_window(camera, center, radius) {
+        corner = (u0, v0);
         let r2 = (radius * radius) as f32;
         let c = center.cast::<f32>();
         for v in v0..=v1 {
@@ -100,6 +139,12 @@ pub fn sample_sphere(
                     count += 1;
                     sum += d;
                     outer += d * d.transpose();
+                    let (pu, pv) = ((u - u0) as u64, (v - v0) as u64);
+                    su += pu;
+                    sv += pv;
+                    suu += pu * pu;
+                    suv += pu * pv;
+                    svv += pv * pv;
                 }
             }
         }
@@ -107,7 +152,15 @@ pub fn sample_sphere(
     let n = count.max(1) as f64;
     let mean_offset = sum / n;
     let covariance = outer / n - mean_offset * mean_offset.transpose();
-    SphereSample { center: *center, radius, count, mean: center + mean_offset, covariance }
+    let (mu, mv) = (su as f64 / n, sv as f64 / n);
+    let pixels = PixelMoments {
+        mean_u: corner.0 as f64 + mu,
+        mean_v: corner.1 as f64 + mv,
+        cov_uu: suu as f64 / n - mu * mu,
+        cov_uv: suv as f64 / n - mu * mv,
+        cov_vv: svv as f64 / n - mv * mv,
+    };
+    SphereSample { center: *center, radius, count, mean: center + mean_offset, covariance, pixels }
 }
 
 #[cfg(test)]
@@ -149,5 +202,9 @@ mod tests {
         assert!(s.mean.coords.norm() - 1.0 < 1e-3 && s.mean.x.abs() < 1e-3);
         // A uniform disc has variance r^2/4 along each in-plane axis and none along z.
         assert!((s.covariance[(0, 0)] - 0.0016).abs() < 2e-5 && s.covariance[(2, 2)] < 1e-9);
+        // The same disc in pixels: radius 40 px centred on (319.5, 239.5), variance 40^2 / 4.
+        let p = s.pixels;
+        assert!((p.mean_u - 319.5).abs() < 0.05 && (p.mean_v - 239.5).abs() < 0.05, "{p:?}");
+        assert!((p.cov_uu - 400.0).abs() < 4.0 && (p.cov_vv - 400.0).abs() < 4.0 && p.cov_uv.abs() < 1.0, "{p:?}");
     }
 }

@@ -103,6 +103,35 @@ pub fn fit_powers(x: &[f64], y: &[f64], powers: &[i32]) -> Option<PolyFit> {
     Some(PolyFit { coefficients, standard_errors: errors, residuals, r2 })
 }
 
+/// Least squares `y ~ sum_j coefficient_j * columns[j]`, by SVD on unit-scaled columns (so that
+/// counts in the thousands and depths near 1 do not spoil the conditioning); `None` when the
+/// columns are dependent. Returns the coefficients and the residuals.
+///
+/// ```
+/// let x = [1.0, 2.0, 3.0, 4.0];
+/// let (c, r) = rung_cylinder::least_squares(&[x.to_vec(), vec![1.0; 4]], &[3.0, 5.0, 7.0, 9.0]).unwrap();
+/// assert!((c[0] - 2.0).abs() < 1e-12 && (c[1] - 1.0).abs() < 1e-12 && r.iter().all(|e| e.abs() < 1e-12));
+/// ```
+pub fn least_squares(columns: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (n, k) = (y.len(), columns.len());
+    if k == 0 || n < k || columns.iter().any(|c| c.len() != n) {
+        return None;
+    }
+    let scales: Vec<f64> = columns.iter().map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300)).collect();
+    let a = DMatrix::from_fn(n, k, |i, j| columns[j][i] / scales[j]);
+    let svd = a.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    if svd.singular_values.min() <= smax * 1e-12 {
+        return None;
+    }
+    let b = DVector::from_column_slice(y);
+    let solution = svd.solve(&b, 0.0).ok()?;
+    let fitted = &a * &solution;
+    let coefficients = (0..k).map(|j| solution[j] / scales[j]).collect();
+    let residuals = (0..n).map(|i| y[i] - fitted[i]).collect();
+    Some((coefficients, residuals))
+}
+
 /// Labels values into groups separated by gaps wider than `gap` (sorted order; labels count
 /// from 0 upward with the value).
 ///

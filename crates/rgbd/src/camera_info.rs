@@ -110,7 +110,11 @@ pub(crate) fn camera_info_text(camera: &CameraModel) -> String {
             data: vec![camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0],
         },
         distortion_model: Some(camera.distortion_model.clone()),
-        distortion_coefficients: Some(YamlMatrix { rows: 1, cols: camera.distortion.len(), data: camera.distortion.clone() }),
+        distortion_coefficients: Some(YamlMatrix {
+            rows: 1,
+            cols: camera.distortion.len(),
+            data: camera.distortion.clone(),
+        }),
         rectification_matrix: Some(YamlMatrix { rows: 3, cols: 3, data: camera.rectification.to_vec() }),
         projection_matrix: Some(YamlMatrix { rows: 3, cols: 4, data: camera.projection.to_vec() }),
     };

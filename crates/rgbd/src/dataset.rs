@@ -121,7 +121,12 @@ impl Dataset {
 
     /// Writes `stem.png` (colour) and `stem_depth.png` (16-bit millimetres) into the folder and
     /// returns their paths relative to it, for the `color` and `depth` columns.
-    pub fn write_frame_images(&self, stem: &str, color: &ColorImage, depth: &DepthImage) -> Result<(String, String), RgbdError> {
+    pub fn write_frame_images(
+        &self,
+        stem: &str,
+        color: &ColorImage,
+        depth: &DepthImage,
+    ) -> Result<(String, String), RgbdError> {
         let color_name = format!("{stem}.png");
         let depth_name = format!("{stem}_depth.png");
         color.write_png(&self.root.join(&color_name))?;
@@ -189,7 +194,10 @@ impl Dataset {
         let mut required = [0usize; 4];
         for (slot, name) in required.iter_mut().zip(REQUIRED) {
             *slot = find(name).ok_or_else(|| {
-                format!("no `{name}` column; the header must name at least color,depth,u,v (found {})", self.headers.join(","))
+                format!(
+                    "no `{name}` column; the header must name at least color,depth,u,v (found {})",
+                    self.headers.join(",")
+                )
             })?;
         }
         Ok(ColumnIndex { required, diameter_mm: find("diameter_mm"), sequence: find("sequence") })

@@ -92,10 +92,11 @@ fn check_len(width: u32, height: u32, len: usize) -> Result<(), RgbdError> {
 
 pub(crate) fn decode_png(path: &Path) -> Result<DynamicImage, RgbdError> {
     let reader = image::ImageReader::open(path).map_err(|e| RgbdError::io(path, e))?;
-    reader.with_guessed_format().map_err(|e| RgbdError::io(path, e))?.decode().map_err(|e| RgbdError::Image {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
+    reader
+        .with_guessed_format()
+        .map_err(|e| RgbdError::io(path, e))?
+        .decode()
+        .map_err(|e| RgbdError::Image { path: path.to_path_buf(), message: e.to_string() })
 }
 
 pub(crate) fn describe(image: &DynamicImage) -> String {

@@ -17,14 +17,7 @@ pub enum RgbdError {
     #[error("{path}: colour PNG is {found}; colour must be 8-bit RGB, RGBA or grey")]
     ColorNot8Bit { path: PathBuf, found: String },
     #[error("{what}: image is {found_width}x{found_height} but {against} is {width}x{height}; record depth aligned to colour at the camera's resolution")]
-    SizeMismatch {
-        what: String,
-        found_width: u32,
-        found_height: u32,
-        against: String,
-        width: u32,
-        height: u32,
-    },
+    SizeMismatch { what: String, found_width: u32, found_height: u32, against: String, width: u32, height: u32 },
     #[error("pixel ({u}, {v}) is outside the {width}x{height} image; give u in [0, {width}) and v in [0, {height})")]
     PixelOutside { u: f64, v: f64, width: u32, height: u32 },
     #[error("{path}: malformed camera_info YAML: {message}")]

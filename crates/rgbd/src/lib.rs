@@ -21,6 +21,6 @@ mod error;
 pub use camera::{CameraModel, PixelRays};
 pub use camera_info::{read_camera_info, write_camera_info};
 pub use color::ColorImage;
-pub use dataset::{Dataset, FrameRow, FRAMES_FILE, CAMERA_FILE};
+pub use dataset::{Dataset, FrameRow, CAMERA_FILE, FRAMES_FILE};
 pub use depth::DepthImage;
 pub use error::RgbdError;

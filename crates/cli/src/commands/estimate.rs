@@ -1,0 +1,291 @@
+//! `rung estimate DIR [--calibration FILE] [--method point|edge|fused] [-o results.csv]`: a
+//! diameter per frame and per sequence, and the paper's accuracy table when the folder knows
+//! the truth.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use rayon::prelude::*;
+use rung_cylinder::{
+    AccuracyTable, Calibration, DiameterEstimator, DiameterModel, EdgeEstimator, IntrinsicsModel, Measured, Method,
+    PointCounter, WindowEstimate, WindowFrame,
+};
+use rung_rgbd::Dataset;
+
+/// Columns `rung estimate` appends to the input's.
+const OUTPUT_COLUMNS: [&str; 12] = [
+    "distance_m",
+    "points",
+    "point_mm",
+    "edge_mm",
+    "weight_point",
+    "weight_edge",
+    "estimate_mm",
+    "sequence_mm",
+    "axis_image_deg",
+    "axis_toward_deg",
+    "failure",
+    "sequence_failure",
+];
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum MethodArg {
+    /// The point count in the sphere (§IV-A).
+    Point,
+    /// The image edges (§IV-B), seeded by the point count.
+    Edge,
+    /// Both, weighted by their variances over each sequence (§IV-C, eq. 3).
+    Fused,
+}
+
+#[derive(clap::Args)]
+pub struct EstimateArgs {
+    /// Dataset folder (camera.yaml + frames.csv + PNGs).
+    pub dataset: PathBuf,
+    /// A calibration from `rung calibrate`; without one, the camera model alone is used.
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Which estimate: point, edge or fused.
+    #[arg(long, value_enum, default_value = "fused")]
+    pub method: MethodArg,
+    /// Write one row per input frame: its columns, then distance_m (sphere centre depth), points,
+    /// point_mm and edge_mm (each method on this frame), weight_point and weight_edge (eq. 3's
+    /// weights with the sequence's frames up to this one), estimate_mm (this frame's estimate
+    /// by the method, fused with its sequence's weights), sequence_mm (the sequence's estimate
+    /// from all its frames), axis_image_deg and axis_toward_deg (the PCA axis), failure and
+    /// sequence_failure (why there is no estimate).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Draw the weights of each sequence frame by frame (the paper's Figs. 7-9) as PNGs here.
+    #[arg(long)]
+    pub plot_weights: Option<PathBuf>,
+    /// Estimator settings (default: config/estimator.toml, else built-in defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sequences whose depths differ by less than this are one distance in the table, m.
+    #[arg(long, default_value_t = 0.06)]
+    pub distance_gap_m: f64,
+}
+
+pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let dataset = Dataset::open(&args.dataset)?;
+    let mut config = super::estimator_config(args.config.as_deref())?;
+    let model = match &args.calibration {
+        Some(path) => {
+            let calibration = Calibration::load(path)?;
+            if calibration.sphere_diameter_m != config.point_count.sphere_diameter_m {
+                tracing::warn!(
+                    "{}: calibrated with a {:.0} mm sphere; using it instead of the configured {:.0} mm",
+                    path.display(),
+                    calibration.sphere_diameter_m * 1e3,
+                    config.point_count.sphere_diameter_m * 1e3
+                );
+                config.point_count.sphere_diameter_m = calibration.sphere_diameter_m;
+            }
+            config.point_count.correct_inclination = calibration.inclination_corrected;
+            DiameterModel::Calibrated(calibration)
+        }
+        None => DiameterModel::Intrinsics(IntrinsicsModel {
+            sphere_radius_m: 0.5 * config.point_count.sphere_diameter_m,
+            losses: config.intrinsics,
+        }),
+    };
+    let method = match args.method {
+        MethodArg::Point => Method::Point,
+        MethodArg::Edge => Method::Edge,
+        MethodArg::Fused => Method::Fused,
+    };
+    let estimator = DiameterEstimator {
+        counter: PointCounter::new(dataset.camera.clone(), config.point_count.clone()),
+        model,
+        edges: EdgeEstimator::new(&dataset.camera, config.edge.clone()),
+        fusion: config.fusion.clone(),
+        method,
+    };
+
+    let sequences = dataset.sequences();
+    let bar = crate::progress::bar(dataset.rows.len(), "estimating");
+    let windows = sequences
+        .par_iter()
+        .map(|rows| {
+            let depths = rows.iter().map(|&i| dataset.depth(&dataset.rows[i])).collect::<Result<Vec<_>, _>>()?;
+            let colors = match method {
+                Method::Point => None,
+                _ => Some(rows.iter().map(|&i| dataset.color(&dataset.rows[i])).collect::<Result<Vec<_>, _>>()?),
+            };
+            let frames: Vec<WindowFrame> = rows
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| WindowFrame {
+                    depth: &depths[k],
+                    color: colors.as_ref().map(|c| &c[k]),
+                    u: dataset.rows[i].u,
+                    v: dataset.rows[i].v,
+                })
+                .collect();
+            let start = Instant::now();
+            let window = estimator.estimate_window(&frames);
+            bar.inc(rows.len() as u64);
+            Ok((window, start.elapsed().as_secs_f64() / rows.len() as f64))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+
+    let mut measured = Vec::new();
+    for (rows, (window, _)) in sequences.iter().zip(&windows) {
+        let (Ok(fusion), Some(truth)) = (&window.fusion, dataset.rows[rows[0]].diameter_mm) else { continue };
+        let distances: Vec<f64> =
+            window.frames.iter().filter_map(|f| f.measurement.as_ref().ok().map(|m| m.distance_m)).collect();
+        let distance_m =
+            if distances.is_empty() { f64::NAN } else { distances.iter().sum::<f64>() / distances.len() as f64 };
+        let true_distance_m = dataset.column(&dataset.rows[rows[0]], "true_distance_m").and_then(|t| t.parse().ok());
+        measured.push(Measured {
+            true_diameter_mm: truth,
+            distance_m: true_distance_m.filter(|_| distance_m.is_nan()).unwrap_or(distance_m),
+            true_distance_m,
+            estimate_mm: fusion.diameter_m * 1e3,
+        });
+    }
+
+    if let Some(path) = &args.output {
+        write_results(path, &dataset, &sequences, &windows)?;
+    }
+    if let Some(dir) = &args.plot_weights {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (rows, (window, _)) in sequences.iter().zip(&windows) {
+            if let Ok(fusion) = &window.fusion {
+                let name = dataset.rows[rows[0]]
+                    .sequence
+                    .clone()
+                    .unwrap_or_else(|| format!("line{}", dataset.rows[rows[0]].line));
+                crate::plots::weights(&dir.join(format!("weights_{}.png", sanitize(&name))), &name, fusion)?;
+            }
+        }
+    }
+
+    let frames = dataset.rows.len();
+    let point_failed = windows.iter().flat_map(|(w, _)| &w.frames).filter(|f| f.point_m.is_none()).count();
+    let edge_failed =
+        windows.iter().flat_map(|(w, _)| &w.frames).filter(|f| f.edge.as_ref().is_some_and(|e| e.is_err())).count();
+    let sequence_failed = windows.iter().filter(|(w, _)| w.fusion.is_err()).count();
+    let mut times: Vec<f64> = windows.iter().map(|(_, t)| t * 1e3).collect();
+    times.sort_by(f64::total_cmp);
+    println!(
+        "{}: {frames} frames in {} sequences, method {}, model {}; {point_failed} point-count failures, {edge_failed} edge failures, {sequence_failed} sequences without an estimate; median estimate time {:.3} ms per frame, total {:.1} s",
+        args.dataset.display(),
+        sequences.len(),
+        method_name(method),
+        estimator.model.name(),
+        rung_cylinder::median(&times),
+        started.elapsed().as_secs_f64()
+    );
+    if let Some((row, reason)) = first_failure(&dataset, &sequences, &windows) {
+        println!("first failure: frames.csv line {}: {reason}", row);
+    }
+    if !measured.is_empty() {
+        let table = AccuracyTable::new(&measured, args.distance_gap_m);
+        println!(
+            "\n{} diameter per true diameter and distance ({} measurements), mm:\n{table}",
+            method_name(method),
+            measured.len()
+        );
+    }
+    Ok(())
+}
+
+fn method_name(method: Method) -> &'static str {
+    match method {
+        Method::Point => "point",
+        Method::Edge => "edge",
+        Method::Fused => "fused",
+    }
+}
+
+fn sanitize(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+}
+
+/// The first frame without a point-count or edge estimate, and why.
+fn first_failure(
+    dataset: &Dataset,
+    sequences: &[Vec<usize>],
+    windows: &[(WindowEstimate, f64)],
+) -> Option<(u64, String)> {
+    sequences.iter().zip(windows).find_map(|(rows, (w, _))| {
+        rows.iter().zip(&w.frames).find_map(|(&i, f)| {
+            let reason = match (&f.measurement, &f.edge) {
+                (Err(e), _) => e.to_string(),
+                (_, Some(Err(e))) => e.to_string(),
+                _ => return None,
+            };
+            Some((dataset.rows[i].line, reason))
+        })
+    })
+}
+
+fn write_results(
+    path: &Path,
+    dataset: &Dataset,
+    sequences: &[Vec<usize>],
+    windows: &[(WindowEstimate, f64)],
+) -> anyhow::Result<()> {
+    let mut records = vec![Vec::new(); dataset.rows.len()];
+    let number = |x: Option<f64>, digits: usize| x.map_or(String::new(), |x| format!("{x:.digits$}"));
+    for (rows, (window, _)) in sequences.iter().zip(windows) {
+        let fusion = window.fusion.as_ref().ok();
+        for (k, (&i, frame)) in rows.iter().zip(&window.frames).enumerate() {
+            let m = frame.measurement.as_ref().ok();
+            let edge_m = frame.edge.as_ref().and_then(|e| e.as_ref().ok()).map(|e| e.diameter_m);
+            let point_m = frame.point_m.filter(|_| frame.verdict == rung_cylinder::PointVerdict::Valid);
+            let running = fusion.and_then(|f| f.frames[k].running_weights);
+            // This frame's values under the sequence's weights: the other method alone where one failed.
+            let estimate_m = fusion.and_then(|f| match (point_m, edge_m) {
+                (Some(p), Some(e)) if f.weight_point > 0.0 && f.weight_edge > 0.0 => {
+                    Some(f.weight_point * p + f.weight_edge * e)
+                }
+                (Some(p), _) if f.weight_point > 0.0 => Some(p),
+                (_, Some(e)) if f.weight_edge > 0.0 => Some(e),
+                _ => None,
+            });
+            let axis = m.and_then(|m| m.axis.map(|a| (a.image_angle().to_degrees(), m.inclination().to_degrees())));
+            let mut failure = Vec::new();
+            if let Err(e) = &frame.measurement {
+                failure.push(format!("point count: {e}"));
+            } else if frame.verdict != rung_cylinder::PointVerdict::Valid {
+                failure.push(format!("point count: {:?} (depth failed in part)", frame.verdict));
+            }
+            if let Some(Err(e)) = &frame.edge {
+                failure.push(format!("edge: {e}"));
+            }
+            let record = &mut records[i];
+            record.extend(dataset.rows[i].fields.iter().cloned());
+            record.push(number(m.map(|m| m.distance_m), 4));
+            record.push(m.map_or(String::new(), |m| m.points.to_string()));
+            record.push(number(frame.point_m.map(|d| d * 1e3), 3));
+            record.push(number(edge_m.map(|d| d * 1e3), 3));
+            record.push(number(running.map(|w| w.0), 4));
+            record.push(number(running.map(|w| w.1), 4));
+            record.push(number(estimate_m.map(|d| d * 1e3), 3));
+            record.push(number(fusion.map(|f| f.diameter_m * 1e3), 3));
+            record.push(number(axis.map(|a| a.0), 2));
+            record.push(number(axis.map(|a| a.1), 2));
+            record.push(failure.join("; "));
+            record.push(window.fusion.as_ref().err().map(|e| e.to_string()).unwrap_or_default());
+        }
+    }
+    let mut writer = csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
+    let headers: Vec<String> = dataset
+        .headers
+        .iter()
+        .map(|h| if OUTPUT_COLUMNS.contains(&h.as_str()) { format!("{h}_input") } else { h.clone() })
+        .chain(OUTPUT_COLUMNS.iter().map(|s| s.to_string()))
+        .collect();
+    writer.write_record(&headers)?;
+    for record in records {
+        writer.write_record(&record)?;
+    }
+    writer.flush().with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,58 @@
+//! One module per `rung` subcommand, and what they share.
+
+pub mod calibrate;
+pub mod estimate;
+pub mod robot;
+pub mod simulate;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use rayon::prelude::*;
+use rung_cylinder::{EstimatorConfig, PointCountMeasurement, PointCounter};
+use rung_rgbd::Dataset;
+
+/// The estimator settings: `path` when given, else `config/estimator.toml` when it exists,
+/// else the built-in defaults (the same values).
+pub fn estimator_config(path: Option<&Path>) -> anyhow::Result<EstimatorConfig> {
+    let default = PathBuf::from("config/estimator.toml");
+    match path {
+        Some(p) => Ok(EstimatorConfig::load(p)?),
+        None if default.exists() => Ok(EstimatorConfig::load(&default)?),
+        None => Ok(EstimatorConfig::default()),
+    }
+}
+
+/// One frame's point count (or why it failed) and the time the count took.
+pub struct FrameCount {
+    pub measurement: Result<PointCountMeasurement, String>,
+    pub seconds: f64,
+}
+
+/// Counts points at every row's pixel, frames in parallel. An unreadable image stops the run
+/// (the folder is broken); a failed measurement (no depth at the click, too few points) is a
+/// result of its own.
+pub fn count_frames(dataset: &Dataset, counter: &PointCounter) -> anyhow::Result<Vec<FrameCount>> {
+    let bar = crate::progress::bar(dataset.rows.len(), "counting");
+    let counts = dataset
+        .rows
+        .par_iter()
+        .map(|row| {
+            let depth = dataset.depth(row).with_context(|| format!("frames.csv line {}", row.line))?;
+            let start = Instant::now();
+            let measurement = counter.measure(&depth, row.u, row.v).map_err(|e| e.to_string());
+            let seconds = start.elapsed().as_secs_f64();
+            bar.inc(1);
+            Ok(FrameCount { measurement, seconds })
+        })
+        .collect::<anyhow::Result<Vec<_>>>();
+    bar.finish_and_clear();
+    counts
+}
+
+/// The median of per-frame times, ms.
+pub fn median_ms(counts: &[FrameCount]) -> f64 {
+    let times: Vec<f64> = counts.iter().map(|c| c.seconds * 1e3).collect();
+    rung_cylinder::median(&times)
+}

@@ -1,0 +1,135 @@
+//! `rung simulate --preset paper-calibration --seed 1 -o DIR`: the paper's protocol rendered by
+//! the simulated Xtion into a dataset folder; `rung simulate --noise-report`: the simulated
+//! depth repeatability against the paper's.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use rung_sim::{noise_report, write_dataset, Orientation, Preset, Protocol, SensorConfig, PAPER_REPEATABILITY};
+
+#[derive(clap::Args)]
+pub struct SimulateArgs {
+    /// The protocol: paper-calibration (0.8-1.6 m) or paper-evaluation (0.9-1.5 m).
+    #[arg(long, required_unless_present = "noise_report")]
+    pub preset: Option<Preset>,
+    /// Seed of every random choice (placements, sensor noise); the same seed writes the same bytes.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The dataset folder to write.
+    #[arg(short, long, required_unless_present = "noise_report")]
+    pub output: Option<PathBuf>,
+    /// horizontal (axis along the camera's x) or vertical (along its y).
+    #[arg(long, default_value = "horizontal")]
+    pub orientation: Orientation,
+    /// Tilt of the pipe in the image plane, counter-clockwise, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub tilt_deg: f64,
+    /// Tilt of the pipe toward the camera (right or top end nearer), degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub tilt_toward_deg: f64,
+    /// Pipe diameters instead of the preset's 18,26,32,48, mm.
+    #[arg(long, value_delimiter = ',')]
+    pub diameters_mm: Option<Vec<f64>>,
+    /// Distances (depth of the pipe's axis at its middle) instead of the preset's, m; with
+    /// --noise-report, the distances of the report.
+    #[arg(long, value_delimiter = ',')]
+    pub distances_m: Option<Vec<f64>>,
+    /// Measurements (fresh placements) per diameter and distance (preset: 10).
+    #[arg(long)]
+    pub measurements: Option<usize>,
+    /// Frames of sensor noise per measurement (preset: 5).
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Sensor settings (default: config/sensor.toml, else built-in defaults, the same values).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print the depth repeatability on a flat wall (0.8 and 1.5 m unless --distances-m) next
+    /// to the paper's, instead of writing a dataset.
+    #[arg(long)]
+    pub noise_report: bool,
+}
+
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let sensor = sensor_config(args.config.as_deref())?;
+    if args.noise_report {
+        return print_noise_report(&sensor, &args);
+    }
+    let (Some(preset), Some(output)) = (args.preset, args.output.as_ref()) else {
+        bail!("give --preset and -o/--output DIR to write a dataset, or --noise-report");
+    };
+    let mut protocol = Protocol::preset(preset);
+    if let Some(d) = &args.diameters_mm {
+        protocol.diameters_m = d.iter().map(|mm| mm * 1e-3).collect();
+    }
+    if let Some(z) = &args.distances_m {
+        protocol.distances_m = z.clone();
+    }
+    if let Some(m) = args.measurements {
+        protocol.measurements_per_cell = m;
+    }
+    if let Some(f) = args.frames {
+        protocol.frames_per_measurement = f;
+    }
+    protocol.orientation = args.orientation;
+    protocol.tilt_image_deg = args.tilt_deg;
+    protocol.tilt_toward_deg = args.tilt_toward_deg;
+    protocol.validate().context("simulate")?;
+
+    let total = protocol.frame_count();
+    let bar = crate::progress::bar(total, "rendering");
+    let summary = write_dataset(&protocol, &sensor, args.seed, output, &|done, _| bar.set_position(done as u64))
+        .with_context(|| format!("writing the {preset} dataset to {}", output.display()))?;
+    bar.finish_and_clear();
+    println!(
+        "{}: {} frames ({} cells x {} measurements x {} frames, {}, tilt {} deg in the image, {} deg toward the camera, seed {})",
+        summary.root.display(),
+        summary.frames,
+        summary.cells,
+        protocol.measurements_per_cell,
+        protocol.frames_per_measurement,
+        protocol.orientation,
+        protocol.tilt_image_deg,
+        protocol.tilt_toward_deg,
+        args.seed
+    );
+    Ok(())
+}
+
+fn print_noise_report(sensor: &SensorConfig, args: &SimulateArgs) -> anyhow::Result<()> {
+    let distances: Vec<f64> =
+        args.distances_m.clone().unwrap_or_else(|| PAPER_REPEATABILITY.iter().map(|p| p.0).collect());
+    let frames = args.frames.unwrap_or(30).max(2);
+    let rows = noise_report(sensor, &distances, frames, args.seed)?;
+    println!("depth repeatability on a flat wall facing the camera ({frames} frames, std over frames per pixel, mean over pixels)");
+    println!(
+        "{:>10} {:>10} {:>12} {:>10} {:>8} {:>8}",
+        "distance_m", "std_mm", "paper_mm", "step_mm", "ratio", "valid"
+    );
+    for r in &rows {
+        let (paper, ratio) = match r.paper_std_m {
+            Some(p) => (format!("{:.1}", p * 1e3), format!("{:.2}", r.std_m / p)),
+            None => ("-".into(), "-".into()),
+        };
+        println!(
+            "{:>10.3} {:>10.2} {:>12} {:>10.2} {:>8} {:>7.1}%",
+            r.distance_m,
+            r.std_m * 1e3,
+            paper,
+            r.depth_step_m * 1e3,
+            ratio,
+            r.valid_fraction * 100.0
+        );
+    }
+    Ok(())
+}
+
+/// The sensor settings: `path` when given, else `config/sensor.toml` when it exists, else the
+/// built-in defaults (the same values).
+fn sensor_config(path: Option<&Path>) -> anyhow::Result<SensorConfig> {
+    let default = PathBuf::from("config/sensor.toml");
+    match path {
+        Some(p) => Ok(SensorConfig::load(p)?),
+        None if default.exists() => Ok(SensorConfig::load(&default)?),
+        None => Ok(SensorConfig::default()),
+    }
+}

@@ -1,0 +1,60 @@
+//! `rung`: find ladder rungs in RGB-D frames, measure their diameter, plan the hook.
+
+mod commands;
+mod plots;
+mod progress;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Ladder-rung grasp planning: simulate, calibrate and estimate cylinder diameters.
+#[derive(Parser)]
+#[command(name = "rung", version, about, propagate_version = true)]
+struct Cli {
+    /// More log output (-v info, -vv debug); RUST_LOG overrides.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fit the count-to-diameter model on a dataset folder with known diameters.
+    Calibrate(commands::calibrate::CalibrateArgs),
+    /// Find the rungs in each frame of a dataset folder (no pointing), draw them, report accuracy.
+    /// Estimate the diameter at each frame's representative pixel of a dataset folder.
+    Estimate(commands::estimate::EstimateArgs),
+    /// The robot's kinematics: info, fk, ik, ik-bench.
+    Robot {
+        #[command(subcommand)]
+        command: commands::robot::RobotCommand,
+    },
+    /// Render the paper's protocol with the simulated Xtion into a dataset folder.
+    Simulate(commands::simulate::SimulateArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| level.into());
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let result = match cli.command {
+        Command::Calibrate(args) => commands::calibrate::run(args),
+        Command::Estimate(args) => commands::estimate::run(args),
+        Command::Simulate(args) => commands::simulate::run(args),
+        Command::Robot { command } => commands::robot::run(command),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! PNG figures of the calibration: the paper's Fig. 3 and Fig. 4.
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::{anyhow, bail};
+use plotters::prelude::*;
+use rung_cylinder::Calibration;
+
+const FONT_PATHS: [&str; 3] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+];
+
+/// Registers a system TrueType font for plot labels (once per process).
+fn register_font() -> anyhow::Result<()> {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        result = match FONT_PATHS.iter().find_map(|p| std::fs::read(p).ok()) {
+            Some(bytes) => {
+                plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
+                    .map_err(|_| {
+                        anyhow!("the DejaVu font could not be loaded for plot labels; reinstall fonts-dejavu-core")
+                    })
+            }
+            None => {
+                Err(anyhow!("no DejaVuSans.ttf for plot labels; install Debian's fonts-dejavu-core (make deps does)"))
+            }
+        };
+    });
+    result
+}
+
+fn plot_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> anyhow::Error + '_ {
+    move |e| anyhow!("{}: cannot draw the plot: {e}", path.display())
+}
+
+/// Fig. 3: diameter against number of points, one line per distance.
+pub fn diameter_vs_points(path: &Path, c: &Calibration) -> anyhow::Result<()> {
+    register_font()?;
+    if c.lines.is_empty() {
+        bail!("{}: the calibration has no per-distance lines to draw", path.display());
+    }
+    let err = plot_error(path);
+    let max_points = c.lines.iter().flat_map(|l| l.cells.iter().map(|cell| cell[1])).fold(0.0, f64::max) * 1.05;
+    let max_d = c.lines.iter().flat_map(|l| l.cells.iter().map(|cell| cell[0])).fold(0.0, f64::max) * 1.15;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Diameter of cylinder vs. number of points (Fig. 3)", ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..max_points, 0.0..max_d)
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc("points in the sphere")
+        .y_desc("diameter [mm]")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .draw()
+        .map_err(&err)?;
+    for (i, line) in c.lines.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let label = format!("{:.0} mm", line.distance_m * 1e3);
+        let x_end = line.cells.iter().map(|cell| cell[1]).fold(0.0, f64::max) * 1.05;
+        let y = |n: f64| c.diameter_on_line(line, n) * 1e3;
+        chart
+            .draw_series(LineSeries::new(
+                (1..=50).map(|k| x_end * k as f64 / 50.0).map(|n| (n, y(n))),
+                color.stroke_width(2),
+            ))
+            .map_err(&err)?
+            .label(label)
+            .legend(move |(x, yy)| PathElement::new(vec![(x, yy), (x + 20, yy)], color.stroke_width(2)));
+        chart
+            .draw_series(line.cells.iter().map(|cell| Circle::new((cell[1], cell[0]), 4, color.filled())))
+            .map_err(&err)?;
+    }
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+/// Fig. 4: the lines' slope against distance and the fitted quadratic.
+pub fn slope_vs_distance(path: &Path, c: &Calibration) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_error(path);
+    let q = |z: f64| (c.slope_m_per_point[0] + c.slope_m_per_point[1] * z + c.slope_m_per_point[2] * z * z) * 1e3;
+    let (z0, z1) = (c.distance_range_m[0] - 0.1, c.distance_range_m[1] + 0.1);
+    let max_slope = c.lines.iter().map(|l| l.slope_m_per_point * 1e3).fold(q(z1), f64::max) * 1.1;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Distance from the sensor vs. inclination of line (Fig. 4)", ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(z0 * 1e3..z1 * 1e3, 0.0..max_slope)
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc("distance [mm]")
+        .y_desc("slope [mm / point]")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.3}"))
+        .draw()
+        .map_err(&err)?;
+    chart
+        .draw_series(LineSeries::new(
+            (0..=100).map(|k| z0 + (z1 - z0) * k as f64 / 100.0).map(|z| (z * 1e3, q(z))),
+            BLUE.stroke_width(2),
+        ))
+        .map_err(&err)?
+        .label("model: quadratic slope, fitted to all frames")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(
+            c.lines.iter().map(|l| Circle::new((l.distance_m * 1e3, l.slope_m_per_point * 1e3), 5, RED.filled())),
+        )
+        .map_err(&err)?
+        .label("per-distance line slope")
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+/// The weights of eq. 3 frame by frame over one sequence (the paper's Figs. 7-9).
+pub fn weights(path: &Path, sequence: &str, fusion: &rung_cylinder::Fusion) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_error(path);
+    let frames = fusion.frames.len() as f64;
+    let root = BitMapBackend::new(path, (700, 450)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Weight values, sequence {sequence} (Figs. 7-9)"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.5..frames + 0.5, 0.0..1.05)
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc("frame")
+        .y_desc("weight")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .draw()
+        .map_err(&err)?;
+    for (which, color, name) in [(0usize, RED, "point count"), (1, BLUE, "image edges")] {
+        let points: Vec<(f64, f64)> = fusion
+            .frames
+            .iter()
+            .enumerate()
+            .filter_map(|(k, f)| f.running_weights.map(|w| (k as f64 + 1.0, if which == 0 { w.0 } else { w.1 })))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+            .map_err(&err)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(&err)?;
+    }
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}

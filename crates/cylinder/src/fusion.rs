@@ -1,0 +1,250 @@
+//! The fusion of §IV-C: each method's mean and standard deviation over the frames of one
+//! approach, combined by inverse variance (eq. 3):
+//! `d = s_e^2 / (s_e^2 + s_p^2) m_p + s_p^2 / (s_e^2 + s_p^2) m_e`.
+
+use crate::{mean_std, median, CylinderError, FusionConfig};
+
+/// One frame's two estimates, `None` where a method failed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrameDiameters {
+    /// The point-count diameter, m.
+    pub point_m: Option<f64>,
+    /// Points in the sphere; give it when the count is known even if the estimate failed
+    /// (a `TooFewPoints` error), it enters the window's median.
+    pub points: Option<usize>,
+    /// The edge diameter, m.
+    pub edge_m: Option<f64>,
+}
+
+/// Whether a frame's point count enters the fusion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PointVerdict {
+    Valid,
+    /// No point-count estimate (the depth failed at the click, or the measurement did).
+    Missing,
+    /// The depth failed in part: far fewer points than the window's median count.
+    FewPoints {
+        points: usize,
+        median: f64,
+    },
+}
+
+/// A frame's verdicts and the fused weights with the frames up to and including it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameVerdict {
+    pub point: PointVerdict,
+    pub edge_valid: bool,
+    /// eq. 3's weights of the point-count and edge means over frames `1..=k`, `None` while
+    /// neither method has a valid frame (for plots of the weights as frames arrive).
+    pub running_weights: Option<(f64, f64)>,
+}
+
+/// A method's summary over the valid frames of a window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MethodStats {
+    pub mean_m: f64,
+    /// Sample standard deviation (0 for one frame), m.
+    pub std_m: f64,
+    pub frames: usize,
+}
+
+/// The fused estimate of one window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fusion {
+    pub diameter_m: f64,
+    pub point: Option<MethodStats>,
+    pub edge: Option<MethodStats>,
+    /// eq. 3's weights (sum 1); one method alone when the other has no valid frame.
+    pub weight_point: f64,
+    pub weight_edge: f64,
+    pub frames: Vec<FrameVerdict>,
+}
+
+/// Fuses the frames of one window (all of `frames`; split a sequence into windows of
+/// `config.window_frames` first).
+///
+/// ```
+/// use rung_cylinder::{fuse, FrameDiameters};
+/// let f = |p: f64, e: f64| FrameDiameters { point_m: Some(p), points: Some(300), edge_m: Some(e) };
+/// let frames = [f(0.020, 0.0180), f(0.018, 0.0182), f(0.022, 0.0181)];
+/// let fused = fuse(&frames, &Default::default()).unwrap();
+/// // s_p = 2 mm, s_e = 0.1 mm (floored to 0.3 mm): w_p = 0.09 / (0.09 + 4) = 0.022.
+/// assert!((fused.weight_point - 0.09 / 4.09).abs() < 1e-12);
+/// assert!((fused.diameter_m - (0.020 * 0.09 + 0.0181 * 4.0) / 4.09).abs() < 1e-12);
+/// ```
+pub fn fuse(frames: &[FrameDiameters], config: &FusionConfig) -> Result<Fusion, CylinderError> {
+    let verdicts: Vec<(PointVerdict, bool)> = point_verdicts(frames, config)
+        .into_iter()
+        .zip(frames)
+        .map(|(point, f)| (point, f.edge_m.is_some_and(|d| d.is_finite() && d > 0.0)))
+        .collect();
+    let stats = |upto: usize| {
+        let point: Vec<f64> = frames[..upto]
+            .iter()
+            .zip(&verdicts)
+            .filter(|(_, v)| v.0 == PointVerdict::Valid)
+            .filter_map(|(f, _)| f.point_m)
+            .collect();
+        let edge: Vec<f64> =
+            frames[..upto].iter().zip(&verdicts).filter(|(_, v)| v.1).filter_map(|(f, _)| f.edge_m).collect();
+        (summary(&point), summary(&edge))
+    };
+    let weights = |point: &Option<MethodStats>, edge: &Option<MethodStats>| match (point, edge) {
+        (Some(p), Some(e)) => {
+            let (vp, ve) =
+                (p.std_m.max(config.point_std_floor_m).powi(2), e.std_m.max(config.edge_std_floor_m).powi(2));
+            Some((ve / (ve + vp), vp / (ve + vp)))
+        }
+        (Some(_), None) => Some((1.0, 0.0)),
+        (None, Some(_)) => Some((0.0, 1.0)),
+        (None, None) => None,
+    };
+    let running: Vec<FrameVerdict> = (1..=frames.len())
+        .map(|k| {
+            let (p, e) = stats(k);
+            FrameVerdict { point: verdicts[k - 1].0, edge_valid: verdicts[k - 1].1, running_weights: weights(&p, &e) }
+        })
+        .collect();
+    let (point, edge) = stats(frames.len());
+    let Some((weight_point, weight_edge)) = weights(&point, &edge) else {
+        return Err(CylinderError::NoValidFrames {
+            frames: frames.len(),
+            point_failed: verdicts.iter().filter(|v| v.0 != PointVerdict::Valid).count(),
+            edge_failed: verdicts.iter().filter(|v| !v.1).count(),
+        });
+    };
+    let mean = |m: &Option<MethodStats>| m.map_or(0.0, |m| m.mean_m);
+    Ok(Fusion {
+        diameter_m: weight_point * mean(&point) + weight_edge * mean(&edge),
+        point,
+        edge,
+        weight_point,
+        weight_edge,
+        frames: running,
+    })
+}
+
+/// Which frames' point counts enter the fusion (the edges do not matter): the verdicts
+/// [`fuse`] uses. Seed a frame's edge estimate from the nearest frame whose verdict is
+/// [`PointVerdict::Valid`].
+///
+/// ```
+/// use rung_cylinder::{point_verdicts, FrameDiameters, PointVerdict};
+/// let f = |n: usize| FrameDiameters { point_m: Some(0.02), points: Some(n), edge_m: None };
+/// let v = point_verdicts(&[f(300), f(40), f(310)], &Default::default());
+/// assert_eq!((v[0], v[1]), (PointVerdict::Valid, PointVerdict::FewPoints { points: 40, median: 300.0 }));
+/// ```
+pub fn point_verdicts(frames: &[FrameDiameters], config: &FusionConfig) -> Vec<PointVerdict> {
+    let counts: Vec<f64> = frames.iter().filter_map(|f| f.points).map(|n| n as f64).collect();
+    let median_points = median(&counts);
+    frames
+        .iter()
+        .map(|f| match (f.point_m, f.points) {
+            (Some(d), _) if !(d.is_finite() && d > 0.0) => PointVerdict::Missing,
+            (None, _) => PointVerdict::Missing,
+            (Some(_), Some(n)) if (n as f64) < config.min_points_fraction_of_median * median_points => {
+                PointVerdict::FewPoints { points: n, median: median_points }
+            }
+            (Some(_), _) => PointVerdict::Valid,
+        })
+        .collect()
+}
+
+fn summary(values: &[f64]) -> Option<MethodStats> {
+    (!values.is_empty()).then(|| {
+        let (mean_m, std_m) = mean_std(values);
+        MethodStats { mean_m, std_m, frames: values.len() }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(point_mm: Option<f64>, points: Option<usize>, edge_mm: Option<f64>) -> FrameDiameters {
+        FrameDiameters { point_m: point_mm.map(|d| d * 1e-3), points, edge_m: edge_mm.map(|d| d * 1e-3) }
+    }
+
+    #[test]
+    fn equation_3_by_hand() {
+        // Point: 17, 19, 21 mm (mean 19, s 2); edge: 18.0, 18.4, 18.2 mm (mean 18.2, s 0.2).
+        let frames = [
+            frame(Some(17.0), Some(300), Some(18.0)),
+            frame(Some(19.0), Some(310), Some(18.4)),
+            frame(Some(21.0), Some(290), Some(18.2)),
+        ];
+        let f = fuse(&frames, &FusionConfig { point_std_floor_m: 1e-5, edge_std_floor_m: 1e-5, ..Default::default() })
+            .unwrap();
+        // w_p = 0.04 / (0.04 + 4) = 0.0099010, w_e = 4 / 4.04; d = 0.0099 * 19 + 0.9901 * 18.2.
+        assert!((f.weight_point - 0.04 / 4.04).abs() < 1e-12 && (f.weight_edge - 4.0 / 4.04).abs() < 1e-12);
+        assert!((f.diameter_m * 1e3 - (0.04 * 19.0 + 4.0 * 18.2) / 4.04).abs() < 1e-9, "{}", f.diameter_m);
+        let (p, e) = (f.point.unwrap(), f.edge.unwrap());
+        assert!((p.mean_m - 0.019).abs() < 1e-12 && (p.std_m - 0.002).abs() < 1e-12 && p.frames == 3);
+        assert!((e.mean_m - 0.0182).abs() < 1e-12 && (e.std_m - 0.0002).abs() < 1e-12);
+        // Running weights: after frame 1 both have one frame, both floored: equal weights.
+        assert_eq!(f.frames[0].running_weights, Some((0.5, 0.5)));
+        // After frame 2: s_p = 1.41421 mm, s_e = 0.28284 mm: w_p = 0.08 / (0.08 + 2) = 0.03846.
+        let (wp, we) = f.frames[1].running_weights.unwrap();
+        assert!((wp - 0.08 / 2.08).abs() < 1e-9 && (wp + we - 1.0).abs() < 1e-12, "{wp}");
+        assert_eq!(f.frames[2].running_weights, Some((f.weight_point, f.weight_edge)));
+    }
+
+    #[test]
+    fn the_std_floor_keeps_identical_frames_from_taking_all_the_weight() {
+        let frames = [frame(Some(20.0), Some(300), Some(18.0)), frame(Some(20.0), Some(300), Some(18.0))];
+        let config = FusionConfig { point_std_floor_m: 0.0003, edge_std_floor_m: 0.0006, ..Default::default() };
+        let f = fuse(&frames, &config).unwrap();
+        // Variances 0.09 and 0.36 mm^2: w_p = 0.36 / 0.45 = 0.8.
+        assert!((f.weight_point - 0.8).abs() < 1e-12 && (f.diameter_m * 1e3 - (0.8 * 20.0 + 0.2 * 18.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_depth_failed_frame_is_dropped_not_averaged() {
+        // Frame 4's depth failed: 40 points against a median of 300 gives a "diameter" of 3 mm.
+        let frames = [
+            frame(Some(18.5), Some(300), Some(18.1)),
+            frame(Some(17.5), Some(290), Some(17.9)),
+            frame(Some(18.0), Some(305), Some(18.0)),
+            frame(Some(3.0), Some(40), Some(18.2)),
+            frame(Some(18.0), Some(310), Some(17.8)),
+        ];
+        let f = fuse(&frames, &Default::default()).unwrap();
+        assert_eq!(f.frames[3].point, PointVerdict::FewPoints { points: 40, median: 300.0 });
+        assert!(f.frames.iter().enumerate().all(|(i, v)| (v.point == PointVerdict::Valid) == (i != 3) && v.edge_valid));
+        let p = f.point.unwrap();
+        assert_eq!(p.frames, 4);
+        assert!((p.mean_m - 0.018).abs() < 1e-12);
+        assert!((f.diameter_m - 0.018).abs() < 2e-4, "{}", f.diameter_m);
+    }
+
+    #[test]
+    fn one_method_alone_and_the_all_failed_error() {
+        let edge_only = [frame(None, None, Some(26.2)), frame(Some(f64::NAN), Some(0), Some(26.0))];
+        let f = fuse(&edge_only, &Default::default()).unwrap();
+        assert_eq!((f.weight_point, f.weight_edge, f.point), (0.0, 1.0, None));
+        assert!((f.diameter_m - 0.0261).abs() < 1e-12);
+        let point_only = [frame(Some(32.0), Some(500), None), frame(Some(31.0), Some(480), None)];
+        let f = fuse(&point_only, &Default::default()).unwrap();
+        assert_eq!((f.weight_point, f.edge), (1.0, None));
+        assert!((f.diameter_m - 0.0315).abs() < 1e-12);
+        // The running weights start empty while no frame is valid.
+        let late = [frame(None, None, None), frame(None, None, Some(18.0))];
+        let f = fuse(&late, &Default::default()).unwrap();
+        assert_eq!((f.frames[0].running_weights, f.frames[1].running_weights), (None, Some((0.0, 1.0))));
+        let failed = [frame(None, None, None), frame(Some(5.0), Some(10), None), frame(Some(18.0), Some(400), None)];
+        let f = fuse(&failed[..2], &Default::default());
+        // Frame 2 alone is its own median: it is valid. With frame 3 it is not.
+        assert!(f.is_ok());
+        let f = fuse(&failed, &Default::default()).unwrap();
+        assert_eq!(
+            (f.point.unwrap().frames, f.frames[1].point),
+            (1, PointVerdict::FewPoints { points: 10, median: 205.0 })
+        );
+        let e = fuse(&failed[..1], &Default::default()).unwrap_err().to_string();
+        assert!(
+            e.contains("none of the 1 frames") && e.contains("1 point counts failed, 1 edge estimates failed"),
+            "{e}"
+        );
+        assert!(fuse(&[], &Default::default()).is_err());
+    }
+}
