@@ -7,6 +7,11 @@ need=()
 command -v check_urdf >/dev/null 2>&1 || need+=(liburdfdom-tools)
 [ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need+=(fonts-dejavu-core)
 command -v ip >/dev/null 2>&1 || need+=(iproute2)
+# OpenCV (the image-edge estimator) and libclang (the opencv crate generates its bindings).
+dpkg -s libopencv-dev >/dev/null 2>&1 || need+=(libopencv-dev)
+dpkg -s libclang-dev >/dev/null 2>&1 || need+=(libclang-dev)
+command -v clang >/dev/null 2>&1 || need+=(clang)
+command -v pkg-config >/dev/null 2>&1 || need+=(pkg-config)
 
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing missing Debian packages: ${need[*]}"
