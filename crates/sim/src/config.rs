@@ -92,6 +92,9 @@ pub struct DepthConfig {
     /// mixed pixel between foreground and background). Otherwise it reads the foreground with a
     /// probability equal to the foreground's share of the window, else the background.
     pub edge_mixed_probability: f64,
+    /// In a frame whose depth fails (the projector's pattern not decoded, `rung simulate
+    /// --depth-failure-every`), the share of pixels that still read: stray speckle.
+    pub failed_frame_survival_fraction: f64,
 }
 
 /// The colour camera.
@@ -106,6 +109,10 @@ pub struct ColorConfig {
     pub samples_per_axis: u32,
     /// Encoding gamma from linear radiance to 8-bit values.
     pub gamma: f64,
+    /// Exposure: linear radiance is multiplied by this before encoding (auto-exposure brightens
+    /// a dim scene). The sensor noise is amplified with it: the noise is
+    /// `noise_std_levels * exposure_gain`, so a dim scene shown as bright has more relative noise.
+    pub exposure_gain: f64,
 }
 
 impl Default for CameraConfig {
@@ -132,13 +139,14 @@ impl Default for DepthConfig {
             edge_samples_per_axis: 3,
             edge_dropout_probability: 0.25,
             edge_mixed_probability: 0.1,
+            failed_frame_survival_fraction: 0.003,
         }
     }
 }
 
 impl Default for ColorConfig {
     fn default() -> Self {
-        ColorConfig { noise_std_levels: 2.0, blur_sigma_px: 0.7, samples_per_axis: 2, gamma: 2.2 }
+        ColorConfig { noise_std_levels: 2.0, blur_sigma_px: 0.7, samples_per_axis: 2, gamma: 2.2, exposure_gain: 1.0 }
     }
 }
 
@@ -217,6 +225,7 @@ impl SensorConfig {
             ("depth.edge_jump_m", d.edge_jump_m),
             ("depth.grazing_dropout_exponent", d.grazing_dropout_exponent),
             ("color.gamma", self.color.gamma),
+            ("color.exposure_gain", self.color.exposure_gain),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -241,6 +250,7 @@ impl SensorConfig {
             ("depth.dropout_probability", d.dropout_probability),
             ("depth.edge_dropout_probability", d.edge_dropout_probability),
             ("depth.edge_mixed_probability", d.edge_mixed_probability),
+            ("depth.failed_frame_survival_fraction", d.failed_frame_survival_fraction),
         ];
         for (field, value) in probabilities {
             if !(0.0..=1.0).contains(&value) {

@@ -5,19 +5,21 @@
 //! nothing (occlusion shadow); grazing incidence and random dropouts remove readings; the depth
 //! is turned into disparity `fx * baseline / z`, the frame's spatially correlated disparity
 //! noise is added, the disparity is quantised to `disparity_step_px` and turned back into depth;
-//! depths outside `[min_range_m, max_range_m]` read nothing.
+//! depths outside `[min_range_m, max_range_m]` read nothing. In a frame whose depth fails, only
+//! a random `failed_frame_survival_fraction` of the pixels goes through this at all.
 
 use rand::Rng;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use rung_rgbd::DepthImage;
 
 use crate::config::DepthConfig;
-use crate::filter::{gaussian_kernel, Blur};
+use crate::filter::{gaussian_kernel, Blur, BAND_ROWS};
 use crate::render::{Layer, Trace, NO_EDGE};
-use crate::seed::{row_rng, Stream};
+use crate::seed::{row_rng, Normals, Stream};
 
-pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64) -> DepthImage {
+/// The depth image of frame `frame`; `failed`: the projector's pattern is not decoded this
+/// frame and only `failed_frame_survival_fraction` of the pixels, at random, read.
+pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64, failed: bool) -> DepthImage {
     let (width, height) = (trace.width, trace.height);
     let config = &trace.sensor.depth;
     let fb = trace.sensor.camera.fx_px * config.baseline_m;
@@ -29,7 +31,13 @@ pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64) -> DepthImage {
     let mut data = vec![0f32; width * height];
     data.par_chunks_mut(width).enumerate().for_each(|(v, row)| {
         let mut rng = row_rng(seed, frame, Stream::DepthEvents, v as u64);
+        let mut failure = failed.then(|| row_rng(seed, frame, Stream::DepthFailure, v as u64));
         for (u, out) in row.iter_mut().enumerate() {
+            if let Some(failure) = &mut failure {
+                if failure.random::<f64>() >= config.failed_frame_survival_fraction {
+                    continue;
+                }
+            }
             let i = v * width + u;
             let Some(z) = reading(trace, i, config, cos_start, &mut rng) else { continue };
             let mut disparity = fb / z;
@@ -99,25 +107,29 @@ pub fn grazing_dropout_probability(cos: f64, config: &DepthConfig) -> f64 {
 /// A zero-mean, unit-variance noise field: white Gaussian noise smoothed by a Gaussian of
 /// `correlation_px` and renormalised (exactly, from the kernel) to unit standard deviation.
 pub(crate) fn unit_noise_field(width: usize, height: usize, correlation_px: f64, seed: u64, frame: u64) -> Vec<f32> {
-    let white = |w: usize, h: usize| {
-        let mut field = vec![0f32; w * h];
-        field.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            let mut rng = row_rng(seed, frame, Stream::DepthNoise, y as u64);
-            for x in row.iter_mut() {
-                *x = rng.sample(StandardNormal);
-            }
-        });
-        field
+    // Row `y` of the (padded) white field: its own random stream, whichever band asks for it.
+    let white_row = |y: usize, row: &mut [f32]| {
+        let mut normals = Normals::new(row_rng(seed, frame, Stream::DepthNoise, y as u64));
+        row.iter_mut().for_each(|x| *x = normals.next());
     };
+    let mut field = vec![0f32; width * height];
     if correlation_px <= 0.0 {
-        return white(width, height);
+        field.par_chunks_mut(width).enumerate().for_each(|(y, row)| white_row(y, row));
+        return field;
     }
     let blur = Blur::new(gaussian_kernel(correlation_px));
     let r = blur.radius();
-    let padded = white(width + 2 * r, height + 2 * r);
     let gain = 1.0 / blur.white_noise_gain();
-    let mut field = blur.apply_padded(&padded, width, height);
-    field.iter_mut().for_each(|x| *x *= gain);
+    let pw = width + 2 * r;
+    field.par_chunks_mut(width * BAND_ROWS).enumerate().for_each(|(b, band)| {
+        let rows = band.len() / width;
+        let mut white = vec![0f32; pw * (rows + 2 * r)];
+        for (k, row) in white.chunks_exact_mut(pw).enumerate() {
+            white_row(b * BAND_ROWS + k, row);
+        }
+        blur.apply_padded_into(&white, width, rows, band);
+        band.iter_mut().for_each(|x| *x *= gain);
+    });
     field
 }
 

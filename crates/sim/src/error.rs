@@ -14,6 +14,8 @@ pub enum SimError {
     ConfigValue { source_name: String, field: String, value: String, expected: String },
     #[error("unknown preset `{name}`; use paper-calibration or paper-evaluation")]
     UnknownPreset { name: String },
+    #[error("unknown lighting `{name}`; use room, bright, dim or side")]
+    UnknownLighting { name: String },
     #[error("unknown orientation `{name}`; use horizontal or vertical")]
     UnknownOrientation { name: String },
     #[error("{what} is {value}; {expected}")]

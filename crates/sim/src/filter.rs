@@ -1,7 +1,5 @@
 //! Separable Gaussian smoothing, for the depth noise field and the colour blur.
 
-use rayon::prelude::*;
-
 /// A normalised Gaussian kernel of standard deviation `sigma_px`, radius `ceil(3 sigma)`.
 pub(crate) fn gaussian_kernel(sigma_px: f64) -> Vec<f32> {
     let radius = (3.0 * sigma_px).ceil().max(1.0) as i64;
@@ -29,66 +27,74 @@ impl Blur {
         self.kernel.iter().map(|k| k * k).sum::<f32>()
     }
 
-    /// Blurs a padded field of `(width + 2r) x (height + 2r)` values into `width x height`
-    /// (no border effects: every output sees a full kernel).
-    pub(crate) fn apply_padded(&self, padded: &[f32], width: usize, height: usize) -> Vec<f32> {
+    /// Blurs a padded field of `(width + 2r) x (height + 2r)` values into `out`, `width x height`
+    /// and zeroed (no border effects: every output sees a full kernel), on the calling thread.
+    pub(crate) fn apply_padded_into(&self, padded: &[f32], width: usize, height: usize, out: &mut [f32]) {
         let r = self.radius();
         let pw = width + 2 * r;
-        let ph = height + 2 * r;
         let k = &self.kernel;
-        let mut horizontal = vec![0f32; width * ph];
-        horizontal.par_chunks_mut(width).enumerate().for_each(|(y, out)| {
-            let row = &padded[y * pw..(y + 1) * pw];
-            for (x, o) in out.iter_mut().enumerate() {
-                *o = k.iter().zip(&row[x..x + k.len()]).map(|(a, b)| a * b).sum();
-            }
-        });
-        let mut result = vec![0f32; width * height];
-        result.par_chunks_mut(width).enumerate().for_each(|(y, out)| {
+        let mut horizontal = vec![0f32; width * (height + 2 * r)];
+        for (row, out) in padded.chunks_exact(pw).zip(horizontal.chunks_exact_mut(width)) {
+            // Tap by tap over the whole row, so that the inner loop vectorises.
             for (j, w) in k.iter().enumerate() {
-                let row = &horizontal[(y + j) * width..(y + j + 1) * width];
-                for (o, v) in out.iter_mut().zip(row) {
+                for (o, v) in out.iter_mut().zip(&row[j..j + width]) {
                     *o += w * v;
                 }
             }
-        });
-        result
+        }
+        for (y, out) in out.chunks_exact_mut(width).enumerate() {
+            for (j, w) in k.iter().enumerate() {
+                for (o, v) in out.iter_mut().zip(&horizontal[(y + j) * width..(y + j + 1) * width]) {
+                    *o += w * v;
+                }
+            }
+        }
     }
 
-    /// Blurs an RGB image, clamping at the borders.
-    pub(crate) fn apply_rgb(&self, image: &[[f32; 3]], width: usize, height: usize) -> Vec<[f32; 3]> {
-        let r = self.radius() as i64;
+    /// Rows `y0..` of an RGB image blurred with clamping at the borders (as many rows as `out`
+    /// holds; zeroed), on the calling thread.
+    pub(crate) fn apply_rgb_rows(
+        &self,
+        image: &[[f32; 3]],
+        width: usize,
+        height: usize,
+        y0: usize,
+        out: &mut [[f32; 3]],
+    ) {
+        let r = self.radius();
         let k = &self.kernel;
-        let clamp = |i: i64, n: usize| i.clamp(0, n as i64 - 1) as usize;
-        let mut horizontal = vec![[0f32; 3]; width * height];
-        horizontal.par_chunks_mut(width).enumerate().for_each(|(y, out)| {
-            let row = &image[y * width..(y + 1) * width];
-            for (x, o) in out.iter_mut().enumerate() {
-                let mut acc = [0f32; 3];
-                for (j, w) in k.iter().enumerate() {
-                    let p = row[clamp(x as i64 + j as i64 - r, width)];
-                    for c in 0..3 {
-                        acc[c] += w * p[c];
-                    }
-                }
-                *o = acc;
+        let rows = out.len() / width;
+        // The source rows the band needs, blurred horizontally (the row clamped at its ends).
+        let (s0, s1) = (y0.saturating_sub(r), (y0 + rows + r).min(height));
+        let mut horizontal = vec![[0f32; 3]; width * (s1 - s0)];
+        let mut padded = vec![0f32; 3 * (width + 2 * r)];
+        for (src, out) in (s0..s1).zip(horizontal.chunks_exact_mut(width)) {
+            let row = &image[src * width..(src + 1) * width];
+            for (x, p) in padded.chunks_exact_mut(3).enumerate() {
+                p.copy_from_slice(&row[x.saturating_sub(r).min(width - 1)]);
             }
-        });
-        let mut result = vec![[0f32; 3]; width * height];
-        result.par_chunks_mut(width).enumerate().for_each(|(y, out)| {
+            let out = out.as_flattened_mut();
             for (j, w) in k.iter().enumerate() {
-                let src = clamp(y as i64 + j as i64 - r, height);
-                let row = &horizontal[src * width..(src + 1) * width];
-                for (o, p) in out.iter_mut().zip(row) {
-                    for c in 0..3 {
-                        o[c] += w * p[c];
-                    }
+                for (o, v) in out.iter_mut().zip(&padded[3 * j..3 * (j + width)]) {
+                    *o += w * v;
                 }
             }
-        });
-        result
+        }
+        for (y, out) in (y0..).zip(out.chunks_exact_mut(width)) {
+            let out = out.as_flattened_mut();
+            for (j, w) in k.iter().enumerate() {
+                let src = (y + j).saturating_sub(r).min(height - 1) - s0;
+                for (o, p) in out.iter_mut().zip(horizontal[src * width..(src + 1) * width].as_flattened()) {
+                    *o += w * p;
+                }
+            }
+        }
     }
 }
+
+/// Rows per band when images are filtered band by band in parallel (small temporaries that stay
+/// in cache and are not returned to the system between frames).
+pub(crate) const BAND_ROWS: usize = 8;
 
 #[cfg(test)]
 mod tests {
@@ -107,10 +113,49 @@ mod tests {
     #[test]
     fn blur_keeps_a_constant_image() {
         let blur = Blur::new(gaussian_kernel(0.7));
-        let out = blur.apply_rgb(&[[0.25, 0.5, 1.0]; 12], 4, 3);
+        let mut out = [[0f32; 3]; 8];
+        blur.apply_rgb_rows(&[[0.25, 0.5, 1.0]; 12], 4, 3, 1, &mut out);
         assert!(out.iter().all(|p| (p[0] - 0.25).abs() < 1e-6 && (p[2] - 1.0).abs() < 1e-6));
         let r = blur.radius();
         let padded = vec![2.0f32; (4 + 2 * r) * (3 + 2 * r)];
-        assert!(blur.apply_padded(&padded, 4, 3).iter().all(|v| (v - 2.0).abs() < 1e-5));
+        let mut out = [0f32; 12];
+        blur.apply_padded_into(&padded, 4, 3, &mut out);
+        assert!(out.iter().all(|v| (v - 2.0).abs() < 1e-5));
+    }
+
+    #[test]
+    fn blur_moves_an_impulse_by_the_kernel_and_clamps_at_the_borders() {
+        let blur = Blur::new(gaussian_kernel(1.0));
+        let k = gaussian_kernel(1.0);
+        let r = blur.radius();
+        let (w, h) = (9, 7);
+        let mut image = vec![[0f32; 3]; w * h];
+        image[3 * w + 4] = [1.0, 2.0, 0.0];
+        let mut out = vec![[0f32; 3]; w * h];
+        blur.apply_rgb_rows(&image, w, h, 0, &mut out);
+        for y in 0..h {
+            for x in 0..w {
+                let (dx, dy) = (x as i64 - 4 + r as i64, y as i64 - 3 + r as i64);
+                let expected = if (0..k.len() as i64).contains(&dx) && (0..k.len() as i64).contains(&dy) {
+                    k[dx as usize] * k[dy as usize]
+                } else {
+                    0.0
+                };
+                assert!(
+                    (out[y * w + x][0] - expected).abs() < 1e-6 && (out[y * w + x][1] - 2.0 * expected).abs() < 1e-6
+                );
+            }
+        }
+        // A band of rows equals the same rows of the whole image.
+        let mut band = vec![[0f32; 3]; 2 * w];
+        blur.apply_rgb_rows(&image, w, h, 5, &mut band);
+        assert_eq!(&band[..], &out[5 * w..7 * w]);
+        // At the border the edge value is repeated: a constant left column stays constant.
+        let mut edge = vec![[0f32; 3]; w * h];
+        (0..h).for_each(|y| edge[y * w] = [1.0; 3]);
+        let mut out = vec![[0f32; 3]; w * h];
+        blur.apply_rgb_rows(&edge, w, h, 0, &mut out);
+        let expected: f32 = k[..=r].iter().sum();
+        assert!((out[3 * w][0] - expected).abs() < 1e-6, "{} vs {expected}", out[3 * w][0]);
     }
 }

@@ -35,9 +35,11 @@ pub use config::{CameraConfig, ColorConfig, DepthConfig, ProjectorSide, SensorCo
 pub use depth_model::grazing_dropout_probability;
 pub use error::SimError;
 pub use noise_report::{noise_report, NoiseReportRow, PAPER_REPEATABILITY};
-pub use presets::{write_dataset, DatasetSummary, Orientation, Placement, Preset, Protocol};
+pub use presets::{
+    write_dataset, Clutter, DatasetSummary, Orientation, Placement, Preset, Protocol, SECOND_PIPE_MIN_GAP_M,
+};
 pub use primitive::{Primitive, Shape};
 pub use ray::{Hit, Ray};
 pub use render::{render, trace, Frame, Trace};
 pub use scene::Scene;
-pub use shading::{Light, Lighting, Material};
+pub use shading::{Light, Lighting, LightingPreset, Material};

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use rung_rgbd::{CameraModel, Dataset};
 
 use crate::seed::{row_rng, Stream};
-use crate::{trace, Material, Scene, SensorConfig, Shape, SimError};
+use crate::{trace, LightingPreset, Material, Scene, SensorConfig, Shape, SimError};
 
 /// The paper's two protocols.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -125,7 +125,20 @@ pub struct Protocol {
     pub central_region_fraction: f64,
     /// Standard deviation of the operator's click error per image axis (clipped at 3 sigma).
     pub click_error_std_px: f64,
+    /// The room's lighting and the colour camera's exposure.
+    pub lighting: LightingPreset,
+    /// Background edges the edge estimator must reject: a wall corner, a second pipe parallel
+    /// to the measured one (at least [`SECOND_PIPE_MIN_GAP_M`] from its axis, so never inside
+    /// the 160 mm sphere, but near it in the image) and the cast shadows of the light.
+    pub clutter: bool,
+    /// Every `K`-th frame of the dataset, counted over all frames in order (the 15th, 30th, ...
+    /// for 15), has failed depth (see [`crate::Trace::sense_failed_depth`]); `None`: never.
+    pub depth_failure_every: Option<usize>,
 }
+
+/// The least distance from the second pipe's surface to the measured pipe's axis: the sphere of
+/// 160 mm around a point on the measured pipe's surface stays clear of it.
+pub const SECOND_PIPE_MIN_GAP_M: f64 = 0.15;
 
 impl Protocol {
     /// The paper's protocol: 4 PVC pipes, 10 measurements of 5 frames per cell, horizontal.
@@ -156,7 +169,23 @@ impl Protocol {
             camera_height_m: (0.6, 1.0),
             central_region_fraction: 0.5,
             click_error_std_px: 0.5,
+            lighting: LightingPreset::Room,
+            clutter: true,
+            depth_failure_every: None,
         }
+    }
+
+    /// True when frame `frame_index` (counted over the whole dataset from 0) has failed depth.
+    ///
+    /// ```
+    /// use rung_sim::{Preset, Protocol};
+    /// let mut p = Protocol::preset(Preset::PaperEvaluation);
+    /// p.depth_failure_every = Some(15);
+    /// let failed: Vec<usize> = (0..50).filter(|&i| p.depth_fails(i)).collect();
+    /// assert_eq!(failed, vec![14, 29, 44]);
+    /// ```
+    pub fn depth_fails(&self, frame_index: usize) -> bool {
+        self.depth_failure_every.is_some_and(|k| (frame_index + 1).is_multiple_of(k))
     }
 
     /// Frames the protocol writes.
@@ -228,6 +257,9 @@ impl Protocol {
         if !(self.click_error_std_px.is_finite() && (0.0..=20.0).contains(&self.click_error_std_px)) {
             return fail("click error", format!("{} px", self.click_error_std_px), "give 0 to 20 px");
         }
+        if self.depth_failure_every == Some(0) {
+            return fail("depth failure period", "0 frames".into(), "give a period of at least 1 frame");
+        }
         Ok(())
     }
 
@@ -297,7 +329,7 @@ impl Protocol {
         let wall_albedo = pick(&WALL_COLOURS, &mut rng);
         let floor_albedo = pick(&FLOOR_COLOURS, &mut rng);
         let clamp_u = |u: f64, n: u32| u.clamp(0.0, n as f64 - 1.0);
-        Placement {
+        let mut placement = Placement {
             cell,
             measurement,
             index,
@@ -317,7 +349,13 @@ impl Protocol {
             pipe_albedo,
             wall_albedo,
             floor_albedo,
+            lighting: self.lighting,
+            clutter: None,
+        };
+        if self.clutter {
+            placement.add_clutter(camera, &mut rng);
         }
+        placement
     }
 }
 
@@ -325,6 +363,8 @@ impl Protocol {
 const PIPE_COLOURS: [[f64; 3]; 5] =
     [[0.40, 0.42, 0.45], [0.60, 0.61, 0.62], [0.80, 0.80, 0.78], [0.78, 0.36, 0.10], [0.18, 0.32, 0.62]];
 const WALL_COLOURS: [[f64; 3]; 4] = [[0.78, 0.75, 0.68], [0.62, 0.64, 0.66], [0.86, 0.85, 0.82], [0.55, 0.50, 0.44]];
+/// Diameters of the second (background) pipe.
+const SECOND_PIPE_DIAMETERS_M: [f64; 4] = [0.022, 0.032, 0.04, 0.05];
 const FLOOR_COLOURS: [[f64; 3]; 3] = [[0.35, 0.33, 0.30], [0.50, 0.45, 0.38], [0.24, 0.25, 0.27]];
 
 /// One measurement's placement, in the camera's optical frame.
@@ -358,6 +398,29 @@ pub struct Placement {
     pub pipe_albedo: [f64; 3],
     pub wall_albedo: [f64; 3],
     pub floor_albedo: [f64; 3],
+    pub lighting: LightingPreset,
+    /// The background edges, when the protocol has them.
+    pub clutter: Option<Clutter>,
+}
+
+/// A placement's background edges (optical frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clutter {
+    /// Middle of the second pipe's axis; the pipe is parallel to the measured one, as long.
+    pub second_pipe_center: Point3<f64>,
+    pub second_pipe_diameter_m: f64,
+    pub second_pipe_albedo: [f64; 3],
+    /// Shortest distance from the second pipe's surface to the measured pipe's axis (at least
+    /// [`SECOND_PIPE_MIN_GAP_M`]).
+    pub second_pipe_gap_m: f64,
+    /// The column where the wall corner's vertical edge crosses the click's row.
+    pub corner_u: f64,
+    /// Angle between the two walls' normals (0: no corner fitted behind the pipes, no side wall).
+    pub corner_angle_rad: f64,
+    /// The side wall: a point on the corner's edge and its unit normal toward the camera.
+    pub side_wall_point: Point3<f64>,
+    pub side_wall_normal: Vector3<f64>,
+    pub side_wall_albedo: [f64; 3],
 }
 
 impl Placement {
@@ -373,14 +436,106 @@ impl Placement {
     /// ```
     pub fn scene(&self) -> Result<Scene, SimError> {
         let mut scene = Scene::new(Scene::level_camera_pose(self.camera_height_m));
+        scene.lighting = self.lighting.lighting();
         let pose = scene.camera_pose;
         let pipe = Shape::pipe(pose * self.center, pose * self.axis, self.diameter_m, self.pipe_length_m)?;
         scene.add(pipe, Material::pvc(self.pipe_albedo));
-        let wall_point = pose * (self.center + Vector3::new(0.0, 0.0, self.wall_gap_m));
-        let wall_normal = Rotation3::from_axis_angle(&Vector3::z_axis(), self.wall_yaw_rad) * (pose * -Vector3::z());
-        scene.add(Shape::plane(wall_point, wall_normal)?, Material::matte(self.wall_albedo));
+        let (wall_point, wall_normal) = self.wall();
+        scene.add(Shape::plane(pose * wall_point, pose * wall_normal)?, Material::matte(self.wall_albedo));
         scene.add(Shape::plane(Point3::origin(), Vector3::z())?, Material::matte(self.floor_albedo));
+        if let Some(c) = &self.clutter {
+            let second = Shape::pipe(
+                pose * c.second_pipe_center,
+                pose * self.axis,
+                c.second_pipe_diameter_m,
+                self.pipe_length_m,
+            )?;
+            scene.add(second, Material::pvc(c.second_pipe_albedo));
+            if c.corner_angle_rad > 0.0 {
+                let side_wall = Shape::plane(pose * c.side_wall_point, pose * c.side_wall_normal)?;
+                scene.add(side_wall, Material::matte(c.side_wall_albedo));
+            }
+        }
         Ok(scene)
+    }
+
+    /// Draws the second pipe and the wall corner and makes room for them (wall gap, camera
+    /// height).
+    fn add_clutter(&mut self, camera: &CameraModel, rng: &mut rand_chacha::ChaCha8Rng) {
+        let f = camera.fx;
+        let z = self.center.z;
+        let radius = self.diameter_m / 2.0;
+        let half = self.pipe_length_m / 2.0;
+        let diameter2 = SECOND_PIPE_DIAMETERS_M[rng.random_range(0..SECOND_PIPE_DIAMETERS_M.len())];
+        let r2 = diameter2 / 2.0;
+        // Behind the measured pipe and beside it in the image, across its axis.
+        let mut depth_gap: f64 = rng.random_range(0.2..0.35);
+        let across = self.axis.cross(&Vector3::z()).normalize();
+        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let spare_px: f64 = rng.random_range(0.0..25.0);
+        let (center2, gap) = loop {
+            let z2 = z + depth_gap;
+            // Apart in the image by both half-widths and a few pixels.
+            let offset_px = f * radius / z + f * r2 / z2 + 6.0 + spare_px;
+            let c2 = self.center + Vector3::new(0.0, 0.0, depth_gap) + across * (sign * offset_px * z2 / f);
+            let d = c2 - self.center;
+            let gap = (d - self.axis * d.dot(&self.axis)).norm() - r2;
+            if gap >= SECOND_PIPE_MIN_GAP_M {
+                break (c2, gap);
+            }
+            depth_gap += 0.02;
+        };
+        let clearance =
+            |depth: f64, r: f64| depth + half * self.axis.z.abs() + r + half * self.wall_yaw_rad.tan().abs() + 0.05;
+        self.wall_gap_m = self.wall_gap_m.max(clearance(center2.z - z, r2));
+        let lowest2 = center2.y + half * self.axis.y.abs() + r2;
+        self.camera_height_m = self.camera_height_m.max(lowest2 + 0.05);
+        // The corner: a vertical edge on the wall, 120-220 px to one side of the click, the
+        // second wall turning toward the camera beyond it.
+        let w = camera.width as f64;
+        let shift: f64 = rng.random_range(120.0..220.0);
+        let mut corner_u = self.true_click.0 + if rng.random_bool(0.5) { shift } else { -shift };
+        if !(30.0..=w - 30.0).contains(&corner_u) {
+            corner_u = 2.0 * self.true_click.0 - corner_u;
+        }
+        let angle: f64 = rng.random_range(25f64..45.0).to_radians();
+        let side_wall_albedo = WALL_COLOURS[rng.random_range(0..WALL_COLOURS.len())];
+        let second_pipe_albedo = PIPE_COLOURS[rng.random_range(0..PIPE_COLOURS.len())];
+        let corner_u = corner_u.clamp(0.0, w - 1.0);
+        // The edge: where the ray through the corner column on the click's row meets the wall.
+        let (wall_point, wall_normal) = self.wall();
+        let (x, y) = camera.normalized(corner_u, self.true_click.1);
+        let ray = Vector3::new(x, y, 1.0);
+        let edge = Point3::from(ray * (wall_normal.dot(&wall_point.coords) / wall_normal.dot(&ray)));
+        // Both pipes stay in front of the side wall (5 cm to spare), else a shallower corner.
+        let ends = |c: Point3<f64>, r: f64| [c + self.axis * half, c - self.axis * half].map(|p| (p, r));
+        let points: Vec<(Point3<f64>, f64)> = ends(self.center, radius).into_iter().chain(ends(center2, r2)).collect();
+        // Beyond the edge (left or right in the image) the side wall comes toward the camera.
+        let turn = if corner_u < self.true_click.0 { 1.0 } else { -1.0 };
+        let side_wall = |angle: f64| Rotation3::from_axis_angle(&-Vector3::y_axis(), turn * angle) * wall_normal;
+        let angle = std::iter::successors(Some(angle), |a| Some(a / 2.0))
+            .take(6)
+            .find(|&a| points.iter().all(|(p, r)| side_wall(a).dot(&(p - edge)) > r + 0.05))
+            .unwrap_or(0.0);
+        self.clutter = Some(Clutter {
+            second_pipe_center: center2,
+            second_pipe_diameter_m: diameter2,
+            second_pipe_albedo,
+            second_pipe_gap_m: gap,
+            corner_u,
+            corner_angle_rad: angle,
+            side_wall_point: edge,
+            side_wall_normal: side_wall(angle),
+            side_wall_albedo,
+        });
+    }
+
+    /// The main wall (a point on it and its unit normal toward the camera), optical frame.
+    fn wall(&self) -> (Point3<f64>, Vector3<f64>) {
+        let point = self.center + Vector3::new(0.0, 0.0, self.wall_gap_m);
+        // A yaw about the world's vertical, which is the level camera's -y.
+        let normal = Rotation3::from_axis_angle(&-Vector3::y_axis(), self.wall_yaw_rad) * -Vector3::z();
+        (point, normal)
     }
 
     /// Depth of the wall along the optical axis behind the pipe's middle.
@@ -398,7 +553,7 @@ pub struct DatasetSummary {
     pub cells: usize,
 }
 
-const COLUMNS: [&str; 20] = [
+const COLUMNS: [&str; 25] = [
     "diameter_mm",
     "sequence",
     "true_distance_m",
@@ -419,6 +574,11 @@ const COLUMNS: [&str; 20] = [
     "center_x_m",
     "center_y_m",
     "center_z_m",
+    "depth_failed",
+    "lighting",
+    "clutter",
+    "second_pipe_gap_m",
+    "corner_u",
 ];
 
 /// Renders the protocol and writes it as a dataset folder at `root` (`camera.yaml`,
@@ -450,6 +610,9 @@ pub fn write_dataset(
     sensor.validate("sensor config")?;
     let camera = sensor.camera_model();
     let placements = protocol.placements(&camera, seed)?;
+    let mut sensor = sensor.clone();
+    sensor.color.exposure_gain *= protocol.lighting.exposure_gain();
+    let sensor = &sensor;
     let stale = root.join(rung_rgbd::FRAMES_FILE);
     if stale.exists() {
         std::fs::remove_file(&stale).map_err(|error| SimError::OutputIo { path: stale.clone(), error })?;
@@ -464,8 +627,13 @@ pub fn write_dataset(
             let traced = trace(&p.scene()?, sensor)?;
             let mut rows = Vec::with_capacity(frames);
             for f in 0..frames {
-                let frame_index = (p.index * frames + f) as u64;
-                let frame = traced.sense(seed, frame_index);
+                let frame_index = p.index * frames + f;
+                let depth_failed = protocol.depth_fails(frame_index);
+                let frame = if depth_failed {
+                    traced.sense_failed_depth(seed, frame_index as u64)
+                } else {
+                    traced.sense(seed, frame_index as u64)
+                };
                 let stem = format!(
                     "c{:02}_d{:.0}_z{:.0}_m{:02}_f{:02}",
                     p.cell,
@@ -475,7 +643,7 @@ pub fn write_dataset(
                     f
                 );
                 let (color, depth) = dataset.write_frame_images(&stem, &frame.color, &frame.depth)?;
-                rows.push(row(p, f, seed, color, depth));
+                rows.push(row(p, f, seed, depth_failed, color, depth));
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
             Ok(rows)
@@ -493,8 +661,17 @@ pub fn write_dataset(
     })
 }
 
-fn row(p: &Placement, frame: usize, seed: u64, color: String, depth: String) -> Vec<(&'static str, String)> {
+fn row(
+    p: &Placement,
+    frame: usize,
+    seed: u64,
+    depth_failed: bool,
+    color: String,
+    depth: String,
+) -> Vec<(&'static str, String)> {
     let sequence = format!("c{:02}_m{:02}", p.cell, p.measurement);
+    let flag = |b: bool| if b { "1" } else { "0" }.to_string();
+    let clutter = p.clutter.as_ref();
     vec![
         ("color", color),
         ("depth", depth),
@@ -520,6 +697,14 @@ fn row(p: &Placement, frame: usize, seed: u64, color: String, depth: String) -> 
         ("center_x_m", format!("{:.5}", p.center.x)),
         ("center_y_m", format!("{:.5}", p.center.y)),
         ("center_z_m", format!("{:.5}", p.center.z)),
+        ("depth_failed", flag(depth_failed)),
+        ("lighting", p.lighting.name().to_string()),
+        ("clutter", flag(clutter.is_some())),
+        ("second_pipe_gap_m", clutter.map_or(String::new(), |c| format!("{:.4}", c.second_pipe_gap_m))),
+        (
+            "corner_u",
+            clutter.filter(|c| c.corner_angle_rad > 0.0).map_or(String::new(), |c| format!("{:.1}", c.corner_u)),
+        ),
     ]
 }
 
@@ -600,7 +785,10 @@ mod tests {
         let sensor = SensorConfig::default();
         let camera = sensor.camera_model();
         for orientation in [Orientation::Horizontal, Orientation::Vertical] {
-            for p in small(orientation).placements(&camera, 2).unwrap().iter().step_by(5) {
+            // Without the background clutter, so that the wall is what lies beside the pipe.
+            let mut protocol = small(orientation);
+            protocol.clutter = false;
+            for p in protocol.placements(&camera, 2).unwrap().iter().step_by(5) {
                 let traced = trace(&p.scene().unwrap(), &sensor).unwrap();
                 let (u, v) = (p.true_click.0.round() as u32, p.true_click.1.round() as u32);
                 assert_eq!(traced.primitive_at(u, v), Some(0), "{orientation}: pipe under the click");
@@ -681,5 +869,125 @@ mod tests {
         );
         // Frames of one measurement share the placement but not the noise.
         assert_ne!(dataset.depth(&dataset.rows[1]).unwrap(), depth);
+    }
+
+    /// Shortest distance between the segments `a0-a1` and `b0-b1` (sampled finely enough for
+    /// parallel segments, where every point of the overlap is nearest).
+    fn segment_distance(a0: Point3<f64>, a1: Point3<f64>, b0: Point3<f64>, b1: Point3<f64>) -> f64 {
+        let n = 400;
+        let mut best = f64::INFINITY;
+        for i in 0..=n {
+            let p = a0 + (a1 - a0) * (i as f64 / n as f64);
+            let d = b1 - b0;
+            let t = ((p - b0).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            best = best.min((p - (b0 + d * t)).norm());
+        }
+        best
+    }
+
+    #[test]
+    fn the_second_pipe_keeps_out_of_the_sphere_but_near_it_in_the_image() {
+        let sensor = SensorConfig::default();
+        let camera = sensor.camera_model();
+        let mut near_in_image = 0;
+        let mut total = 0;
+        let mut corners = 0;
+        for orientation in [Orientation::Horizontal, Orientation::Vertical] {
+            let mut protocol = small(orientation);
+            protocol.measurements_per_cell = 10;
+            for p in protocol.placements(&camera, 3).unwrap() {
+                let c = p.clutter.as_ref().expect("clutter is on by default");
+                let half = p.pipe_length_m / 2.0;
+                let (a0, a1) = (p.center - p.axis * half, p.center + p.axis * half);
+                let (b0, b1) = (c.second_pipe_center - p.axis * half, c.second_pipe_center + p.axis * half);
+                let gap = segment_distance(a0, a1, b0, b1) - c.second_pipe_diameter_m / 2.0;
+                assert!(gap >= SECOND_PIPE_MIN_GAP_M - 1e-9, "{gap} m");
+                assert!((gap - c.second_pipe_gap_m).abs() < 1e-3, "{gap} vs {}", c.second_pipe_gap_m);
+                // Behind the measured pipe, in front of the wall and above the floor.
+                assert!(
+                    c.second_pipe_center.z > p.center.z + 0.15 && c.second_pipe_center.z < p.wall_distance_m() - 0.05
+                );
+                assert!(
+                    c.second_pipe_center.y + half * p.axis.y.abs() + c.second_pipe_diameter_m / 2.0 < p.camera_height_m
+                );
+                // Its nearer edge inside the pixel window of the 160 mm sphere around the click.
+                let (u2, v2) = camera.project(&c.second_pipe_center).unwrap();
+                let offset = (u2 - p.true_click.0).hypot(v2 - p.true_click.1);
+                let edge = offset - camera.fx * c.second_pipe_diameter_m / 2.0 / c.second_pipe_center.z;
+                let window = camera.fx * 0.08 / p.distance_m;
+                near_in_image += usize::from(edge < window);
+                total += 1;
+                corners += usize::from(c.corner_angle_rad > 0.0);
+            }
+        }
+        assert!(near_in_image * 2 > total, "{near_in_image} of {total}");
+        assert!(corners * 10 > total * 8, "{corners} of {total} corners");
+    }
+
+    #[test]
+    fn the_scene_shows_the_second_pipe_and_the_wall_corner() {
+        let sensor = SensorConfig::default();
+        let camera = sensor.camera_model();
+        let protocol = small(Orientation::Horizontal);
+        let p = protocol
+            .placements(&camera, 4)
+            .unwrap()
+            .into_iter()
+            .find(|p| p.clutter.as_ref().is_some_and(|c| c.corner_angle_rad > 0.0))
+            .unwrap();
+        let c = p.clutter.as_ref().unwrap();
+        let scene = p.scene().unwrap();
+        assert_eq!(scene.primitives.len(), 5);
+        let traced = trace(&scene, &sensor).unwrap();
+        let (u2, v2) = camera.project(&c.second_pipe_center).unwrap();
+        assert_eq!(traced.primitive_at(u2.round() as u32, v2.round() as u32), Some(3), "second pipe at ({u2}, {v2})");
+        // Across the corner's column (a vertical edge images as a column) the wall changes from
+        // the main to the side wall: on a row 80 px from the click, away from the second pipe.
+        let v = if v2 > p.true_click.1 { p.true_click.1 - 80.0 } else { p.true_click.1 + 80.0 }.round() as u32;
+        let (beyond, inside) = if c.corner_u < p.true_click.0 { (-8.0, 8.0) } else { (8.0, -8.0) };
+        let at = |du: f64| traced.primitive_at((c.corner_u + du).round() as u32, v);
+        assert_eq!((at(inside), at(beyond)), (Some(1), Some(4)), "corner at {}", c.corner_u);
+        // The walls meet: the same depth on both sides of the edge, within a depth-edge jump.
+        let z = |du: f64| traced.true_depth((c.corner_u + du).round() as u32, v).unwrap();
+        assert!((z(-1.0) - z(1.0)).abs() < 0.02, "{} vs {}", z(-1.0), z(1.0));
+    }
+
+    #[test]
+    fn every_kth_frame_fails_and_the_next_is_normal() {
+        let sensor = SensorConfig::default();
+        let mut protocol = small(Orientation::Horizontal);
+        protocol.diameters_m = vec![0.032];
+        protocol.distances_m = vec![1.1];
+        protocol.measurements_per_cell = 2;
+        protocol.frames_per_measurement = 5;
+        protocol.depth_failure_every = Some(3);
+        protocol.lighting = LightingPreset::Dim;
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        write_dataset(&protocol, &sensor, 5, a.path(), &|_, _| {}).unwrap();
+        write_dataset(&protocol, &sensor, 5, b.path(), &|_, _| {}).unwrap();
+        let dataset = Dataset::open(a.path()).unwrap();
+        let failed: Vec<usize> = (0..dataset.rows.len())
+            .filter(|&i| dataset.column(&dataset.rows[i], "depth_failed") == Some("1"))
+            .collect();
+        assert_eq!(failed, vec![2, 5, 8]);
+        let pixels = 640.0 * 480.0;
+        for (i, row) in dataset.rows.iter().enumerate() {
+            let valid = dataset.depth(row).unwrap().valid_count() as f64 / pixels;
+            if failed.contains(&i) {
+                assert!(valid < 0.01 && valid > 0.0, "frame {i}: {valid}");
+            } else {
+                assert!(valid > 0.9, "frame {i}: {valid}");
+            }
+            assert_eq!(dataset.column(row, "lighting"), Some("dim"));
+            assert_eq!(dataset.column(row, "clutter"), Some("1"));
+        }
+        // Same seed, same bytes, failed frames included.
+        for r in &dataset.rows {
+            for file in [&r.color, &r.depth] {
+                assert_eq!(std::fs::read(a.path().join(file)).unwrap(), std::fs::read(b.path().join(file)).unwrap());
+            }
+        }
+        protocol.depth_failure_every = Some(0);
+        assert!(protocol.validate().unwrap_err().to_string().contains("at least 1 frame"));
     }
 }

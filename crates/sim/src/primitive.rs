@@ -145,29 +145,59 @@ fn intersect_cylinder(
     t_min: f64,
     t_max: f64,
 ) -> Option<Hit> {
-    let a = axis.as_ref();
-    let w = ray.origin - center;
-    let da = ray.dir.dot(a);
-    let wa = w.dot(a);
-    let dp = ray.dir - a * da;
-    let wp = w - a * wa;
-    let r2 = radius * radius;
-    let mut best: Option<Hit> = None;
-    let mut consider = |t: f64, normal: Vector3<f64>| {
-        if t > t_min && t < t_max && best.is_none_or(|b| t < b.t) {
-            best = Some(Hit { t, normal });
-        }
-    };
-    let qa = dp.norm_squared();
-    if qa > 1e-300 {
-        let qb = dp.dot(&wp);
-        let qc = wp.norm_squared() - r2;
-        let disc = qb * qb - qa * qc;
-        if disc < 0.0 {
-            // The ray misses the infinite cylinder, so it misses the caps inside it too.
-            return None;
-        }
-        {
+    CylinderFrom::new(center, axis, radius, half_length, &ray.origin).intersect(&ray.dir, t_min, t_max)
+}
+
+/// A capped cylinder seen from one ray origin: what its ray intersection needs that does not
+/// depend on the ray's direction (the renderer keeps one per pipe for the camera's rays).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CylinderFrom {
+    axis: Vector3<f64>,
+    radius: f64,
+    half_length: f64,
+    /// The origin relative to the centre: along the axis and across it.
+    wa: f64,
+    wp: Vector3<f64>,
+    /// `|wp|^2 - radius^2`.
+    qc: f64,
+}
+
+impl CylinderFrom {
+    pub(crate) fn new(
+        center: &Point3<f64>,
+        axis: &Unit<Vector3<f64>>,
+        radius: f64,
+        half_length: f64,
+        origin: &Point3<f64>,
+    ) -> Self {
+        let a = axis.into_inner();
+        let w = origin - center;
+        let wa = w.dot(&a);
+        let wp = w - a * wa;
+        CylinderFrom { axis: a, radius, half_length, wa, wp, qc: wp.norm_squared() - radius * radius }
+    }
+
+    /// The nearest hit along `dir` from the origin with `t` in `(t_min, t_max)`, if any.
+    pub(crate) fn intersect(&self, dir: &Vector3<f64>, t_min: f64, t_max: f64) -> Option<Hit> {
+        let (a, wa, wp, radius, half_length) = (&self.axis, self.wa, &self.wp, self.radius, self.half_length);
+        let da = dir.dot(a);
+        let dp = dir - a * da;
+        let r2 = radius * radius;
+        let mut best: Option<Hit> = None;
+        let mut consider = |t: f64, normal: Vector3<f64>| {
+            if t > t_min && t < t_max && best.is_none_or(|b| t < b.t) {
+                best = Some(Hit { t, normal });
+            }
+        };
+        let qa = dp.norm_squared();
+        if qa > 1e-300 {
+            let qb = dp.dot(wp);
+            let qc = self.qc;
+            let disc = qb * qb - qa * qc;
+            if disc < 0.0 {
+                // The ray misses the infinite cylinder, so it misses the caps inside it too.
+                return None;
+            }
             let sq = disc.sqrt();
             // Numerically stable roots.
             let q = if qb >= 0.0 { -(qb + sq) } else { -qb + sq };
@@ -178,16 +208,16 @@ fn intersect_cylinder(
                 }
             }
         }
-    }
-    if da.abs() > 1e-300 {
-        for side in [-1.0, 1.0] {
-            let t = (side * half_length - wa) / da;
-            if (wp + dp * t).norm_squared() <= r2 {
-                consider(t, a * side);
+        if da.abs() > 1e-300 {
+            for side in [-1.0, 1.0] {
+                let t = (side * half_length - wa) / da;
+                if (wp + dp * t).norm_squared() <= r2 {
+                    consider(t, a * side);
+                }
             }
         }
+        best
     }
-    best
 }
 
 fn intersect_cuboid(pose: &Isometry3<f64>, half: &Vector3<f64>, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {

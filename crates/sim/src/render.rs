@@ -10,13 +10,16 @@ use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 
 use crate::config::SensorConfig;
 use crate::depth_model::sense_depth;
-use crate::shading::{sense_color, Lighting, Material};
+use crate::primitive::CylinderFrom;
+use crate::shading::{sense_color, Light, Lighting, Material};
 use crate::{Ray, Scene, Shape, SimError};
 
 pub(crate) const NO_PRIMITIVE: u32 = u32::MAX;
 pub(crate) const NO_EDGE: u32 = u32::MAX;
 /// Screen bounds are widened by this much so sub-rays up to a pixel from the centre are covered.
 const BOUNDS_MARGIN_PX: f64 = 1.0;
+/// Most sub-rays a pixel can get (8 per axis, the config's limit).
+const MAX_SUB_RAYS: usize = 64;
 /// Shadow rays start this far off the surface.
 const SHADOW_OFFSET_M: f64 = 1e-6;
 
@@ -116,10 +119,13 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
         let p = &pixels[v * width + u];
         let (u0, u1) = (u.saturating_sub(1), (u + 1).min(width - 1));
         let (v0, v1) = (v.saturating_sub(1), (v + 1).min(height - 1));
+        // The common case first: every neighbour on the same primitive.
+        if (v0..=v1).all(|y| pixels[y * width + u0..=y * width + u1].iter().all(|q| q.primitive == p.primitive)) {
+            return None;
+        }
         let (mut meets, mut depth_jump) = (false, false);
         for y in v0..=v1 {
-            for x in u0..=u1 {
-                let q = &pixels[y * width + x];
+            for q in &pixels[y * width + u0..=y * width + u1] {
                 if q.primitive != p.primitive {
                     meets = true;
                     let (a, b) = (far(p.z), far(q.z));
@@ -153,7 +159,25 @@ impl Trace {
 
     /// The depth image of frame `frame` under `seed` (as in [`Trace::sense`]).
     pub fn sense_depth(&self, seed: u64, frame: u64) -> DepthImage {
-        sense_depth(self, seed, frame)
+        sense_depth(self, seed, frame, false)
+    }
+
+    /// Frame `frame` with failed depth, as a structured-light sensor has now and then (the
+    /// paper's Fig. 9): the projector's pattern is not decoded, so only the config's
+    /// `failed_frame_survival_fraction` of the pixels (stray speckle) read; colour is normal.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use rung_sim::{trace, Material, Scene, SensorConfig, Shape};
+    /// let mut scene = Scene::new(Scene::level_camera_pose(1.0));
+    /// scene.add(Shape::plane(Point3::new(1.5, 0.0, 0.0), -Vector3::x()).unwrap(), Material::matte([0.7; 3]));
+    /// let traced = trace(&scene, &SensorConfig::default()).unwrap();
+    /// let failed = traced.sense_failed_depth(1, 0);
+    /// assert!(failed.depth.valid_count() < 640 * 480 / 100);
+    /// assert_eq!(failed.color, traced.sense(1, 0).color);
+    /// ```
+    pub fn sense_failed_depth(&self, seed: u64, frame: u64) -> Frame {
+        Frame { color: self.sense_color(seed, frame), depth: sense_depth(self, seed, frame, true) }
     }
 
     /// The colour image of frame `frame` under `seed` (as in [`Trace::sense`]).
@@ -263,6 +287,73 @@ impl Bounds {
     }
 }
 
+/// Per image row, the columns a bounded primitive may cover (`u0 > u1`: none), from spheres
+/// that bound it: one for a box, a chain along the axis for a pipe. `None` where only the
+/// primitive's bounding box is known (planes, lens distortion, bounds reaching the camera).
+fn row_spans(shape: &Shape, bounds: &Bounds, camera: &CameraModel) -> Option<Vec<(f64, f64)>> {
+    if camera.is_distorted() || !bounds.u0.is_finite() || !bounds.v0.is_finite() {
+        return None;
+    }
+    let spheres: Vec<(Point3<f64>, f64)> = match shape {
+        Shape::Plane { .. } => return None,
+        Shape::Cuboid { pose, half_extents } => vec![(Point3::from(pose.translation.vector), half_extents.norm())],
+        Shape::Cylinder { center, axis, radius, half_length } => {
+            // Pieces no longer than twice the diameter (at least 2 cm), at most 64.
+            let pieces = (2.0 * half_length / (4.0 * radius).max(0.02)).ceil().clamp(1.0, 64.0);
+            let half_piece = half_length / pieces;
+            let r = half_piece.hypot(*radius);
+            (0..pieces as usize)
+                .map(|k| (center + axis.as_ref() * (-half_length + (2.0 * k as f64 + 1.0) * half_piece), r))
+                .collect()
+        }
+    };
+    let height = camera.height as usize;
+    let mut spans = vec![(f64::INFINITY, f64::NEG_INFINITY); height];
+    for (c, r) in spheres {
+        let d = c.coords.norm();
+        // Widened so that rays up to a pixel above or below the row are covered.
+        let r = r + 1.01 * (d + r) / camera.fy.min(camera.fx);
+        let v_lo =
+            if c.z > r { ((c.y - r) / (c.z - r).max(1e-9)).min((c.y - r) / (c.z + r)) } else { f64::NEG_INFINITY };
+        let v_hi = if c.z > r { ((c.y + r) / (c.z - r).max(1e-9)).max((c.y + r) / (c.z + r)) } else { f64::INFINITY };
+        let v0 = (camera.cy + camera.fy * v_lo - 1.0).max(0.0).floor();
+        let v1 = (camera.cy + camera.fy * v_hi + 1.0).min(height as f64 - 1.0).ceil();
+        if v0 > v1 {
+            continue;
+        }
+        for (v, span) in spans.iter_mut().enumerate().take(v1 as usize + 1).skip(v0 as usize) {
+            let (lo, hi) = sphere_row_span(&c, r, (v as f64 - camera.cy) / camera.fy);
+            let (lo, hi) =
+                (camera.cx + camera.fx * lo - BOUNDS_MARGIN_PX, camera.cx + camera.fx * hi + BOUNDS_MARGIN_PX);
+            *span = (span.0.min(lo), span.1.max(hi));
+        }
+    }
+    Some(spans)
+}
+
+/// The normalised x range of the rays `(x, y, 1)` (`y` fixed) that meet the sphere `(c, r)`;
+/// empty (`lo > hi`) when none does, unbounded when the sphere reaches behind the camera.
+fn sphere_row_span(c: &Point3<f64>, r: f64, y: f64) -> (f64, f64) {
+    // The rays of the row span the plane through the camera with unit normal n; in it, the
+    // coordinates along e1 = x and e2 = (0, y, 1) / |(0, y, 1)|.
+    let norm = (1.0 + y * y).sqrt();
+    let off_plane = (c.y - y * c.z) / norm;
+    if off_plane.abs() >= r {
+        return (f64::INFINITY, f64::NEG_INFINITY);
+    }
+    let rho = (r * r - off_plane * off_plane).sqrt();
+    let (a, b) = (c.x, (y * c.y + c.z) / norm);
+    let dist = a.hypot(b);
+    if dist <= rho || b <= rho {
+        return if b + rho <= 0.0 { (f64::INFINITY, f64::NEG_INFINITY) } else { (f64::NEG_INFINITY, f64::INFINITY) };
+    }
+    let (phi, delta) = (a.atan2(b), (rho / dist).asin());
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let lo = if phi - delta <= -half_pi { f64::NEG_INFINITY } else { (phi - delta).tan() * norm };
+    let hi = if phi + delta >= half_pi { f64::INFINITY } else { (phi + delta).tan() * norm };
+    (lo, hi)
+}
+
 /// A ray's hit for shading: primitive, point and normal facing the camera.
 type SurfaceHit = (u32, Point3<f64>, Vector3<f64>);
 
@@ -274,15 +365,24 @@ struct Sample {
     cos: f64,
 }
 
+/// One primitive a row's rays may hit: the columns of the row it may cover (widened by
+/// [`BOUNDS_MARGIN_PX`] so that sub-rays up to a pixel away are covered) and its nearest depth.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    index: u32,
+    u0: f64,
+    u1: f64,
+    z_min: f64,
+}
+
 /// The scene in the optical frame, with per-row candidate lists for primary and shadow rays.
 struct Prepared<'a> {
     camera: &'a CameraModel,
     sensor: &'a SensorConfig,
     shapes: Vec<Shape>,
     materials: Vec<Material>,
-    bounds: Vec<Bounds>,
-    /// Per image row: primitives whose bounds cover it, nearest first.
-    rows: Vec<Vec<u32>>,
+    /// Per image row: primitives whose projection may cover it, nearest first.
+    rows: Vec<Vec<Candidate>>,
     lighting: Lighting,
     background: [f64; 3],
     projector: Point3<f64>,
@@ -295,6 +395,10 @@ struct Prepared<'a> {
     /// Per primitive that is a plane: its normal, `normal . point`, and which side of it the
     /// projector is on.
     planes: Vec<Option<(Vector3<f64>, f64, f64)>>,
+    /// Per bounded primitive: a sphere that holds it (colour shadow-ray culling).
+    spheres: Vec<Option<(Point3<f64>, f64)>>,
+    /// Per primitive that is a pipe: its ray intersection from the camera.
+    cylinders: Vec<Option<CylinderFrom>>,
     /// Pixel to normalised coordinates without lens distortion: `(1/fx, 1/fy)`.
     pinhole: Option<(f64, f64)>,
 }
@@ -310,16 +414,24 @@ impl<'a> Prepared<'a> {
         let shapes: Vec<Shape> = scene.primitives.iter().map(|p| p.shape.transformed(&optical_from_world)).collect();
         let materials = scene.primitives.iter().map(|p| p.material).collect();
         let bounds: Vec<Bounds> = shapes.iter().map(|s| Bounds::of(s, camera)).collect();
-        let rows = (0..camera.height)
-            .map(|v| {
-                let v = v as f64;
-                let mut list: Vec<u32> = (0..shapes.len() as u32)
-                    .filter(|&i| bounds[i as usize].v0 <= v && bounds[i as usize].v1 >= v)
-                    .collect();
-                list.sort_by(|&a, &b| bounds[a as usize].z_min.total_cmp(&bounds[b as usize].z_min));
-                list
-            })
-            .collect();
+        let height = camera.height as usize;
+        let mut rows: Vec<Vec<Candidate>> = vec![Vec::new(); height];
+        for (i, (shape, b)) in shapes.iter().zip(&bounds).enumerate() {
+            let spans = row_spans(shape, b, camera);
+            for (v, row) in rows.iter_mut().enumerate() {
+                let vf = v as f64;
+                if b.v0 > vf || b.v1 < vf {
+                    continue;
+                }
+                let (u0, u1) = spans.as_ref().map_or((b.u0, b.u1), |s| (s[v].0.max(b.u0), s[v].1.min(b.u1)));
+                if u0 <= u1 {
+                    row.push(Candidate { index: i as u32, u0, u1, z_min: b.z_min });
+                }
+            }
+        }
+        for row in &mut rows {
+            row.sort_by(|a, b| a.z_min.total_cmp(&b.z_min));
+        }
         let side = sensor.depth.projector_side.sign();
         let projector = Point3::new(side * sensor.depth.baseline_m, 0.0, 0.0);
         let inv_near = bounds.iter().map(Bounds::inv_near).collect();
@@ -334,12 +446,26 @@ impl<'a> Prepared<'a> {
                 _ => None,
             })
             .collect();
+        let cylinders = shapes
+            .iter()
+            .map(|s| match s {
+                Shape::Cylinder { center, axis, radius, half_length } => {
+                    Some(CylinderFrom::new(center, axis, *radius, *half_length, &Point3::origin()))
+                }
+                _ => None,
+            })
+            .collect();
+        let spheres = shapes
+            .iter()
+            .map(|s| s.aabb().map(|(lo, hi)| (nalgebra::center(&lo, &hi), (hi - lo).norm() / 2.0)))
+            .collect();
         Ok(Prepared {
             camera,
+            cylinders,
+            spheres,
             sensor,
             shapes,
             materials,
-            bounds,
             rows,
             lighting: scene.lighting.transformed(&optical_from_world),
             background: scene.background,
@@ -362,17 +488,26 @@ impl<'a> Prepared<'a> {
         let ray = Ray::new(Point3::origin(), Vector3::new(nx, ny, 1.0));
         let pu = pu as f64;
         let mut best: Option<(f64, u32, Vector3<f64>)> = None;
-        for &i in &self.rows[pv] {
-            let b = &self.bounds[i as usize];
+        for c in &self.rows[pv] {
             let t_max = best.map_or(f64::INFINITY, |h| h.0);
-            if t_max <= b.z_min {
+            if t_max <= c.z_min {
                 break;
             }
-            if pu < b.u0 || pu > b.u1 {
+            if pu < c.u0 || pu > c.u1 {
                 continue;
             }
-            if let Some(hit) = self.shapes[i as usize].intersect(&ray, 1e-9, t_max) {
-                best = Some((hit.t, i, hit.normal));
+            if let Some((normal, offset, _)) = self.planes[c.index as usize] {
+                // A plane, as in `Shape::intersect` for a ray from the origin.
+                let denom = normal.dot(&ray.dir);
+                let t = offset / denom;
+                if denom.abs() >= 1e-300 && t > 1e-9 && t < t_max {
+                    best = Some((t, c.index, normal));
+                }
+            } else if let Some(hit) = match &self.cylinders[c.index as usize] {
+                Some(cylinder) => cylinder.intersect(&ray.dir, 1e-9, t_max),
+                None => self.shapes[c.index as usize].intersect(&ray, 1e-9, t_max),
+            } {
+                best = Some((hit.t, c.index, hit.normal));
             }
         }
         best.map(|(t, i, n)| (t, i, n, ray.dir))
@@ -386,11 +521,10 @@ impl<'a> Prepared<'a> {
         let origin = point + normal_to_camera * SHADOW_OFFSET_M;
         let ray = Ray::new(origin, self.projector - origin);
         let inv_pz = 1.0 / point.z;
-        for &i in &self.rows[pv] {
-            let i = i as usize;
-            let b = &self.bounds[i];
-            if b.z_min >= point.z {
-                continue;
+        for c in &self.rows[pv] {
+            let i = c.index as usize;
+            if c.z_min >= point.z {
+                break;
             }
             if let Some((normal, offset, projector_side)) = self.planes[i] {
                 // A plane blocks the segment only when the point is on its other side.
@@ -402,7 +536,7 @@ impl<'a> Prepared<'a> {
             let near = self.fb * (self.inv_near[i] - inv_pz);
             let far = self.fb * (self.inv_far[i].max(inv_pz) - inv_pz);
             let (lo, hi) = if self.side > 0.0 { (x + far, x + near) } else { (x - near, x - far) };
-            if b.u1 < lo || b.u0 > hi {
+            if c.u1 < lo || c.u0 > hi {
                 continue;
             }
             if self.shapes[i].intersect(&ray, 1e-12, 1.0).is_some() {
@@ -432,9 +566,38 @@ impl<'a> Prepared<'a> {
         match hit {
             None => self.background,
             Some((i, point, normal)) => {
-                self.lighting.shade(&self.materials[i as usize], &point, &normal, &Point3::origin())
+                let material = &self.materials[i as usize];
+                if self.lighting.cast_shadows {
+                    let reaches = |light: &Light| self.reaches(&point, &normal, light);
+                    self.lighting.shade_visible(material, &point, &normal, &Point3::origin(), reaches)
+                } else {
+                    self.lighting.shade(material, &point, &normal, &Point3::origin())
+                }
             }
         }
+    }
+
+    /// True when no primitive lies between `point` (on a surface with unit `normal` facing the
+    /// light) and `light`: the shadow ray of the colour image.
+    fn reaches(&self, point: &Point3<f64>, normal: &Vector3<f64>, light: &Light) -> bool {
+        let origin = point + normal * SHADOW_OFFSET_M;
+        let (dir, t_max) = match *light {
+            Light::Directional { towards_light, .. } => (towards_light.into_inner(), f64::INFINITY),
+            Light::Point { position, .. } => (position - origin, 1.0),
+        };
+        let ray = Ray::new(origin, dir);
+        let dir2 = dir.norm_squared();
+        self.shapes.iter().zip(&self.spheres).all(|(shape, sphere)| {
+            if let Some((c, r)) = sphere {
+                // Cheap rejection by the bounding sphere: behind the ray's origin or off its line.
+                let w = c - origin;
+                let along = w.dot(&dir);
+                if (along < 0.0 && w.norm_squared() > r * r) || w.cross(&dir).norm_squared() > r * r * dir2 {
+                    return true;
+                }
+            }
+            shape.intersect(&ray, 1e-12, t_max).is_none()
+        })
     }
 
     fn centre_sample(&self, u: usize, v: usize) -> (PixelGeometry, [f32; 3]) {
@@ -456,10 +619,11 @@ impl<'a> Prepared<'a> {
         let edge = depth_jump
             .then(|| {
                 let n = depth.edge_samples_per_axis as usize;
-                let mut samples: Vec<Sample> = sub_pixel_offsets(n, depth.edge_window_px)
-                    .map(|(dx, dy)| self.sample(u as f64 + dx, v as f64 + dy, u, v).0)
-                    .collect();
-                classify_edge(&mut samples, depth.edge_jump_m)
+                let mut samples = [Sample { z: 0.0, lit: false, cos: 0.0 }; MAX_SUB_RAYS];
+                for (slot, (dx, dy)) in samples.iter_mut().zip(sub_pixel_offsets(n, depth.edge_window_px)) {
+                    *slot = self.sample(u as f64 + dx, v as f64 + dy, u, v).0;
+                }
+                classify_edge(&mut samples[..n * n], depth.edge_jump_m)
             })
             .flatten();
         let m = self.sensor.color.samples_per_axis as usize;
@@ -509,19 +673,18 @@ fn classify_edge(samples: &mut [Sample], jump_m: f64) -> Option<EdgePixel> {
         }
     }
     let split = split?;
+    let readable = |x: &&Sample| x.lit && x.z.is_finite();
     let layer = |s: &[Sample]| {
-        let lit: Vec<&Sample> = s.iter().filter(|x| x.lit && x.z.is_finite()).collect();
-        if lit.is_empty() || lit.len() * 2 < s.len() {
+        let (count, z, cos) =
+            s.iter().filter(readable).fold((0usize, 0.0, 0.0), |(n, z, cos), x| (n + 1, z + x.z, cos + x.cos));
+        if count == 0 || count * 2 < s.len() {
             return None;
         }
-        let k = 1.0 / lit.len() as f64;
-        Some(Layer {
-            z: (lit.iter().map(|x| x.z).sum::<f64>() * k) as f32,
-            cos: (lit.iter().map(|x| x.cos).sum::<f64>() * k) as f32,
-        })
+        let k = 1.0 / count as f64;
+        Some(Layer { z: (z * k) as f32, cos: (cos * k) as f32 })
     };
-    let readable: Vec<f64> = samples.iter().filter(|x| x.lit && x.z.is_finite()).map(|x| x.z).collect();
-    let mixed_z = if readable.is_empty() { 0.0 } else { readable.iter().sum::<f64>() / readable.len() as f64 };
+    let (count, sum) = samples.iter().filter(readable).fold((0usize, 0.0), |(n, z), x| (n + 1, z + x.z));
+    let mixed_z = if count == 0 { 0.0 } else { sum / count as f64 };
     Some(EdgePixel {
         foreground: layer(&samples[..split]),
         background: layer(&samples[split..]),
@@ -552,6 +715,67 @@ mod tests {
     /// A scene built directly in the optical frame (camera pose = identity).
     fn optical_scene() -> Scene {
         Scene::new(Isometry3::identity())
+    }
+
+    /// The nearest primitive along the centre ray of every pixel, by testing every primitive.
+    fn brute_force(scene: &Scene, camera: &CameraModel) -> Vec<Option<(usize, f64)>> {
+        let optical_from_world = scene.camera_pose.inverse();
+        let shapes: Vec<Shape> = scene.primitives.iter().map(|p| p.shape.transformed(&optical_from_world)).collect();
+        (0..camera.height * camera.width)
+            .map(|i| {
+                let (x, y) = camera.normalized((i % camera.width) as f64, (i / camera.width) as f64);
+                let ray = Ray::new(Point3::origin(), Vector3::new(x, y, 1.0));
+                let mut best: Option<(usize, f64)> = None;
+                for (k, s) in shapes.iter().enumerate() {
+                    if let Some(h) = s.intersect(&ray, 1e-9, best.map_or(f64::INFINITY, |b| b.1)) {
+                        best = Some((k, h.t));
+                    }
+                }
+                best
+            })
+            .collect()
+    }
+
+    #[test]
+    fn culled_tracing_sees_what_testing_every_primitive_sees() {
+        use rand::{Rng, SeedableRng};
+        let sensor = ideal();
+        let camera = sensor.camera_model();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for _ in 0..3 {
+            let pitch = rng.random_range(-0.6..0.6);
+            let pose =
+                Isometry3::rotation(Vector3::new(pitch, rng.random_range(-0.5..0.5), rng.random_range(-0.3..0.3)));
+            let mut scene = Scene::new(pose);
+            scene.add(
+                Shape::plane(Point3::new(0.0, 0.0, 3.0), Vector3::new(0.1, 0.2, -1.0)).unwrap(),
+                Material::matte([0.7; 3]),
+            );
+            for _ in 0..12 {
+                let c =
+                    Point3::new(rng.random_range(-1.5..1.5), rng.random_range(-1.2..1.2), rng.random_range(-0.5..2.5));
+                let a =
+                    Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                if rng.random_bool(0.7) {
+                    let shape = Shape::pipe(c, a, rng.random_range(0.01..0.1), rng.random_range(0.1..3.0)).unwrap();
+                    scene.add(shape, Material::pvc([0.5; 3]));
+                } else {
+                    let pose = Isometry3::new(c.coords, a);
+                    let size = Vector3::new(
+                        rng.random_range(0.02..0.6),
+                        rng.random_range(0.02..0.6),
+                        rng.random_range(0.02..0.6),
+                    );
+                    scene.add(Shape::cuboid(pose, size).unwrap(), Material::matte([0.4; 3]));
+                }
+            }
+            let traced = trace(&scene, &sensor).unwrap();
+            let expected = brute_force(&scene, &camera);
+            for (i, e) in expected.iter().enumerate() {
+                let (u, v) = ((i % camera.width as usize) as u32, (i / camera.width as usize) as u32);
+                assert_eq!(traced.primitive_at(u, v), e.map(|e| e.0), "pixel ({u}, {v})");
+            }
+        }
     }
 
     #[test]
@@ -740,6 +964,69 @@ mod tests {
     }
 
     #[test]
+    fn a_cast_shadow_is_darker_than_its_lit_neighbour_by_the_lambert_ratio() {
+        let sensor = ideal();
+        let mut scene = optical_scene();
+        let albedo = [0.6, 0.5, 0.4];
+        scene.add(Shape::plane(Point3::new(0.0, 0.0, 2.0), -Vector3::z()).unwrap(), Material::matte(albedo));
+        let occluder = Isometry3::translation(0.3, 0.0, 1.2);
+        scene.add(Shape::cuboid(occluder, Vector3::new(0.2, 0.2, 0.05)).unwrap(), Material::matte([0.3; 3]));
+        let towards = Vector3::new(0.5, -0.3, -1.0);
+        let (ambient, intensity) = (0.3, 0.6);
+        scene.lighting = Lighting {
+            ambient,
+            lights: vec![Light::Directional { towards_light: nalgebra::Unit::new_normalize(towards), intensity }],
+            cast_shadows: true,
+        };
+        let traced = trace(&scene, &sensor).unwrap();
+        // The occluder's centre cast along the light onto the wall.
+        let shadow = Point3::new(0.3, 0.0, 1.2) - towards * (0.8 / -towards.z);
+        let (u, v) = sensor.camera_model().project(&shadow).unwrap();
+        let (u, v) = (u.round() as usize, v.round() as usize);
+        let radiance = |u: usize, v: usize| traced.radiance[v * traced.width + u];
+        let cos = towards.normalize().dot(&-Vector3::z());
+        for (k, &a) in albedo.iter().enumerate() {
+            let (dark, lit) = (radiance(u, v)[k] as f64, radiance(u - 80, v)[k] as f64);
+            assert!((dark - a * ambient).abs() < 1e-6, "{dark}");
+            assert!((lit - a * (ambient + intensity * cos)).abs() < 1e-6, "{lit}");
+            assert!((dark / lit - ambient / (ambient + intensity * cos)).abs() < 1e-5);
+        }
+        assert_eq!(traced.primitive_at(u as u32, v as u32), Some(0));
+        // Without cast shadows the same pixel is lit.
+        scene.lighting.cast_shadows = false;
+        let unshadowed = trace(&scene, &sensor).unwrap();
+        assert!(
+            (unshadowed.radiance[v * traced.width + u][0] as f64 - albedo[0] * (ambient + intensity * cos)).abs()
+                < 1e-6
+        );
+    }
+
+    #[test]
+    fn dim_light_gives_more_relative_colour_noise() {
+        let relative_noise = |preset: crate::LightingPreset| {
+            let mut sensor = SensorConfig::default();
+            sensor.color.blur_sigma_px = 0.0;
+            sensor.color.exposure_gain = preset.exposure_gain();
+            let mut scene = Scene::new(Scene::level_camera_pose(1.0));
+            scene.lighting = preset.lighting();
+            scene.add(Shape::plane(Point3::new(1.5, 0.0, 0.0), -Vector3::x()).unwrap(), Material::matte([0.5; 3]));
+            let frame = render(&scene, &sensor, 3, 0).unwrap();
+            let patch: Vec<f64> = (200..280)
+                .flat_map(|v| (280..360).map(move |u| (u, v)))
+                .map(|(u, v)| frame.color.get(u, v)[1] as f64)
+                .collect();
+            let mean = patch.iter().sum::<f64>() / patch.len() as f64;
+            let std = (patch.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / patch.len() as f64).sqrt();
+            (mean, std / mean)
+        };
+        let (room_mean, room) = relative_noise(crate::LightingPreset::Room);
+        let (dim_mean, dim) = relative_noise(crate::LightingPreset::Dim);
+        // The gain keeps the dim image visible, but its noise is 2.5 times the room's in levels.
+        assert!(dim_mean > 0.4 * room_mean, "{dim_mean} vs {room_mean}");
+        assert!(dim > 2.0 * room, "relative noise {dim} vs {room}");
+    }
+
+    #[test]
     fn same_seed_gives_identical_bytes_serial_or_parallel() {
         let mut scene = wall_scene(1.6);
         scene.add(
@@ -753,6 +1040,14 @@ mod tests {
         };
         let (serial, parallel) = (run(1), run(2));
         assert_eq!(serial, parallel);
+        // Cast shadows and failed depth too.
+        let mut shadowed = scene.clone();
+        shadowed.lighting = crate::LightingPreset::Side.lighting();
+        let failed = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| trace(&shadowed, &sensor).unwrap().sense_failed_depth(77, 3))
+        };
+        assert_eq!(failed(1), failed(2));
         let dir = tempfile::tempdir().unwrap();
         let bytes = |f: &Frame, name: &str| {
             let path = dir.path().join(name);

@@ -2,14 +2,12 @@
 //! sensor (blur, encoding gamma, noise).
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
-use rand::Rng;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use rung_rgbd::ColorImage;
 
 use crate::config::ColorConfig;
-use crate::filter::{gaussian_kernel, Blur};
-use crate::seed::{row_rng, Stream};
+use crate::filter::{gaussian_kernel, Blur, BAND_ROWS};
+use crate::seed::{row_rng, Normals, Stream};
 
 /// How a surface reflects light: diffuse albedo (linear RGB in [0, 1]) and a Blinn-Phong sheen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,17 +51,19 @@ impl Light {
     }
 }
 
-/// Ambient light plus light sources. Colour shading casts no shadows (the depth's occlusion
-/// shadows come from the projector, see the depth model).
+/// Ambient light plus light sources. With `cast_shadows`, a light reaches a point only when no
+/// primitive lies between them (shadow rays in the colour image); the depth's occlusion shadows
+/// come from the projector either way (see the depth model).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lighting {
     pub ambient: f64,
     pub lights: Vec<Light>,
+    pub cast_shadows: bool,
 }
 
 impl Default for Lighting {
     /// A room: ambient light plus a light from above, behind and left of a camera looking along
-    /// world +x with z up.
+    /// world +x with z up; no cast shadows (the [`LightingPreset`]s cast them).
     fn default() -> Self {
         Lighting {
             ambient: 0.35,
@@ -71,6 +71,7 @@ impl Default for Lighting {
                 towards_light: Unit::new_normalize(Vector3::new(-0.6, 0.4, 0.7)),
                 intensity: 0.7,
             }],
+            cast_shadows: false,
         }
     }
 }
@@ -78,7 +79,11 @@ impl Default for Lighting {
 impl Lighting {
     /// The lighting expressed in another frame (`iso` maps the current frame to the new one).
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Lighting {
-        Lighting { ambient: self.ambient, lights: self.lights.iter().map(|l| l.transformed(iso)).collect() }
+        Lighting {
+            ambient: self.ambient,
+            lights: self.lights.iter().map(|l| l.transformed(iso)).collect(),
+            cast_shadows: self.cast_shadows,
+        }
     }
 
     /// Linear radiance of `material` at `point` with unit `normal`, seen from `eye`.
@@ -86,7 +91,7 @@ impl Lighting {
     /// ```
     /// use nalgebra::{Point3, Unit, Vector3};
     /// use rung_sim::{Light, Lighting, Material};
-    /// let lighting = Lighting { ambient: 0.2, lights: vec![Light::Directional { towards_light: Unit::new_normalize(Vector3::new(0.0, 0.0, -1.0)), intensity: 0.5 }] };
+    /// let lighting = Lighting { ambient: 0.2, lights: vec![Light::Directional { towards_light: Unit::new_normalize(Vector3::new(0.0, 0.0, -1.0)), intensity: 0.5 }], cast_shadows: false };
     /// let c = lighting.shade(&Material::matte([0.5, 0.5, 0.5]), &Point3::new(0.0, 0.0, 2.0), &Vector3::new(0.0, 0.0, -1.0), &Point3::origin());
     /// assert!((c[0] - 0.5 * (0.2 + 0.5)).abs() < 1e-12);
     /// ```
@@ -97,8 +102,30 @@ impl Lighting {
         normal: &Vector3<f64>,
         eye: &Point3<f64>,
     ) -> [f64; 3] {
-        let view = (eye - point).normalize();
-        let n = if normal.dot(&view) < 0.0 { -normal } else { *normal };
+        self.shade_visible(material, point, normal, eye, |_| true)
+    }
+
+    /// [`Lighting::shade`] where only the lights for which `reaches(light)` holds light the point
+    /// (the others are shadowed); ambient light always does.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use rung_sim::{Lighting, Material};
+    /// let (lighting, m) = (Lighting::default(), Material::matte([0.5; 3]));
+    /// let (p, n) = (Point3::new(2.0, 0.0, 0.0), -Vector3::x());
+    /// let shadowed = lighting.shade_visible(&m, &p, &n, &Point3::origin(), |_| false);
+    /// assert!((shadowed[0] - 0.5 * lighting.ambient).abs() < 1e-12);
+    /// ```
+    pub fn shade_visible(
+        &self,
+        material: &Material,
+        point: &Point3<f64>,
+        normal: &Vector3<f64>,
+        eye: &Point3<f64>,
+        mut reaches: impl FnMut(&Light) -> bool,
+    ) -> [f64; 3] {
+        let to_eye = eye - point;
+        let n = if normal.dot(&to_eye) < 0.0 { -normal } else { *normal };
         let (mut diffuse, mut specular) = (self.ambient, 0.0);
         for light in &self.lights {
             let (l, intensity) = match *light {
@@ -110,16 +137,22 @@ impl Lighting {
                 }
             };
             let cos = n.dot(&l);
-            if cos <= 0.0 {
+            if cos <= 0.0 || !reaches(light) {
                 continue;
             }
             diffuse += intensity * cos;
             if material.specular > 0.0 {
-                let h = (l + view).normalize();
+                let h = (l + to_eye.normalize()).normalize();
                 let c = n.dot(&h);
                 // Below exp(-16 / shininess) the sheen is under 1e-7: skip the power.
                 if c > 0.0 && c * material.shininess > material.shininess - 16.0 {
-                    specular += intensity * c.powf(material.shininess);
+                    // Integer exponents (the usual ones) by repeated multiplication.
+                    let sheen = if material.shininess.fract() == 0.0 && material.shininess.abs() <= 64.0 {
+                        c.powi(material.shininess as i32)
+                    } else {
+                        c.powf(material.shininess)
+                    };
+                    specular += intensity * sheen;
                 }
             }
         }
@@ -127,7 +160,92 @@ impl Lighting {
     }
 }
 
-/// The colour sensor: blurs the linear radiance image, encodes it with the gamma and adds noise.
+/// The lighting of a simulated room, `rung simulate --lighting NAME`: ambient level, one
+/// directional light, and the colour camera's exposure (auto-exposure raises the gain in a dim
+/// room, which amplifies the sensor noise with it). Directions are in the world frame (z up,
+/// the protocol's camera looks along +x, so +y is the camera's left).
+///
+/// | preset | ambient | light (toward it) | intensity | exposure gain | shadows |
+/// | --- | --- | --- | --- | --- | --- |
+/// | room (default) | 0.35 | (-0.6, 0.4, 0.7): above, behind-left of the camera | 0.7 | 1.0 | yes |
+/// | bright | 0.55 | (-0.3, 0.2, 0.93): overhead | 1.0 | 0.8 | yes |
+/// | dim | 0.08 | (-0.6, 0.4, 0.7) | 0.22 | 2.5 | yes |
+/// | side | 0.12 | (-0.35, 0.9, 0.25): low, from the camera's left | 0.9 | 1.0 | yes |
+///
+/// ```
+/// use rung_sim::LightingPreset;
+/// let dim: LightingPreset = "dim".parse().unwrap();
+/// assert!(dim.lighting().ambient < LightingPreset::Room.lighting().ambient);
+/// assert!(dim.exposure_gain() > 1.0);
+/// assert!("dark".parse::<LightingPreset>().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LightingPreset {
+    /// Today's default lighting ([`Lighting::default`]), with cast shadows.
+    #[default]
+    Room,
+    Bright,
+    Dim,
+    Side,
+}
+
+impl LightingPreset {
+    pub const ALL: [LightingPreset; 4] =
+        [LightingPreset::Room, LightingPreset::Bright, LightingPreset::Dim, LightingPreset::Side];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LightingPreset::Room => "room",
+            LightingPreset::Bright => "bright",
+            LightingPreset::Dim => "dim",
+            LightingPreset::Side => "side",
+        }
+    }
+
+    /// The preset's lights (world frame), casting shadows.
+    pub fn lighting(self) -> Lighting {
+        let (ambient, towards, intensity) = match self {
+            LightingPreset::Room => (0.35, Vector3::new(-0.6, 0.4, 0.7), 0.7),
+            LightingPreset::Bright => (0.55, Vector3::new(-0.3, 0.2, 0.93), 1.0),
+            LightingPreset::Dim => (0.08, Vector3::new(-0.6, 0.4, 0.7), 0.22),
+            LightingPreset::Side => (0.12, Vector3::new(-0.35, 0.9, 0.25), 0.9),
+        };
+        Lighting {
+            ambient,
+            lights: vec![Light::Directional { towards_light: Unit::new_normalize(towards), intensity }],
+            cast_shadows: true,
+        }
+    }
+
+    /// The colour camera's exposure gain in this lighting (see [`ColorConfig::exposure_gain`]).
+    pub fn exposure_gain(self) -> f64 {
+        match self {
+            LightingPreset::Room | LightingPreset::Side => 1.0,
+            LightingPreset::Bright => 0.8,
+            LightingPreset::Dim => 2.5,
+        }
+    }
+}
+
+impl std::str::FromStr for LightingPreset {
+    type Err = crate::SimError;
+
+    fn from_str(s: &str) -> Result<Self, crate::SimError> {
+        LightingPreset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| crate::SimError::UnknownLighting { name: s.to_string() })
+    }
+}
+
+impl std::fmt::Display for LightingPreset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The colour sensor: blurs the linear radiance image, applies the exposure gain, encodes it with
+/// the gamma and adds noise (amplified by the gain).
 pub(crate) fn sense_color(
     radiance: &[[f32; 3]],
     width: usize,
@@ -136,22 +254,29 @@ pub(crate) fn sense_color(
     seed: u64,
     frame: u64,
 ) -> ColorImage {
-    let blurred = if config.blur_sigma_px > 0.0 {
-        let blur = Blur::new(gaussian_kernel(config.blur_sigma_px));
-        blur.apply_rgb(radiance, width, height)
-    } else {
-        radiance.to_vec()
-    };
+    let blur = (config.blur_sigma_px > 0.0).then(|| Blur::new(gaussian_kernel(config.blur_sigma_px)));
     let encode = GammaTable::new(config.gamma);
-    let noise = config.noise_std_levels as f32;
+    let noise = (config.noise_std_levels * config.exposure_gain) as f32;
+    let gain = config.exposure_gain as f32;
     let mut data = vec![0u8; width * height * 3];
-    data.par_chunks_mut(width * 3).enumerate().for_each(|(v, row)| {
-        let mut rng = row_rng(seed, frame, Stream::ColorNoise, v as u64);
-        for (u, out) in row.chunks_exact_mut(3).enumerate() {
-            let rgb = blurred[v * width + u];
-            for c in 0..3 {
-                let n: f32 = if noise > 0.0 { rng.sample::<f32, _>(StandardNormal) * noise } else { 0.0 };
-                out[c] = (encode.levels(rgb[c]) + n + 0.5).clamp(0.0, 255.0) as u8;
+    data.par_chunks_mut(width * 3 * BAND_ROWS).enumerate().for_each(|(b, band)| {
+        let y0 = b * BAND_ROWS;
+        let rows = band.len() / (3 * width);
+        let blurred = match &blur {
+            Some(blur) => {
+                let mut out = vec![[0f32; 3]; width * rows];
+                blur.apply_rgb_rows(radiance, width, height, y0, &mut out);
+                out
+            }
+            None => radiance[y0 * width..(y0 + rows) * width].to_vec(),
+        };
+        for (k, (row, rgb_row)) in band.chunks_exact_mut(3 * width).zip(blurred.chunks_exact(width)).enumerate() {
+            let mut normals = Normals::new(row_rng(seed, frame, Stream::ColorNoise, (y0 + k) as u64));
+            for (out, rgb) in row.chunks_exact_mut(3).zip(rgb_row) {
+                for c in 0..3 {
+                    let n: f32 = if noise > 0.0 { normals.next() * noise } else { 0.0 };
+                    out[c] = (encode.levels(rgb[c] * gain) + n + 0.5).clamp(0.0, 255.0) as u8;
+                }
             }
         }
     });

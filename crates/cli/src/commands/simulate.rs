@@ -1,11 +1,14 @@
 //! `rung simulate --preset paper-calibration --seed 1 -o DIR`: the paper's protocol rendered by
 //! the simulated Xtion into a dataset folder; `rung simulate --noise-report`: the simulated
-//! depth repeatability against the paper's.
+//! depth repeatability against the paper's. `--lighting`, `--depth-failure-every K` and
+//! `--no-clutter` vary the room, the sensor's failures and the background edges.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use rung_sim::{noise_report, write_dataset, Orientation, Preset, Protocol, SensorConfig, PAPER_REPEATABILITY};
+use rung_sim::{
+    noise_report, write_dataset, LightingPreset, Orientation, Preset, Protocol, SensorConfig, PAPER_REPEATABILITY,
+};
 
 #[derive(clap::Args)]
 pub struct SimulateArgs {
@@ -47,6 +50,20 @@ pub struct SimulateArgs {
     /// to the paper's, instead of writing a dataset.
     #[arg(long)]
     pub noise_report: bool,
+    /// Every K-th frame of the dataset (counted over all frames in order: the 15th, 30th, ...
+    /// for 15, as the paper's sensor failed once every 15 frames) has failed depth: the pattern
+    /// not decoded, only stray speckle reads; frames.csv marks it in `depth_failed`.
+    #[arg(long, value_name = "K")]
+    pub depth_failure_every: Option<usize>,
+    /// The room's lighting: room (the default: ambient plus a light from above-behind-left),
+    /// bright (overhead, short exposure), dim (auto-exposure gain 2.5, so 2.5x the colour
+    /// noise) or side (a low light from the camera's left, long shadows). Lights cast shadows.
+    #[arg(long, default_value = "room")]
+    pub lighting: LightingPreset,
+    /// Leave out the background edges: the wall corner and the second pipe (parallel to the
+    /// measured one, 0.15 m or more from it, near it in the image).
+    #[arg(long)]
+    pub no_clutter: bool,
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
@@ -73,6 +90,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     protocol.orientation = args.orientation;
     protocol.tilt_image_deg = args.tilt_deg;
     protocol.tilt_toward_deg = args.tilt_toward_deg;
+    protocol.depth_failure_every = args.depth_failure_every;
+    protocol.lighting = args.lighting;
+    protocol.clutter = !args.no_clutter;
     protocol.validate().context("simulate")?;
 
     let total = protocol.frame_count();
@@ -81,7 +101,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing the {preset} dataset to {}", output.display()))?;
     bar.finish_and_clear();
     println!(
-        "{}: {} frames ({} cells x {} measurements x {} frames, {}, tilt {} deg in the image, {} deg toward the camera, seed {})",
+        "{}: {} frames ({} cells x {} measurements x {} frames, {}, tilt {} deg in the image, {} deg toward the camera, {} lighting, {}{}, seed {})",
         summary.root.display(),
         summary.frames,
         summary.cells,
@@ -90,6 +110,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         protocol.orientation,
         protocol.tilt_image_deg,
         protocol.tilt_toward_deg,
+        protocol.lighting,
+        if protocol.clutter { "clutter" } else { "no clutter" },
+        protocol.depth_failure_every.map_or(String::new(), |k| format!(", depth fails every {k} frames")),
         args.seed
     );
     Ok(())
