@@ -1,0 +1,153 @@
+//! Re-validation of a saved plan (`rung check PLAN --scene SCENE`): joint limits, velocity and
+//! acceleration limits, continuity, and collisions of every link along the whole motion against
+//! the given obstacles (a cylinder lying where the plan's estimate puts the rung is checked with
+//! the claw's rules, as the true target), at the resolution the plan states.
+
+use rung_robot::{CollisionModel, Obstacle, Pose2, RobotModel};
+use serde::{Deserialize, Serialize};
+
+use crate::claw::ClawGeometry;
+use crate::collision_check::{base_isometry, Checker, Scene, Segment};
+use crate::error::{PlanError, Result};
+use crate::plan::{arm_slots, base_links, HookPlan};
+
+/// What `check_plan` verified.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckReport {
+    /// Arm configurations checked for collisions.
+    pub configurations_checked: usize,
+    /// Base poses checked for collisions.
+    pub base_poses_checked: usize,
+    /// Caller obstacles recognised as the target rung.
+    pub target_obstacles: usize,
+    /// Largest `|velocity| / limit` over the points and joints.
+    pub max_velocity_fraction: f64,
+    /// Largest `|finite-difference acceleration| / limit` between consecutive points.
+    pub max_acceleration_fraction: f64,
+    /// Smallest distance of a joint from a limit over the points (rad).
+    pub min_limit_distance_rad: f64,
+    /// Largest joint change between consecutive points (rad).
+    pub max_joint_step_rad: f64,
+    /// The base's links to the nearest obstacle at the goal (m); `None` without obstacles.
+    pub base_clearance_m: Option<f64>,
+}
+
+/// Re-validates `plan` against `obstacles` (odom) with the robot `model`.
+///
+/// ```
+/// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+/// # let model = rung_robot::RobotModel::from_urdf_file(format!("{root}/urdf/rung_robot.urdf")).unwrap();
+/// # let robot = rung_robot::RobotConfig::from_file(format!("{root}/config/robot.toml")).unwrap();
+/// let planner = rung_plan::HookPlanner::new(&model, &robot, rung_plan::PlannerConfig::default()).unwrap();
+/// let request = rung_plan::PlanRequest {
+///     estimate: rung_plan::RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002),
+///     base: rung_robot::Pose2::new(0.0, 0.0, 0.0),
+///     arm: vec![0.0; 6],
+///     obstacles: vec![],
+/// };
+/// let plan = planner.plan(&request).unwrap();
+/// let report = rung_plan::check_plan(&plan, &[], &model).unwrap();
+/// assert!(report.max_velocity_fraction <= 1.0 && report.max_acceleration_fraction <= 1.0);
+/// ```
+pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -> Result<CheckReport> {
+    let s = &plan.settings;
+    let chain = model.chain(&s.arm_root_link, &s.tcp_link)?;
+    let claw = ClawGeometry::from_model(model, &s.claw, &s.tcp_link)?;
+    let collisions = CollisionModel::new(model);
+    let slots = arm_slots(model, &chain)?;
+    let names: Vec<String> = chain.joints().iter().map(|j| j.name.clone()).collect();
+    let violation = |what: String| PlanError::LimitViolation { what };
+    if plan.arm.joint_names != names {
+        return Err(violation(format!("joint names {:?}, the robot's arm has {:?}", plan.arm.joint_names, names)));
+    }
+    if s.velocity_limits_rad_per_s.len() != names.len() {
+        return Err(violation("the plan's velocity limits do not match the arm's joints".into()));
+    }
+    let limits = chain.limits();
+    let mut report = CheckReport {
+        configurations_checked: 0,
+        base_poses_checked: 0,
+        target_obstacles: 0,
+        max_velocity_fraction: 0.0,
+        max_acceleration_fraction: 0.0,
+        min_limit_distance_rad: f64::INFINITY,
+        max_joint_step_rad: 0.0,
+        base_clearance_m: None,
+    };
+    let pts = &plan.arm.points;
+    for (k, p) in pts.iter().enumerate() {
+        let t = p.time_from_start_s;
+        if [&p.positions, &p.velocities, &p.accelerations].iter().any(|v| v.len() != names.len()) {
+            return Err(violation(format!("point {k} does not have one value per joint")));
+        }
+        chain.check(&p.positions).map_err(|e| violation(format!("point {k} at {t:.3} s: {e}")))?;
+        for (j, (&q, l)) in p.positions.iter().zip(&limits).enumerate() {
+            report.min_limit_distance_rad = report.min_limit_distance_rad.min((q - l.lower).min(l.upper - q));
+            let f = p.velocities[j].abs() / s.velocity_limits_rad_per_s[j];
+            report.max_velocity_fraction = report.max_velocity_fraction.max(f);
+            if f > 1.0 + 1e-9 {
+                return Err(violation(format!(
+                    "joint `{}` at {t:.3} s moves at {:.4} rad/s, above its limit {:.4} rad/s",
+                    names[j], p.velocities[j], s.velocity_limits_rad_per_s[j]
+                )));
+            }
+        }
+        if k > 0 {
+            let prev = &pts[k - 1];
+            let dt = t - prev.time_from_start_s;
+            if dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                return Err(violation(format!("point {k} at {t:.6} s does not come after point {}", k - 1)));
+            }
+            for (j, name) in names.iter().enumerate() {
+                let acc = (p.velocities[j] - prev.velocities[j]).abs() / dt;
+                let f = acc / s.max_joint_acceleration_rad_per_s2;
+                report.max_acceleration_fraction = report.max_acceleration_fraction.max(f);
+                if f > 1.0 + 1e-6 {
+                    return Err(violation(format!(
+                        "joint `{}` accelerates at {acc:.4} rad/s^2 between {:.3} and {t:.3} s, above {:.4} rad/s^2",
+                        name, prev.time_from_start_s, s.max_joint_acceleration_rad_per_s2
+                    )));
+                }
+                let step = (p.positions[j] - prev.positions[j]).abs();
+                report.max_joint_step_rad = report.max_joint_step_rad.max(step);
+            }
+        }
+    }
+    // Collisions, phase by phase.
+    let scene = Scene::new(&plan.estimate, obstacles, &s.target_rules(), true);
+    report.target_obstacles = scene.recognised_targets();
+    let checker = Checker {
+        model,
+        collisions: &collisions,
+        claw: &claw,
+        chain: &chain,
+        arm_slots: &slots,
+        joint_resolution_rad: s.collision_joint_resolution_rad,
+        tcp_resolution_m: s.collision_tcp_resolution_m,
+    };
+    let start = base_isometry(&plan.start.into());
+    let goal = base_isometry(&plan.base_goal.into());
+    for (segment, base) in [(Segment::ToPreInsert, &start), (Segment::Insertion, &goal), (Segment::Lift, &goal)] {
+        let Some(phase) = plan.phase(segment.name()) else {
+            return Err(violation(format!("the plan has no `{}` phase", segment.name())));
+        };
+        let waypoints: Vec<Vec<f64>> = pts
+            .iter()
+            .filter(|p| p.time_from_start_s >= phase.start_s - 1e-9 && p.time_from_start_s <= phase.end_s + 1e-9)
+            .map(|p| p.positions.clone())
+            .collect();
+        report.configurations_checked += checker.check_path(&waypoints, base, &scene, segment)?;
+    }
+    let held = plan
+        .phase(Segment::Base.name())
+        .and_then(|b| pts.iter().rev().find(|p| p.time_from_start_s <= b.start_s + 1e-9))
+        .or(pts.first())
+        .map(|p| p.positions.clone())
+        .ok_or_else(|| violation("the arm trajectory has no points".into()))?;
+    let path: Vec<Pose2> = plan.base_path.iter().map(|b| b.pose.into()).collect();
+    report.base_poses_checked =
+        checker.check_base_path(&held, &path, &scene, s.base_check_step_m, s.base_check_step_rad)?;
+    let (d, _) = checker.min_distance(&held, &goal, &scene, &base_links(model, &chain), true)?;
+    report.base_clearance_m = d.is_finite().then_some(d);
+    Ok(report)
+}

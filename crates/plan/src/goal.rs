@@ -1,0 +1,163 @@
+//! The base goal: where the base stands so that the arm hooks the rung comfortably. The claw
+//! approaches perpendicular to the rung, throat facing it, tines above and below; preferably
+//! horizontally (the claw's TCP orientation at the arm's zero configuration: x forward, z up, so
+//! the wrist works near the middle of its ranges and a 10 mm lift is a small move of joints 2
+//! and 3), pitched up or down about the rung axis when the rung is too high or too low for that
+//! (the level approach reaches rungs at about 0.45 to 0.75 m).
+//! Candidates (standoff x lateral offset of the rung in the goal's base_link frame) are scored
+//! by the smallest distance of any joint from its limits over the pre-insert, insert and lift
+//! configurations (as a fraction of the joint's range), ties broken by manipulability.
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rung_robot::{Chain, ClosedFormIk, IkSolver, Pose2};
+
+use crate::claw::ClawGeometry;
+use crate::config::HookConfig;
+use crate::error::{PlanError, Result};
+use crate::estimate::RungEstimate;
+
+/// The hook's axes in odom: x the insertion direction (horizontal for a level rung, toward the
+/// ladder), y along the rung, z = x cross y (up for a level rung); and the base's heading.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct HookAxes {
+    pub(crate) heading_rad: f64,
+    pub(crate) x: Vector3<f64>,
+    pub(crate) y: Vector3<f64>,
+    pub(crate) z: Vector3<f64>,
+}
+
+/// The hook axes for a rung seen from `start` (the robot faces the rung along its normal).
+pub(crate) fn hook_axes(estimate: &RungEstimate, start: &Pose2) -> HookAxes {
+    let a = estimate.axis.into_inner();
+    let ah = Vector3::new(a.x, a.y, 0.0).normalize();
+    let mut n = Vector3::new(-ah.y, ah.x, 0.0);
+    let towards = Vector3::new(estimate.centre.x - start.x, estimate.centre.y - start.y, 0.0);
+    let reference =
+        if towards.norm() > 1e-9 { towards } else { Vector3::new(start.theta.cos(), start.theta.sin(), 0.0) };
+    if n.dot(&reference) < 0.0 {
+        n = -n;
+    }
+    let x = (n - a * n.dot(&a)).normalize();
+    let mut y = a;
+    if x.cross(&y).z < 0.0 {
+        y = -y;
+    }
+    // `+ 0.0` turns a heading of -0 into 0.
+    HookAxes { heading_rad: n.y.atan2(n.x) + 0.0, x, y, z: x.cross(&y) }
+}
+
+impl HookAxes {
+    /// The axes with the insertion direction pitched by `pitch_rad` about the rung axis
+    /// (> 0: pointing up).
+    pub(crate) fn pitched(&self, pitch_rad: f64) -> Self {
+        let (s, c) = pitch_rad.sin_cos();
+        Self { heading_rad: self.heading_rad, x: c * self.x + s * self.z, y: self.y, z: -s * self.x + c * self.z }
+    }
+}
+
+/// The three TCP poses of a hook in base_link at the goal.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct KeyPoses {
+    pub(crate) pre_insert: Isometry3<f64>,
+    pub(crate) insert: Isometry3<f64>,
+    pub(crate) lift: Isometry3<f64>,
+}
+
+/// The base goal for a standoff and lateral offset (m), and the key TCP poses there.
+pub(crate) fn key_poses(
+    estimate: &RungEstimate,
+    claw: &ClawGeometry,
+    hook: &HookConfig,
+    axes: &HookAxes,
+    standoff_m: f64,
+    lateral_m: f64,
+) -> (Pose2, KeyPoses) {
+    let th = axes.heading_rad;
+    let (s, c) = th.sin_cos();
+    let goal = Pose2::new(
+        estimate.centre.x - (c * standoff_m - s * lateral_m),
+        estimate.centre.y - (s * standoff_m + c * lateral_m),
+        th,
+    );
+    let to_base = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -th);
+    let (xb, yb, zb) = (to_base * axes.x, to_base * axes.y, to_base * axes.z);
+    let hook_frame = Matrix3::from_columns(&[xb, yb, zb]);
+    let claw_frame = Matrix3::from_columns(&[claw.insert_axis, claw.rung_axis, claw.open_axis]);
+    let rot =
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(hook_frame * claw_frame.transpose()));
+    let centre = Vector3::new(standoff_m, lateral_m, estimate.centre.z);
+    let r = 0.5 * estimate.diameter_m;
+    // The TCP such that the rung axis sits `depth` along the claw's insert axis, centred
+    // between the tines.
+    let at = |depth: f64| Isometry3::from_parts(Translation3::from(centre - xb * depth - zb * claw.open_centre_m), rot);
+    let insert = at(claw.bottom_face_m + r + hook.bottom_gap_m);
+    let mut lift = insert;
+    lift.translation.vector += zb * hook.lift_m;
+    (goal, KeyPoses { pre_insert: at(claw.tips_m + hook.pre_insert_distance_m + r), insert, lift })
+}
+
+/// A scored base goal.
+#[derive(Clone, Debug)]
+pub(crate) struct Candidate {
+    pub(crate) goal: Pose2,
+    pub(crate) poses: KeyPoses,
+    /// Pre-insert, insert and lift configurations.
+    pub(crate) q: [Vec<f64>; 3],
+    /// Smallest distance of a joint from a limit over the three, as a fraction of its range.
+    pub(crate) limit_margin: f64,
+    /// `sqrt(det(J J^T))` at the insert configuration.
+    pub(crate) manipulability: f64,
+}
+
+/// The fraction of its range by which the closest joint of `q` stays inside its limits, and
+/// that joint's index.
+pub(crate) fn limit_margin(chain: &Chain, q: &[f64]) -> (f64, usize) {
+    chain
+        .joints()
+        .iter()
+        .zip(q)
+        .enumerate()
+        .map(|(i, (j, &v))| {
+            let (lo, hi) = (j.limits.lower, j.limits.upper);
+            let m = if lo.is_finite() && hi.is_finite() && hi > lo { (v - lo).min(hi - v) / (hi - lo) } else { 0.5 };
+            (m, i)
+        })
+        .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
+}
+
+/// IK of the three key poses (each seeded by the previous; the first by `seed`) and their score;
+/// refuses a pose without a solution keeping `min_margin` of every joint's range.
+pub(crate) fn evaluate(
+    ik: &ClosedFormIk,
+    chain: &Chain,
+    seed: &[f64],
+    goal: Pose2,
+    poses: KeyPoses,
+    min_margin: f64,
+) -> Result<Candidate> {
+    let mut q: Vec<Vec<f64>> = Vec::with_capacity(3);
+    let mut margin = f64::INFINITY;
+    for (name, pose) in [("pre-insert", &poses.pre_insert), ("insert", &poses.insert), ("lift", &poses.lift)] {
+        let p = pose.translation.vector;
+        let unreachable = |reason: String| PlanError::Unreachable { pose: name.into(), x: p.x, y: p.y, z: p.z, reason };
+        let from = q.last().map_or(seed, |v| v.as_slice());
+        let sols = ik.solve(pose, from).map_err(|e| unreachable(e.to_string()))?;
+        // The nearest solution that keeps the margin.
+        let best = sols.iter().find(|s| limit_margin(chain, &s.positions).0 >= min_margin).ok_or_else(|| {
+            let (m, j) = limit_margin(chain, &sols[0].positions);
+            unreachable(format!(
+                "joint `{}` within {:.1} % of its range from a limit, less than goal.min_limit_margin_fraction {:.1} %",
+                chain.joints()[j].name,
+                100.0 * m,
+                100.0 * min_margin
+            ))
+        })?;
+        margin = margin.min(limit_margin(chain, &best.positions).0);
+        q.push(best.positions.clone());
+    }
+    let j = chain.jacobian(&q[1])?;
+    let manipulability = (j.clone() * j.transpose()).determinant().max(0.0).sqrt();
+    let [pre, insert, lift]: [Vec<f64>; 3] =
+        q.try_into().map_err(|_| PlanError::InvalidRequest { reason: "internal: three key poses".into() })?;
+    Ok(Candidate { goal, poses, q: [pre, insert, lift], limit_margin: margin, manipulability })
+}

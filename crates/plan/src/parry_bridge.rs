@@ -1,0 +1,63 @@
+//! The one boundary with parry in this crate: the claw's boxes against the target rung, box by
+//! box (robot's `CollisionModel` answers per link). Its glam types never leave this module.
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::SharedShape;
+use rung_robot::Shape;
+
+/// A primitive converted for parry, with the rotation that maps parry's axis (y) onto URDF's (z).
+#[derive(Clone)]
+pub(crate) struct ParryShape {
+    shape: SharedShape,
+    axis_fix: Option<UnitQuaternion<f64>>,
+}
+
+impl std::fmt::Debug for ParryShape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParryShape").field("axis_fix", &self.axis_fix).finish_non_exhaustive()
+    }
+}
+
+impl ParryShape {
+    pub(crate) fn new(shape: &Shape) -> Self {
+        let to_z = Some(UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2));
+        match *shape {
+            Shape::Box { half_extents: h } => Self { shape: SharedShape::cuboid(h.x, h.y, h.z), axis_fix: None },
+            Shape::Sphere { radius } => Self { shape: SharedShape::ball(radius), axis_fix: None },
+            Shape::Cylinder { radius, half_length } => {
+                Self { shape: SharedShape::cylinder(half_length, radius), axis_fix: to_z }
+            }
+            Shape::Capsule { radius, half_length } => {
+                Self { shape: SharedShape::capsule_y(half_length, radius), axis_fix: to_z }
+            }
+        }
+    }
+
+    fn pose(&self, pose: &Isometry3<f64>) -> Pose {
+        let p = match self.axis_fix {
+            Some(r) => pose * r,
+            None => *pose,
+        };
+        let t = p.translation.vector;
+        let q = p.rotation.into_inner().coords;
+        Pose::from_parts(Vector::new(t.x, t.y, t.z), Rotation::from_xyzw(q.x, q.y, q.z, q.w).normalize())
+    }
+}
+
+/// Whether two placed shapes touch or overlap (an unsupported pair counts as touching).
+pub(crate) fn intersects(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> bool {
+    query::intersection_test(&a.pose(pa), a.shape.as_ref(), &b.pose(pb), b.shape.as_ref())
+        .map(|r| r.intersecting)
+        .unwrap_or(true)
+}
+
+/// How deep two placed shapes overlap (m, 0 when apart; infinite for an unsupported pair).
+pub(crate) fn penetration(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> f64 {
+    match query::contact(&a.pose(pa), a.shape.as_ref(), &b.pose(pb), b.shape.as_ref(), 0.0) {
+        Ok(Some(c)) => (-c.dist).max(0.0),
+        Ok(None) => 0.0,
+        Err(_) => f64::INFINITY,
+    }
+}
