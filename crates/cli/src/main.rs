@@ -24,6 +24,7 @@ enum Command {
     /// Fit the count-to-diameter model on a dataset folder with known diameters.
     Calibrate(commands::calibrate::CalibrateArgs),
     /// Find the rungs in each frame of a dataset folder (no pointing), draw them, report accuracy.
+    Detect(commands::detect::DetectArgs),
     /// Estimate the diameter at each frame's representative pixel of a dataset folder.
     Estimate(commands::estimate::EstimateArgs),
     /// The robot's kinematics: info, fk, ik, ik-bench.
@@ -46,6 +47,7 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
     let result = match cli.command {
         Command::Calibrate(args) => commands::calibrate::run(args),
+        Command::Detect(args) => commands::detect::run(args),
         Command::Estimate(args) => commands::estimate::run(args),
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Robot { command } => commands::robot::run(command),

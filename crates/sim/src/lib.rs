@@ -22,6 +22,7 @@ mod config;
 mod depth_model;
 mod error;
 mod filter;
+mod ladder;
 mod noise_report;
 mod presets;
 mod primitive;
@@ -34,6 +35,10 @@ mod shading;
 pub use config::{CameraConfig, ColorConfig, DepthConfig, ProjectorSide, SensorConfig};
 pub use depth_model::grazing_dropout_probability;
 pub use error::SimError;
+pub use ladder::{
+    mast_camera_pose, write_ladder_dataset, DistractorTruth, LadderProtocol, LadderScene, LadderSummary, LadderTruth,
+    RungTruth, LADDER_COLUMNS, URDF_CAMERA_HEIGHT_M, URDF_CAMERA_PITCH_DOWN_RAD, VISIBLE_BORDER_PX,
+};
 pub use noise_report::{noise_report, NoiseReportRow, PAPER_REPEATABILITY};
 pub use presets::{
     write_dataset, Clutter, DatasetSummary, Orientation, Placement, Preset, Protocol, SECOND_PIPE_MIN_GAP_M,

@@ -1,6 +1,7 @@
 //! One module per `rung` subcommand, and what they share.
 
 pub mod calibrate;
+pub mod detect;
 pub mod estimate;
 pub mod robot;
 pub mod simulate;

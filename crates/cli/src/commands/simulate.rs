@@ -7,14 +7,19 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use rung_sim::{
-    noise_report, write_dataset, LightingPreset, Orientation, Preset, Protocol, SensorConfig, PAPER_REPEATABILITY,
+    noise_report, write_dataset, write_ladder_dataset, LadderProtocol, LightingPreset, Orientation, Preset, Protocol,
+    SensorConfig, PAPER_REPEATABILITY,
 };
 
 #[derive(clap::Args)]
 pub struct SimulateArgs {
-    /// The protocol: paper-calibration (0.8-1.6 m) or paper-evaluation (0.9-1.5 m).
+    /// The protocol: paper-calibration (0.8-1.6 m), paper-evaluation (0.9-1.5 m), or ladder
+    /// (ladders among distractors seen by the mast camera, --count frames, truth per frame).
     #[arg(long, required_unless_present = "noise_report")]
-    pub preset: Option<Preset>,
+    pub preset: Option<PresetChoice>,
+    /// Frames of the ladder preset (one fresh scene each).
+    #[arg(long, default_value_t = 100)]
+    pub count: usize,
     /// Seed of every random choice (placements, sensor noise); the same seed writes the same bytes.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -71,8 +76,12 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     if args.noise_report {
         return print_noise_report(&sensor, &args);
     }
-    let (Some(preset), Some(output)) = (args.preset, args.output.as_ref()) else {
+    let (Some(choice), Some(output)) = (args.preset, args.output.as_ref()) else {
         bail!("give --preset and -o/--output DIR to write a dataset, or --noise-report");
+    };
+    let preset = match choice {
+        PresetChoice::Paper(preset) => preset,
+        PresetChoice::Ladder => return run_ladder(&sensor, &args, output),
     };
     let mut protocol = Protocol::preset(preset);
     if let Some(d) = &args.diameters_mm {
@@ -155,4 +164,45 @@ fn sensor_config(path: Option<&Path>) -> anyhow::Result<SensorConfig> {
         None if default.exists() => Ok(SensorConfig::load(&default)?),
         None => Ok(SensorConfig::default()),
     }
+}
+
+/// A `--preset` value: one of the paper's protocols, or the ladder scenes of issue 5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PresetChoice {
+    Paper(Preset),
+    Ladder,
+}
+
+impl std::str::FromStr for PresetChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "ladder" => Ok(PresetChoice::Ladder),
+            other => other
+                .parse::<Preset>()
+                .map(PresetChoice::Paper)
+                .map_err(|_| format!("unknown preset `{other}`; use paper-calibration, paper-evaluation or ladder")),
+        }
+    }
+}
+
+/// `--preset ladder --count N`: N ladder scenes with their truth sidecars.
+fn run_ladder(sensor: &SensorConfig, args: &SimulateArgs, output: &Path) -> anyhow::Result<()> {
+    let protocol = LadderProtocol { frames: args.count, ..Default::default() };
+    protocol.validate().context("simulate --preset ladder")?;
+    let bar = crate::progress::bar(protocol.frames, "rendering");
+    let summary = write_ladder_dataset(&protocol, sensor, args.seed, output, &|done, _| bar.set_position(done as u64))
+        .with_context(|| format!("writing the ladder dataset to {}", output.display()))?;
+    bar.finish_and_clear();
+    println!(
+        "{}: {} ladder frames, {} rungs of which {} visible, {} frames without a visible rung (seed {})",
+        summary.root.display(),
+        summary.frames,
+        summary.rungs,
+        summary.visible_rungs,
+        summary.frames_without_rung,
+        args.seed
+    );
+    Ok(())
 }

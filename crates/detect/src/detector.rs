@@ -1,0 +1,556 @@
+//! The detector: grid cells, clustering, each cluster's geometry and diameter, the target.
+
+use nalgebra::{Point3, Unit, Vector3};
+use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCountConfig, PointCounter, SensorLosses};
+use rung_rgbd::{CameraModel, DepthImage, PixelRays};
+
+use crate::grid::analyse_cells;
+use crate::{euclidean_clusters, Cell, CellVerdict, DetectError, DetectionConfig, Moments, MountingConfig, TargetRule};
+
+/// A rung found in a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// The middle of the rung's axis (optical frame, m): the visible surface's middle moved one
+    /// radius' worth back along the viewing ray.
+    pub center_m: Point3<f64>,
+    /// Unit axis (optical frame), x >= 0.
+    pub axis: Unit<Vector3<f64>>,
+    /// Length along the axis over which the rung is seen (m).
+    pub extent_m: f64,
+    /// Foreground points of the cluster's cells.
+    pub points: usize,
+    pub cells: usize,
+    /// The representative pixel: where the middle of the visible surface images.
+    pub pixel: (f64, f64),
+    /// The point-count diameter at `pixel` (m).
+    pub diameter_m: f64,
+    /// Points in the point-count sphere.
+    pub sphere_points: usize,
+    /// The axis's angle from the horizontal plane (rad).
+    pub tilt_rad: f64,
+    /// Height of the axis above the floor and horizontal distance from the camera (m).
+    pub height_m: f64,
+    pub horizontal_distance_m: f64,
+}
+
+/// A cluster that is not a rung, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejected {
+    /// Centroid of its points (optical frame, m).
+    pub centroid_m: Point3<f64>,
+    pub points: usize,
+    pub cells: usize,
+    pub reason: String,
+}
+
+/// The chosen candidate and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    /// Index into [`Detection::candidates`].
+    pub index: usize,
+    pub reason: String,
+}
+
+/// Everything found in one depth image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detection {
+    pub cells: Vec<Cell>,
+    /// For each cell, the index of its cluster (`None`: not kept).
+    pub cell_cluster: Vec<Option<usize>>,
+    pub candidates: Vec<Candidate>,
+    pub rejected: Vec<Rejected>,
+    pub target: Option<Target>,
+}
+
+impl Detection {
+    /// The target candidate, if any.
+    pub fn target_candidate(&self) -> Option<&Candidate> {
+        self.target.as_ref().map(|t| &self.candidates[t.index])
+    }
+}
+
+/// Finds rungs in depth images of one camera.
+#[derive(Debug, Clone)]
+pub struct Detector {
+    pub camera: CameraModel,
+    pub config: DetectionConfig,
+    pub model: DiameterModel,
+    counter: PointCounter,
+    rays: PixelRays,
+}
+
+impl Detector {
+    /// A detector for images of `camera`, measuring diameters with `point_count` and `model`.
+    pub fn new(
+        camera: CameraModel,
+        config: DetectionConfig,
+        point_count: PointCountConfig,
+        model: DiameterModel,
+    ) -> Result<Self, DetectError> {
+        config.validate().map_err(|message| DetectError::Config { path: "detection config".into(), message })?;
+        let rays = PixelRays::new(&camera);
+        let counter = PointCounter::new(camera.clone(), point_count);
+        Ok(Detector { camera, config, model, counter, rays })
+    }
+
+    /// A detector with the default point count and the intrinsics-only diameter model.
+    ///
+    /// ```
+    /// use rung_rgbd::{CameraModel, DepthImage};
+    /// let camera = CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5);
+    /// let detector = rung_detect::Detector::with_defaults(camera).unwrap();
+    /// let mut depth = DepthImage::new(640, 480);
+    /// depth.data.fill(2.0); // a wall: no rung
+    /// let found = detector.detect(&depth, &Default::default()).unwrap();
+    /// assert!(found.candidates.is_empty() && found.target.is_none());
+    /// ```
+    pub fn with_defaults(camera: CameraModel) -> Result<Self, DetectError> {
+        let point_count = PointCountConfig::default();
+        let model = DiameterModel::Intrinsics(IntrinsicsModel {
+            sphere_radius_m: 0.5 * point_count.sphere_diameter_m,
+            losses: SensorLosses::default(),
+        });
+        Detector::new(camera, DetectionConfig::default(), point_count, model)
+    }
+
+    /// Detects the rungs in `depth` seen with the camera mounted as `mounting`.
+    pub fn detect(&self, depth: &DepthImage, mounting: &MountingConfig) -> Result<Detection, DetectError> {
+        if (depth.width, depth.height) != (self.camera.width, self.camera.height) {
+            return Err(DetectError::SizeMismatch {
+                what: "depth image".into(),
+                found_width: depth.width,
+                found_height: depth.height,
+                width: self.camera.width,
+                height: self.camera.height,
+            });
+        }
+        if !depth.data.iter().any(|&z| z > 0.0) {
+            return Err(DetectError::NoDepth { what: "depth image".into() });
+        }
+        let c = &self.config;
+        let down = mounting.down();
+        let cells = analyse_cells(depth, &self.rays, &c.grid, &c.horizontality, c.cluster.sample_step_px, &down);
+
+        // Cluster the kept cells' samples; a cell joins the cluster most of its samples are in.
+        let mut samples = Vec::new();
+        let mut owner = Vec::new();
+        for (i, cell) in cells.iter().enumerate() {
+            if cell.verdict == CellVerdict::Kept {
+                samples.extend_from_slice(&cell.samples);
+                owner.extend(std::iter::repeat_n(i, cell.samples.len()));
+            }
+        }
+        let (labels, count) = euclidean_clusters(&samples, c.cluster.radius_m);
+        let mut votes: Vec<Vec<u32>> = vec![Vec::new(); cells.len()];
+        for (&cell, &label) in owner.iter().zip(&labels) {
+            votes[cell].push(label);
+        }
+        let mut cell_cluster = vec![None; cells.len()];
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); count as usize];
+        for (i, v) in votes.iter_mut().enumerate() {
+            if v.is_empty() {
+                continue;
+            }
+            v.sort_unstable();
+            let (mut best, mut best_n, mut run) = (v[0], 0, 0);
+            for k in 0..v.len() {
+                run = if k > 0 && v[k] == v[k - 1] { run + 1 } else { 1 };
+                if run > best_n {
+                    (best, best_n) = (v[k], run);
+                }
+            }
+            cell_cluster[i] = Some(best as usize);
+            members[best as usize].push(i);
+        }
+
+        let mut candidates = Vec::new();
+        let mut rejected = Vec::new();
+        let mut cluster_index = vec![None; count as usize];
+        for (label, cell_ids) in members.iter().enumerate() {
+            if cell_ids.is_empty() {
+                continue;
+            }
+            let mut moments = Moments::default();
+            cell_ids.iter().for_each(|&i| moments.merge(&cells[i].moments));
+            let cluster_samples: Vec<[f32; 3]> =
+                cell_ids.iter().flat_map(|&i| cells[i].samples.iter().copied()).collect();
+            match self.candidate(depth, mounting, &down, &moments, cell_ids.len(), &cluster_samples) {
+                Ok(candidate) => {
+                    cluster_index[label] = Some(candidates.len());
+                    candidates.push(candidate);
+                }
+                Err(reason) => rejected.push(Rejected {
+                    centroid_m: moments.mean(),
+                    points: moments.count,
+                    cells: cell_ids.len(),
+                    reason,
+                }),
+            }
+        }
+        // Clusters of one rung (split where the samples did not chain) are one candidate: the
+        // one with the most points, which takes the others' points and cells.
+        let mut order: Vec<usize> = (0..candidates.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(candidates[i].points));
+        let mut merged_into: Vec<Option<usize>> = vec![None; candidates.len()];
+        let mut kept: Vec<usize> = Vec::new();
+        for &i in &order {
+            match kept.iter().copied().find(|&k| same_rung(&candidates[k], &candidates[i])) {
+                Some(k) => merged_into[i] = Some(k),
+                None => kept.push(i),
+            }
+        }
+        for i in 0..candidates.len() {
+            if let Some(k) = merged_into[i] {
+                candidates[k].points += candidates[i].points;
+                candidates[k].cells += candidates[i].cells;
+            }
+        }
+        kept.sort_unstable();
+        let new_index: Vec<Option<usize>> =
+            (0..candidates.len()).map(|i| kept.binary_search(&merged_into[i].unwrap_or(i)).ok()).collect();
+        let candidates: Vec<Candidate> = kept.iter().map(|&i| candidates[i].clone()).collect();
+        let cell_cluster =
+            cell_cluster.into_iter().map(|l| l.and_then(|l| cluster_index[l]).and_then(|i| new_index[i])).collect();
+        let target = self.choose(&candidates);
+        Ok(Detection { cells, cell_cluster, candidates, rejected, target })
+    }
+
+    /// A cluster's geometry and diameter, or why it is not a rung.
+    fn candidate(
+        &self,
+        depth: &DepthImage,
+        mounting: &MountingConfig,
+        down: &Unit<Vector3<f64>>,
+        moments: &Moments,
+        cells: usize,
+        samples: &[[f32; 3]],
+    ) -> Result<Candidate, String> {
+        let c = &self.config;
+        if cells < c.cluster.min_cells {
+            return Err(format!("{cells} cell(s), at least {} needed", c.cluster.min_cells));
+        }
+        let (axes, _) = moments.principal_axes();
+        let axis = axes[0];
+        let tilt = axis.dot(down).abs().clamp(0.0, 1.0).asin();
+        if tilt > c.horizontality.max_tilt_deg.to_radians() {
+            return Err(format!("axis {:.1} deg from horizontal", tilt.to_degrees()));
+        }
+        // The cells' line, extended pixel by pixel; the line refitted to every pixel near it
+        // over that extent; extended again along the refitted line.
+        let centroid = moments.mean();
+        let (mut s_lo, mut s_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in samples {
+            let t = (Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64) - centroid.coords).dot(&axis);
+            s_lo = s_lo.min(t);
+            s_hi = s_hi.max(t);
+        }
+        let first = self.scan(depth, &centroid, &axis, (s_lo, s_hi)).ok_or("its axis leaves the view")?;
+        let (lo, hi) = first.extent();
+        let fit = first.moments_within(lo, hi);
+        if fit.count < 3 {
+            return Err("too few pixels near its axis".into());
+        }
+        let (axes, _) = fit.principal_axes();
+        let shift = (fit.mean() - centroid).dot(&axis);
+        let (centroid, axis) = (fit.mean(), axes[0]);
+        let tilt = axis.dot(down).abs().clamp(0.0, 1.0).asin();
+        if tilt > c.horizontality.max_tilt_deg.to_radians() {
+            return Err(format!("refitted axis {:.1} deg from horizontal", tilt.to_degrees()));
+        }
+        // Rungs are level (the paper's premise): the axis is the fitted one laid level, so the
+        // depth noise along the viewing rays tilts it no more.
+        let axis = if c.horizontality.level_axis {
+            let level = axis.into_inner() - down.as_ref() * axis.dot(down);
+            let level = if level.x < 0.0 { -level } else { level };
+            Unit::try_new(level, 1e-9).unwrap_or(axis)
+        } else {
+            axis
+        };
+        let second = self.scan(depth, &centroid, &axis, (lo - shift, hi - shift)).ok_or("its axis leaves the view")?;
+        let (lo, hi) = second.extent();
+        let extent = hi - lo;
+        if extent < c.cluster.min_extent_m {
+            return Err(format!("{:.0} mm long, at least {:.0} mm needed", extent * 1e3, c.cluster.min_extent_m * 1e3));
+        }
+        let (near, shell) = second.counts_within(lo + 0.25 * extent, hi - 0.25 * extent);
+        if shell as f64 > c.cluster.max_shell_fraction * near.max(1) as f64 {
+            return Err(format!(
+                "not free-standing: {shell} readings just behind its {near} (a surface continues behind it: an edge, not a rung)"
+            ));
+        }
+        let surface = centroid + axis.as_ref() * (0.5 * (lo + hi));
+        // Rungs are seen from the approach, across the line of sight; an edge receding from the
+        // camera (a box's top, a table's side) is not one.
+        let inclination = axis.dot(&surface.coords.normalize()).abs().clamp(0.0, 1.0).asin();
+        if inclination > c.rung.max_inclination_deg.to_radians() {
+            return Err(format!(
+                "its axis is {:.0} deg from across the line of sight (at most {:.0}): an edge receding from the camera",
+                inclination.to_degrees(),
+                c.rung.max_inclination_deg
+            ));
+        }
+        let Some((u, v)) = self.camera.project(&surface).filter(|&(u, v)| self.camera.contains(u, v)) else {
+            return Err("its middle is out of view".into());
+        };
+        // The point count needs the sphere's whole strip of the rung in the image.
+        let radius = self.counter.radius();
+        let ends = [surface + axis.as_ref() * radius, surface - axis.as_ref() * radius];
+        let inside = |p: &Point3<f64>| self.camera.project(p).is_some_and(|(u, v)| self.camera.contains(u, v));
+        let border = c.rung.border_px;
+        if !ends.iter().all(inside) || v < border || v > self.camera.height as f64 - 1.0 - border {
+            return Err("too near the image border for the point count".into());
+        }
+        let measurement = self.counter.measure(depth, u, v).map_err(|e| format!("point count failed: {e}"))?;
+        let diameter = self.model.diameter_m(&measurement);
+        let r = &c.rung;
+        if !(diameter * 1e3 >= r.min_diameter_mm && diameter * 1e3 <= r.max_diameter_mm) {
+            return Err(format!(
+                "point-count diameter {:.1} mm outside {:.0}-{:.0} mm: not a rung",
+                diameter * 1e3,
+                r.min_diameter_mm,
+                r.max_diameter_mm
+            ));
+        }
+        let ray = self.camera.ray(u, v);
+        let center = measurement.sphere.center + ray * (0.5 * diameter * std::f64::consts::FRAC_PI_4);
+        let along_down = center.coords.dot(down);
+        Ok(Candidate {
+            center_m: center,
+            axis,
+            extent_m: extent,
+            points: moments.count,
+            cells,
+            pixel: (u, v),
+            diameter_m: diameter,
+            sphere_points: measurement.points,
+            tilt_rad: tilt,
+            height_m: mounting.camera_height_m - along_down,
+            horizontal_distance_m: (center.coords - down.as_ref() * along_down).norm(),
+        })
+    }
+
+    /// The pixels near the line `centroid + t axis` for `t` within `span` widened by 0.15 m:
+    /// per 1 cm of `t` the count and moments of the inliers (within `axis_inlier_m` of the
+    /// line) and the count of the shell (beyond a rung's radius plus 3 depth-noise sigmas, within
+    /// `gap_m` more). `None` when the segment leaves the front of the camera.
+    fn scan(
+        &self,
+        depth: &DepthImage,
+        centroid: &Point3<f64>,
+        axis: &Unit<Vector3<f64>>,
+        span: (f64, f64),
+    ) -> Option<LineScan> {
+        const REACH_M: f64 = 0.15;
+        let c = &self.config.cluster;
+        let g = &self.config.grid;
+        let (a, b) = (centroid + axis.as_ref() * (span.0 - REACH_M), centroid + axis.as_ref() * (span.1 + REACH_M));
+        if a.z < 0.05 || b.z < 0.05 {
+            return None;
+        }
+        let (pa, pb) = (self.camera.project(&a)?, self.camera.project(&b)?);
+        let sigma = g.depth_noise_at_1m_m * centroid.z * centroid.z;
+        let inner = c.axis_inlier_m.max(0.5e-3 * self.config.rung.max_diameter_mm + 3.0 * sigma);
+        let outer = inner + g.gap_m;
+        // Only pixels within `margin` of the line's image (perpendicular to its longer image
+        // direction) can be within `reach` of the line.
+        let reach = outer;
+        let z_near = a.z.min(b.z).max(0.2);
+        let margin = (self.camera.fx.max(self.camera.fy) * reach / (z_near - reach).max(0.1)).ceil() + 1.0;
+        let (w, h) = (depth.width as f64, depth.height as f64);
+        let mostly_across = (pb.0 - pa.0).abs() >= (pb.1 - pa.1).abs();
+        let (along, across) = if mostly_across { ((pa.0, pb.0), (pa.1, pb.1)) } else { ((pa.1, pb.1), (pa.0, pb.0)) };
+        let (along_max, across_max) = if mostly_across { (w - 1.0, h - 1.0) } else { (h - 1.0, w - 1.0) };
+        let (s0, s1) = (along.0.min(along.1).max(0.0).floor(), along.0.max(along.1).min(along_max).ceil());
+        let offset = span.0 - REACH_M;
+        let bins = ((span.1 - span.0 + 2.0 * REACH_M) / BIN_M).ceil().max(1.0) as usize + 1;
+        let mut scan = LineScan {
+            offset,
+            inliers: vec![Moments::default(); bins],
+            shell: vec![0; bins],
+            max_gap_bins: (c.max_gap_m / BIN_M).round() as usize,
+        };
+        let (inlier2, inner2, outer2) = (c.axis_inlier_m.powi(2), inner * inner, outer * outer);
+        let slope = if (along.1 - along.0).abs() > 1e-9 { (across.1 - across.0) / (along.1 - along.0) } else { 0.0 };
+        // Every second pixel of every second line: a rung 6 px tall still gives a few per bin.
+        for i in (s0 as u32..=(s1.max(s0)) as u32).step_by(SCAN_STEP) {
+            let centre = across.0 + slope * (i as f64 - along.0);
+            let (j0, j1) = ((centre - margin).max(0.0).floor(), (centre + margin).min(across_max).ceil());
+            if j0 > j1 {
+                continue;
+            }
+            for j in (j0 as u32..=j1 as u32).step_by(SCAN_STEP) {
+                let (u, v) = if mostly_across { (i, j) } else { (j, i) };
+                let z = depth.data[(v * depth.width + u) as usize];
+                if z <= 0.0 {
+                    continue;
+                }
+                let (x, y) = self.rays.get(u, v);
+                let p = Vector3::new((x * z) as f64, (y * z) as f64, z as f64);
+                let w = p - centroid.coords;
+                let t = w.dot(axis);
+                let k = (t - offset) / BIN_M;
+                if !(k >= 0.0 && (k as usize) < bins) {
+                    continue;
+                }
+                let d2 = w.norm_squared() - t * t;
+                if d2 <= inlier2 {
+                    scan.inliers[k as usize].add(&p);
+                } else if d2 > inner2 && d2 <= outer2 {
+                    scan.shell[k as usize] += 1;
+                }
+            }
+        }
+        Some(scan)
+    }
+
+    /// The target under the configured rule.
+    fn choose(&self, candidates: &[Candidate]) -> Option<Target> {
+        let t = &self.config.target;
+        match t.rule {
+            TargetRule::MostPoints => {
+                candidates.iter().enumerate().max_by_key(|(_, c)| c.points).map(|(index, c)| Target {
+                    index,
+                    reason: format!(
+                        "most points ({}) of {} candidate(s): the paper's rule",
+                        c.points,
+                        candidates.len()
+                    ),
+                })
+            }
+            TargetRule::NearestHeight => candidates
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| {
+                    c.height_m >= t.min_height_m
+                        && c.height_m <= t.max_height_m
+                        && c.horizontal_distance_m <= t.max_distance_m
+                })
+                .min_by(|(_, a), (_, b)| (a.height_m - t.height_m).abs().total_cmp(&(b.height_m - t.height_m).abs()))
+                .map(|(index, c)| Target {
+                    index,
+                    reason: format!(
+                        "reachable and nearest {:.2} m high (axis at {:.2} m, {:.2} m away)",
+                        t.height_m, c.height_m, c.horizontal_distance_m
+                    ),
+                }),
+        }
+    }
+}
+
+/// True when `b`'s centre lies on `a` (within 30 mm of its axis, inside its extent) and their
+/// axes are within 10 deg.
+fn same_rung(a: &Candidate, b: &Candidate) -> bool {
+    let d = b.center_m - a.center_m;
+    let along = d.dot(&a.axis);
+    (d - a.axis.as_ref() * along).norm() <= 0.03
+        && along.abs() <= 0.5 * a.extent_m
+        && a.axis.dot(&b.axis).abs() >= 10f64.to_radians().cos()
+}
+
+impl MountingConfig {
+    /// Gravity (unit, pointing down) in the optical frame of a camera pitched down by
+    /// `camera_pitch_down_deg` and rolled by `camera_roll_deg` about its forward axis.
+    ///
+    /// ```
+    /// let m = rung_detect::MountingConfig { camera_pitch_down_deg: 0.0, camera_roll_deg: 0.0, camera_height_m: 1.0 };
+    /// assert!((m.down().into_inner() - nalgebra::Vector3::y()).norm() < 1e-12); // level: down is +y
+    /// ```
+    pub fn down(&self) -> Unit<Vector3<f64>> {
+        let (p, r) = (self.camera_pitch_down_deg.to_radians(), self.camera_roll_deg.to_radians());
+        Unit::new_normalize(Vector3::new(p.cos() * r.sin(), p.cos() * r.cos(), p.sin()))
+    }
+}
+
+/// The line scans read every this many pixels along and across the line.
+const SCAN_STEP: usize = 2;
+
+/// Bin width along a cluster's axis, m.
+const BIN_M: f64 = 0.01;
+
+/// What [`Detector::scan`] found along a line.
+struct LineScan {
+    /// `t` of the first bin's start.
+    offset: f64,
+    inliers: Vec<Moments>,
+    shell: Vec<usize>,
+    max_gap_bins: usize,
+}
+
+impl LineScan {
+    fn bin(&self, t: f64) -> usize {
+        (((t - self.offset) / BIN_M).floor().max(0.0) as usize).min(self.inliers.len() - 1)
+    }
+
+    /// The run of bins with inliers through `t = 0` (gaps up to `max_gap_bins` bridged), ending
+    /// before a bin whose shell holds more readings than its inliers (a rail or a post: what
+    /// the rung ends at), as `(lo, hi)` in `t`.
+    fn extent(&self) -> (f64, f64) {
+        let n = self.inliers.len() as isize;
+        let start = self.bin(0.0) as isize;
+        let walk = |step: isize| {
+            let (mut k, mut last, mut gap) = (start, start, 0usize);
+            while k >= 0 && k < n {
+                let (on, around) = (self.inliers[k as usize].count, self.shell[k as usize]);
+                if around > on && k != start {
+                    break;
+                }
+                if on > 0 {
+                    last = k;
+                    gap = 0;
+                } else {
+                    gap += 1;
+                    if gap > self.max_gap_bins {
+                        break;
+                    }
+                }
+                k += step;
+            }
+            last
+        };
+        let (lo, hi) = (walk(-1), walk(1));
+        (self.offset + lo as f64 * BIN_M, self.offset + (hi + 1) as f64 * BIN_M)
+    }
+
+    fn moments_within(&self, lo: f64, hi: f64) -> Moments {
+        let mut m = Moments::default();
+        (self.bin(lo)..=self.bin(hi - 1e-9)).for_each(|k| m.merge(&self.inliers[k]));
+        m
+    }
+
+    /// Inlier and shell counts of the bins within `[lo, hi]`.
+    fn counts_within(&self, lo: f64, hi: f64) -> (usize, usize) {
+        if hi <= lo {
+            return (0, 0);
+        }
+        let range = self.bin(lo)..=self.bin(hi - 1e-9);
+        (range.clone().map(|k| self.inliers[k].count).sum(), range.map(|k| self.shell[k]).sum())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, Rotation3};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Gravity from the mounting formula equals the one from composing the rotations
+        /// (heading, pitch down about y, roll about the forward x, then the optical axes).
+        #[test]
+        fn down_matches_the_composed_rotation(pitch in -30.0f64..45.0, roll in -10.0f64..10.0, heading in -3.0f64..3.0) {
+            #[rustfmt::skip]
+            let optical = Rotation3::from_matrix_unchecked(Matrix3::new(
+                0.0, 0.0, 1.0,
+                -1.0, 0.0, 0.0,
+                0.0, -1.0, 0.0,
+            ));
+            let world_from_optical = Rotation3::from_axis_angle(&Vector3::z_axis(), heading)
+                * Rotation3::from_axis_angle(&Vector3::y_axis(), pitch.to_radians())
+                * Rotation3::from_axis_angle(&Vector3::x_axis(), roll.to_radians())
+                * optical;
+            let expected = world_from_optical.inverse() * -Vector3::z();
+            let m = MountingConfig { camera_pitch_down_deg: pitch, camera_roll_deg: roll, camera_height_m: 1.0 };
+            prop_assert!((m.down().into_inner() - expected).norm() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,134 @@
+//! The detector on hand-made depth images with known geometry.
+
+use nalgebra::{Point3, Vector3};
+use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCountConfig, SensorLosses};
+use rung_detect::{
+    match_frame, paint_pipe, CellVerdict, DetectError, DetectionConfig, Detector, FrameTruth, MountingConfig,
+    TargetRule, TruthRung,
+};
+use rung_rgbd::{CameraModel, DepthImage};
+
+fn camera() -> CameraModel {
+    CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5)
+}
+
+const LEVEL: MountingConfig = MountingConfig { camera_pitch_down_deg: 0.0, camera_roll_deg: 0.0, camera_height_m: 1.0 };
+
+/// An exact (noise-free) sensor: the intrinsics model without losses.
+fn ideal_detector(config: DetectionConfig) -> Detector {
+    let point_count = PointCountConfig::default();
+    let model = DiameterModel::Intrinsics(IntrinsicsModel { sphere_radius_m: 0.08, losses: SensorLosses::none() });
+    Detector::new(camera(), config, point_count, model).unwrap()
+}
+
+/// A wall `wall_m` ahead (depth) behind whatever is painted, and the floor 1 m below a level
+/// camera.
+fn with_wall_and_floor(camera: &CameraModel, depth: &mut DepthImage, wall_m: f64) {
+    for v in 0..depth.height {
+        for u in 0..depth.width {
+            let (_, y) = camera.normalized(u as f64, v as f64);
+            let floor = if y > 0.0 { 1.0 / y } else { f64::INFINITY };
+            let z = wall_m.min(floor) as f32;
+            if depth.get(u, v) == 0.0 || z < depth.get(u, v) {
+                depth.set(u, v, z);
+            }
+        }
+    }
+}
+
+#[test]
+fn of_a_horizontal_and_a_vertical_pipe_only_the_horizontal_one_is_a_rung() {
+    let camera = camera();
+    let mut depth = DepthImage::new(640, 480);
+    // A 32 mm horizontal pipe 1.2 m ahead, 0.1 m above the optical axis, 0.5 m long; a 40 mm
+    // vertical pipe 0.35 m to its right; a wall 0.4 m behind both.
+    let rung = Point3::new(-0.05, -0.1, 1.2);
+    paint_pipe(&camera, &mut depth, &rung, &Vector3::x(), 0.032, 0.5);
+    paint_pipe(&camera, &mut depth, &Point3::new(0.35, 0.0, 1.25), &Vector3::y(), 0.040, 1.2);
+    with_wall_and_floor(&camera, &mut depth, 1.6);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.candidates);
+    let c = found.target_candidate().unwrap();
+    assert!((c.center_m - rung).norm() < 0.01, "centre {:?}", c.center_m);
+    assert!(c.axis.x > 10f64.to_radians().cos().max(0.9998), "axis {:?}", c.axis);
+    assert!((c.diameter_m - 0.032).abs() < 0.0015, "diameter {} mm", c.diameter_m * 1e3);
+    assert!((c.extent_m - 0.5).abs() < 0.03, "extent {}", c.extent_m);
+    assert!((c.height_m - 1.1).abs() < 0.01, "height {}", c.height_m);
+    // The vertical pipe's cells are seen and refused for their tilt.
+    let tilted = found.cells.iter().filter(|c| c.verdict == CellVerdict::Tilted && c.u0 >= 480).count();
+    assert!(tilted >= 5, "{tilted} tilted cells on the vertical pipe");
+    // The representative pixel images the rung's axis middle.
+    let (u, v) = camera.project(&rung).unwrap();
+    assert!((c.pixel.0 - u).abs() < 6.0 && (c.pixel.1 - v).abs() < 3.0, "{:?} vs ({u}, {v})", c.pixel);
+}
+
+#[test]
+fn an_empty_scene_has_no_candidate_and_no_error() {
+    let camera = camera();
+    let mut depth = DepthImage::new(640, 480);
+    with_wall_and_floor(&camera, &mut depth, 2.5);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert!(found.candidates.is_empty() && found.target.is_none(), "{:#?}", found.candidates);
+    assert!(found.cells.iter().all(|c| c.verdict != CellVerdict::Kept));
+}
+
+#[test]
+fn an_all_invalid_depth_image_is_a_clear_error() {
+    let detector = ideal_detector(DetectionConfig::default());
+    let e = detector.detect(&DepthImage::new(640, 480), &LEVEL).unwrap_err();
+    assert!(matches!(e, DetectError::NoDepth { .. }));
+    let text = e.to_string();
+    assert!(text.contains("no valid reading") && text.contains("depth") && !text.contains('\n'), "{text}");
+    let e = detector.detect(&DepthImage::new(320, 240), &LEVEL).unwrap_err().to_string();
+    assert!(e.contains("320x240") && e.contains("640x480"), "{e}");
+}
+
+#[test]
+fn the_target_rule_picks_the_most_points_or_the_nearest_height() {
+    let camera = camera();
+    let mut depth = DepthImage::new(640, 480);
+    // A long 26 mm rung 0.75 m high and a short 26 mm rung 1.05 m high (camera at 1.0 m).
+    paint_pipe(&camera, &mut depth, &Point3::new(0.0, 0.25, 1.3), &Vector3::x(), 0.026, 0.6);
+    paint_pipe(&camera, &mut depth, &Point3::new(0.0, -0.05, 1.3), &Vector3::x(), 0.026, 0.3);
+    with_wall_and_floor(&camera, &mut depth, 1.8);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 2);
+    let t = found.target_candidate().unwrap();
+    assert!((t.height_m - 0.75).abs() < 0.01 && t.extent_m > 0.5, "{t:?}");
+    assert!(found.target.as_ref().unwrap().reason.contains("most points"));
+    let mut config = DetectionConfig::default();
+    config.target.rule = TargetRule::NearestHeight;
+    config.target.height_m = 1.0;
+    let found = ideal_detector(config).detect(&depth, &LEVEL).unwrap();
+    let t = found.target_candidate().unwrap();
+    assert!((t.height_m - 1.05).abs() < 0.01, "{t:?}");
+    assert!(found.target.as_ref().unwrap().reason.contains("nearest 1.00 m"));
+}
+
+#[test]
+fn matching_against_the_truth_counts_rungs_and_distractors() {
+    let camera = camera();
+    let mut depth = DepthImage::new(640, 480);
+    paint_pipe(&camera, &mut depth, &Point3::new(0.0, 0.0, 1.2), &Vector3::x(), 0.030, 0.5);
+    with_wall_and_floor(&camera, &mut depth, 1.6);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    let rung = |y: f64, visible| TruthRung {
+        diameter_mm: 30.0,
+        end_a_m: [-0.25, y, 1.2],
+        end_b_m: [0.25, y, 1.2],
+        center_m: [0.0, y, 1.2],
+        axis: [1.0, 0.0, 0.0],
+        ends_in_view: true,
+        visible,
+    };
+    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.0, true), rung(0.3, true)] });
+    assert_eq!((o.visible_rungs, o.found_rungs, o.false_candidates, o.target_true), (2, 1, 0, Some(true)));
+    assert_eq!(o.missed, vec![1]);
+    assert!(
+        o.axis_errors_deg[0] < 0.5 && o.center_errors_m[0] < 0.01 && o.diameter_errors_m[0].abs() < 0.0015,
+        "{o:?}"
+    );
+    // Against a truth whose rung is elsewhere, the candidate is a distractor.
+    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.3, false)] });
+    assert_eq!((o.found_rungs, o.false_candidates, o.target_true), (0, 1, Some(false)));
+}

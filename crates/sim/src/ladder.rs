@@ -1,0 +1,662 @@
+//! Ladder scenes for automatic rung detection (issue 5): a ladder of PVC rungs between two side
+//! rails, upright or leaning, against a wall on a floor, among distractors (a vertical pipe, a
+//! handrail at an angle, boxes, a table), seen by the robot's mast camera.
+//!
+//! World frame: z up, the robot at the origin facing +x; the camera stands about 1.0 m above the
+//! floor pitched down about 0.2 rad (`urdf/rung_robot.urdf`, `camera_color_optical_frame`), with
+//! a small random offset, heading, pitch and roll. The ladder's foot line is 0.8 to 1.6 m ahead.
+//!
+//! Each frame's ground truth goes in a sidecar `<stem>_truth.toml` ([`LadderTruth`]): per rung
+//! its axis end points (the visible part between the rails' inner faces), centre, diameter and
+//! visible pixel count, all in the camera's optical frame (REP-103), and the distractors. A rung
+//! is **visible** when at least [`LadderProtocol::visible_min_pixels`] of its pixels are seen,
+//! the centre of its axis images inside the frame on the rung itself (not occluded), at least
+//! [`VISIBLE_BORDER_PX`] from the top and bottom, and the point-count sphere's strip of it (the
+//! axis within 80 mm of the centre) images inside the frame: its diameter can be measured.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use rung_rgbd::{CameraModel, Dataset};
+
+use crate::seed::{row_rng, Stream};
+use crate::{trace, Material, Scene, SensorConfig, Shape, SimError};
+
+/// A visible rung's centre images at least this far from the image's top and bottom.
+pub const VISIBLE_BORDER_PX: f64 = 16.0;
+/// Half the point-count sphere (160 mm): a visible rung's axis this far either side of its
+/// centre images inside the frame.
+const VISIBLE_STRIP_HALF_M: f64 = 0.08;
+
+/// The random stream row of ladder placements (the paper's protocol uses row 0).
+const LADDER_ROW: u64 = 0x1add;
+/// The camera's pitch in `urdf/rung_robot.urdf` (`camera_joint`, rpy 0 0.2 0), radians.
+pub const URDF_CAMERA_PITCH_DOWN_RAD: f64 = 0.2;
+/// The camera's height above the floor in `urdf/rung_robot.urdf` (mast 0.175 m + 0.825 m).
+pub const URDF_CAMERA_HEIGHT_M: f64 = 1.0;
+
+/// The ranges ladder scenes are drawn from (uniform unless stated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LadderProtocol {
+    pub frames: usize,
+    /// Horizontal distance from the camera to the ladder's foot line.
+    pub distance_m: (f64, f64),
+    /// The ladder's lateral offset from the camera's line of sight, within +- this.
+    pub lateral_m: f64,
+    /// The robot's heading relative to the ladder's normal, within +- this.
+    pub heading_deg: f64,
+    pub camera_height_m: (f64, f64),
+    pub camera_pitch_down_deg: (f64, f64),
+    /// Camera roll about its forward axis, within +- this.
+    pub camera_roll_deg: f64,
+    pub rungs: (usize, usize),
+    pub rung_diameter_m: (f64, f64),
+    /// Spacing of the rungs along the rails.
+    pub rung_spacing_m: (f64, f64),
+    /// Height of the lowest rung's axis above the floor.
+    pub lowest_rung_m: (f64, f64),
+    /// Distance between the rails' centre lines.
+    pub ladder_width_m: (f64, f64),
+    /// The share of ladders that lean (the rest stand upright), and how far they lean.
+    pub leaning_fraction: f64,
+    pub lean_deg: (f64, f64),
+    /// A rung must show this many pixels (and its centre) to be visible.
+    pub visible_min_pixels: usize,
+}
+
+impl Default for LadderProtocol {
+    /// The issue's ranges: 3-8 rungs of 18-48 mm, 0.25-0.35 m apart, the lowest at 0.2 m or
+    /// more, upright or leaning up to 15 deg; the camera as on the robot's mast, 0.8-1.6 m from
+    /// the ladder, +-0.3 m laterally, heading +-10 deg.
+    fn default() -> Self {
+        LadderProtocol {
+            frames: 100,
+            distance_m: (0.8, 1.6),
+            lateral_m: 0.3,
+            heading_deg: 10.0,
+            camera_height_m: (URDF_CAMERA_HEIGHT_M - 0.02, URDF_CAMERA_HEIGHT_M + 0.02),
+            camera_pitch_down_deg: (
+                URDF_CAMERA_PITCH_DOWN_RAD.to_degrees() - 1.0,
+                URDF_CAMERA_PITCH_DOWN_RAD.to_degrees() + 1.0,
+            ),
+            camera_roll_deg: 1.0,
+            rungs: (3, 8),
+            rung_diameter_m: (0.018, 0.048),
+            rung_spacing_m: (0.25, 0.35),
+            lowest_rung_m: (0.2, 0.35),
+            ladder_width_m: (0.35, 0.5),
+            leaning_fraction: 0.6,
+            lean_deg: (3.0, 15.0),
+            visible_min_pixels: 150,
+        }
+    }
+}
+
+impl LadderProtocol {
+    /// Checks every range; the error names the value and what to give instead.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let fail = |what: &str, value: String, expected: &str| {
+            Err(SimError::InvalidProtocol { what: what.into(), value, expected: expected.into() })
+        };
+        if self.frames == 0 || self.frames > 1_000_000 {
+            return fail("the ladder frame count", self.frames.to_string(), "give 1 to 1000000 frames");
+        }
+        let ranges = [
+            ("ladder distance", self.distance_m, 0.3, 5.0),
+            ("camera height", self.camera_height_m, 0.2, 3.0),
+            ("camera pitch", self.camera_pitch_down_deg, -45.0, 60.0),
+            ("rung diameter", self.rung_diameter_m, 0.005, 0.1),
+            ("rung spacing", self.rung_spacing_m, 0.1, 1.0),
+            ("lowest rung height", self.lowest_rung_m, 0.05, 2.0),
+            ("ladder width", self.ladder_width_m, 0.2, 1.5),
+            ("lean", self.lean_deg, 0.0, 30.0),
+        ];
+        for (what, (lo, hi), min, max) in ranges {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi && lo >= min && hi <= max) {
+                return fail(what, format!("{lo}..{hi}"), &format!("give a range within {min}..{max}"));
+            }
+        }
+        if !(self.rungs.0 >= 1 && self.rungs.0 <= self.rungs.1 && self.rungs.1 <= 30) {
+            return fail("rung count", format!("{}..{}", self.rungs.0, self.rungs.1), "give 1 <= min <= max <= 30");
+        }
+        if !(0.0..=1.0).contains(&self.leaning_fraction) {
+            return fail("leaning fraction", self.leaning_fraction.to_string(), "give a fraction in [0, 1]");
+        }
+        for (what, v, max) in [
+            ("lateral offset", self.lateral_m, 2.0),
+            ("heading", self.heading_deg, 45.0),
+            ("roll", self.camera_roll_deg, 20.0),
+        ] {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return fail(what, v.to_string(), &format!("give 0 to {max}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One rung's ground truth, in the camera's optical frame (metres).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RungTruth {
+    /// The rung's index from the bottom.
+    pub index: usize,
+    pub diameter_mm: f64,
+    /// End points of the axis between the rails' inner faces.
+    pub end_a_m: [f64; 3],
+    pub end_b_m: [f64; 3],
+    /// The middle of the axis.
+    pub center_m: [f64; 3],
+    /// Unit axis direction.
+    pub axis: [f64; 3],
+    /// Height of the axis above the floor.
+    pub height_m: f64,
+    /// Where the centre images (may lie outside the image; `[-1, -1]` behind the camera).
+    pub center_px: [f64; 2],
+    /// Pixels whose centre ray hits this rung first.
+    pub visible_pixels: usize,
+    /// The centre images inside the frame and the ray to it hits this rung first.
+    pub center_visible: bool,
+    /// Both end points image inside the frame.
+    pub ends_in_view: bool,
+    /// At least `visible_min_pixels` pixels, the centre visible and away from the top and
+    /// bottom, and the sphere's strip in view (see the module docs).
+    pub visible: bool,
+}
+
+/// One distractor's ground truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DistractorTruth {
+    /// `vertical-pipe`, `handrail`, `box`, `table` or `rail`.
+    pub kind: String,
+    pub visible_pixels: usize,
+}
+
+/// A ladder frame's ground truth: the sidecar `<stem>_truth.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LadderTruth {
+    pub camera_height_m: f64,
+    pub camera_pitch_down_deg: f64,
+    pub camera_roll_deg: f64,
+    pub ladder_distance_m: f64,
+    pub lean_deg: f64,
+    /// Index (into `rungs`) of the visible rung with the most pixels, whose centre pixel is the
+    /// frame's `u,v`.
+    pub target: Option<usize>,
+    pub rungs: Vec<RungTruth>,
+    pub distractors: Vec<DistractorTruth>,
+}
+
+/// A ladder scene and what it holds.
+#[derive(Debug, Clone)]
+pub struct LadderScene {
+    pub scene: Scene,
+    /// The primitive index of each rung, in the order of `truth.rungs`.
+    pub rung_primitives: Vec<usize>,
+    /// The primitive indices of each distractor, in the order of `truth.distractors`.
+    pub distractor_primitives: Vec<Vec<usize>>,
+    /// Truth before the pixel counts (filled by [`LadderScene::count_pixels`]).
+    pub truth: LadderTruth,
+}
+
+const PIPE_COLOURS: [[f64; 3]; 5] =
+    [[0.40, 0.42, 0.45], [0.60, 0.61, 0.62], [0.80, 0.80, 0.78], [0.78, 0.36, 0.10], [0.18, 0.32, 0.62]];
+const WALL_COLOURS: [[f64; 3]; 4] = [[0.78, 0.75, 0.68], [0.62, 0.64, 0.66], [0.86, 0.85, 0.82], [0.55, 0.50, 0.44]];
+const FLOOR_COLOURS: [[f64; 3]; 3] = [[0.35, 0.33, 0.30], [0.50, 0.45, 0.38], [0.24, 0.25, 0.27]];
+const THING_COLOURS: [[f64; 3]; 4] = [[0.55, 0.40, 0.25], [0.30, 0.30, 0.32], [0.70, 0.68, 0.60], [0.45, 0.20, 0.18]];
+
+/// The camera's optical frame in the world: at `position`, heading `heading` about world z,
+/// pitched down by `pitch_down`, rolled by `roll` about its forward axis (radians).
+///
+/// ```
+/// use nalgebra::{Point3, Vector3};
+/// let pose = rung_sim::mast_camera_pose(Point3::new(0.0, 0.0, 1.0), 0.0, 0.2, 0.0);
+/// // The optical axis points forward and 0.2 rad down.
+/// let z = pose * Vector3::z();
+/// assert!((z - Vector3::new(0.2f64.cos(), 0.0, -0.2f64.sin())).norm() < 1e-12);
+/// ```
+pub fn mast_camera_pose(position: Point3<f64>, heading: f64, pitch_down: f64, roll: f64) -> Isometry3<f64> {
+    let level = Scene::level_camera_pose(0.0).rotation;
+    let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch_down)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll)
+        * level;
+    Isometry3::from_parts(Translation3::from(position.coords), rotation)
+}
+
+struct Draw {
+    rng: ChaCha8Rng,
+}
+
+impl Draw {
+    fn uniform(&mut self, (lo, hi): (f64, f64)) -> f64 {
+        if hi > lo {
+            self.rng.random_range(lo..hi)
+        } else {
+            lo
+        }
+    }
+    fn sym(&mut self, half: f64) -> f64 {
+        self.uniform((-half, half))
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.rng.random_bool(p.clamp(0.0, 1.0))
+    }
+    fn pick(&mut self, palette: &[[f64; 3]]) -> [f64; 3] {
+        palette[self.rng.random_range(0..palette.len())]
+    }
+    fn sign(&mut self) -> f64 {
+        if self.chance(0.5) {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+}
+
+impl LadderScene {
+    /// Frame `index` of the ladder protocol under `seed` (deterministic).
+    ///
+    /// ```
+    /// use rung_sim::{LadderProtocol, LadderScene};
+    /// let s = LadderScene::generate(&LadderProtocol::default(), 7, 0).unwrap();
+    /// assert!((3..=8).contains(&s.truth.rungs.len()));
+    /// assert!(s.truth.rungs.iter().all(|r| r.height_m >= 0.2 && (18.0..=48.0).contains(&r.diameter_mm)));
+    /// ```
+    pub fn generate(protocol: &LadderProtocol, seed: u64, index: usize) -> Result<LadderScene, SimError> {
+        protocol.validate()?;
+        let mut d = Draw { rng: row_rng(seed, index as u64, Stream::Placement, LADDER_ROW) };
+        let camera_height = d.uniform(protocol.camera_height_m);
+        let pitch_down_deg = d.uniform(protocol.camera_pitch_down_deg);
+        let roll_deg = d.sym(protocol.camera_roll_deg);
+        let heading = d.sym(protocol.heading_deg).to_radians();
+        let distance = d.uniform(protocol.distance_m);
+        let lateral = d.sym(protocol.lateral_m);
+        let pose = mast_camera_pose(
+            Point3::new(0.0, 0.0, camera_height),
+            heading,
+            pitch_down_deg.to_radians(),
+            roll_deg.to_radians(),
+        );
+        let mut scene = Scene::new(pose);
+
+        // The ladder: rails leaning back (toward +x) by `lean`, rungs along world y.
+        let lean_deg = if d.chance(protocol.leaning_fraction) { d.uniform(protocol.lean_deg) } else { 0.0 };
+        let lean = lean_deg.to_radians();
+        let up = Vector3::new(lean.sin(), 0.0, lean.cos());
+        let foot = Point3::new(distance, lateral, 0.0);
+        let width = d.uniform(protocol.ladder_width_m);
+        let rung_count = d.rng.random_range(protocol.rungs.0..=protocol.rungs.1);
+        let diameter = d.uniform(protocol.rung_diameter_m);
+        let spacing = d.uniform(protocol.rung_spacing_m);
+        let lowest = d.uniform(protocol.lowest_rung_m);
+        let pipe_rails = d.chance(0.4);
+        let (rail_depth, rail_width) = if pipe_rails {
+            (d.uniform((0.035, 0.05)), 0.0)
+        } else {
+            (d.uniform((0.05, 0.08)), d.uniform((0.025, 0.04)))
+        };
+        let rail_width = if pipe_rails { rail_depth } else { rail_width };
+        let s0 = lowest / lean.cos();
+        let s_top_rung = s0 + spacing * (rung_count - 1) as f64;
+        let rail_length = s_top_rung + d.uniform((0.2, 0.5));
+        let rail_colour = d.pick(&PIPE_COLOURS);
+        let rung_colour = d.pick(&PIPE_COLOURS);
+        let mut distractors: Vec<(String, Vec<usize>)> = Vec::new();
+        let mut rails = Vec::new();
+        for side in [-1.0, 1.0] {
+            let centre = foot + Vector3::new(0.0, side * width / 2.0, 0.0) + up * (rail_length / 2.0);
+            let shape = if pipe_rails {
+                Shape::pipe(centre, up, rail_depth, rail_length)?
+            } else {
+                let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), lean);
+                Shape::cuboid(
+                    Isometry3::from_parts(Translation3::from(centre.coords), rotation),
+                    Vector3::new(rail_depth, rail_width, rail_length),
+                )?
+            };
+            rails.push(scene.add(shape, Material::pvc(rail_colour)));
+        }
+        distractors.push(("rail".into(), rails));
+        let world_to_optical = pose.inverse();
+        let mut rung_primitives = Vec::new();
+        let mut rungs = Vec::new();
+        for k in 0..rung_count {
+            let s = s0 + spacing * k as f64;
+            let centre = foot + up * s;
+            let id = scene.add(Shape::pipe(centre, Vector3::y(), diameter, width)?, Material::pvc(rung_colour));
+            rung_primitives.push(id);
+            let half_visible = width / 2.0 - rail_width / 2.0;
+            let a = world_to_optical * (centre - Vector3::y() * half_visible);
+            let b = world_to_optical * (centre + Vector3::y() * half_visible);
+            let c = world_to_optical * centre;
+            let axis = (b - a).normalize();
+            rungs.push(RungTruth {
+                index: k,
+                diameter_mm: diameter * 1e3,
+                end_a_m: a.coords.into(),
+                end_b_m: b.coords.into(),
+                center_m: c.coords.into(),
+                axis: axis.into(),
+                height_m: centre.z,
+                center_px: [-1.0; 2],
+                visible_pixels: 0,
+                center_visible: false,
+                ends_in_view: false,
+                visible: false,
+            });
+        }
+
+        // The wall: touching the rails' top when leaning, never nearer than 0.15 m behind a rung.
+        let top_touch = foot.x + rail_length * lean.sin() + rail_depth / 2.0;
+        let rung_clear = foot.x + s_top_rung * lean.sin() + diameter / 2.0 + 0.15;
+        let wall_x = if lean_deg > 0.0 { top_touch.max(rung_clear) } else { rung_clear + d.uniform((0.0, 0.35)) };
+        scene.add(Shape::plane(Point3::new(wall_x, 0.0, 0.0), -Vector3::x())?, Material::matte(d.pick(&WALL_COLOURS)));
+        scene.add(Shape::plane(Point3::origin(), Vector3::z())?, Material::matte(d.pick(&FLOOR_COLOURS)));
+
+        // Distractors beside the ladder, one side or the other.
+        let beside = |d: &mut Draw, clearance: f64| {
+            let side = d.sign();
+            (side, lateral + side * (width / 2.0 + rail_width / 2.0 + clearance))
+        };
+        if d.chance(0.75) {
+            let dia = d.uniform((0.02, 0.06));
+            let (_, y) = {
+                let c = d.uniform((0.08, 0.3));
+                beside(&mut d, c)
+            };
+            let x = wall_x - d.uniform((0.03, 0.25)) - dia / 2.0;
+            let id = scene.add(
+                Shape::pipe(Point3::new(x, y, 1.25), Vector3::z(), dia, 2.5)?,
+                Material::pvc(d.pick(&PIPE_COLOURS)),
+            );
+            distractors.push(("vertical-pipe".into(), vec![id]));
+        }
+        if d.chance(0.75) {
+            let angle = d.uniform((30.0, 45.0)).to_radians();
+            let length = d.uniform((1.0, 1.6));
+            let dia = d.uniform((0.035, 0.05));
+            let half_y = 0.5 * length * angle.cos();
+            let (side, y) = {
+                let c = d.uniform((0.05, 0.25)) + 0.6 * half_y;
+                beside(&mut d, c)
+            };
+            let x = wall_x - d.uniform((0.05, 0.3));
+            let z = d.uniform((0.6, 1.1));
+            let dir = Vector3::new(d.sym(0.15), side * angle.cos(), angle.sin());
+            let id =
+                scene.add(Shape::pipe(Point3::new(x, y, z), dir, dia, length)?, Material::pvc(d.pick(&PIPE_COLOURS)));
+            distractors.push(("handrail".into(), vec![id]));
+        }
+        for _ in 0..2 {
+            if !d.chance(0.6) {
+                continue;
+            }
+            let size = Vector3::new(d.uniform((0.2, 0.5)), d.uniform((0.2, 0.5)), d.uniform((0.15, 0.5)));
+            let (_, y) = {
+                let c = d.uniform((0.02, 0.3)) + size.y / 2.0;
+                beside(&mut d, c)
+            };
+            let x = d.uniform((foot.x - 0.3, wall_x - size.x / 2.0 - 0.01)).max(0.6);
+            let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d.sym(0.5));
+            let pose = Isometry3::from_parts(Translation3::new(x, y, size.z / 2.0), yaw);
+            let id = scene.add(Shape::cuboid(pose, size)?, Material::matte(d.pick(&THING_COLOURS)));
+            distractors.push(("box".into(), vec![id]));
+        }
+        if d.chance(0.5) {
+            let (tx, ty, top) = (d.uniform((0.5, 0.9)), d.uniform((0.45, 0.7)), d.uniform((0.025, 0.04)));
+            let height = d.uniform((0.7, 0.76));
+            let (_, y) = {
+                let c = d.uniform((0.05, 0.3)) + ty / 2.0;
+                beside(&mut d, c)
+            };
+            let x = d.uniform((foot.x - 0.2, foot.x + 0.3)).max(0.5 + tx / 2.0);
+            let yaw = d.sym(15f64.to_radians());
+            let rotation = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+            let quat = UnitQuaternion::from_rotation_matrix(&rotation);
+            let centre = Point3::new(x, y, height - top / 2.0);
+            let colour = d.pick(&THING_COLOURS);
+            let mut ids = vec![scene.add(
+                Shape::cuboid(
+                    Isometry3::from_parts(Translation3::from(centre.coords), quat),
+                    Vector3::new(tx, ty, top),
+                )?,
+                Material::matte(colour),
+            )];
+            for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+                let offset = rotation * Vector3::new(sx * (tx / 2.0 - 0.04), sy * (ty / 2.0 - 0.04), 0.0);
+                let leg = Point3::new(x + offset.x, y + offset.y, (height - top) / 2.0);
+                let size = Vector3::new(0.04, 0.04, height - top);
+                ids.push(scene.add(
+                    Shape::cuboid(Isometry3::from_parts(Translation3::from(leg.coords), quat), size)?,
+                    Material::matte(colour),
+                ));
+            }
+            distractors.push(("table".into(), ids));
+        }
+
+        let (kinds, distractor_primitives): (Vec<String>, Vec<Vec<usize>>) = distractors.into_iter().unzip();
+        let truth = LadderTruth {
+            camera_height_m: camera_height,
+            camera_pitch_down_deg: pitch_down_deg,
+            camera_roll_deg: roll_deg,
+            ladder_distance_m: distance,
+            lean_deg,
+            target: None,
+            rungs,
+            distractors: kinds.into_iter().map(|kind| DistractorTruth { kind, visible_pixels: 0 }).collect(),
+        };
+        Ok(LadderScene { scene, rung_primitives, distractor_primitives, truth })
+    }
+
+    /// Fills the truth's pixel counts, visibility and target from a trace of the scene.
+    pub fn count_pixels(&mut self, traced: &crate::Trace, visible_min_pixels: usize) {
+        let camera = traced.camera().clone();
+        let mut counts = vec![0usize; self.scene.primitives.len()];
+        for v in 0..camera.height {
+            for u in 0..camera.width {
+                if let Some(p) = traced.primitive_at(u, v) {
+                    counts[p] += 1;
+                }
+            }
+        }
+        for (rung, &id) in self.truth.rungs.iter_mut().zip(&self.rung_primitives) {
+            rung.visible_pixels = counts[id];
+            let project = |p: [f64; 3]| camera.project(&Point3::from(p)).filter(|&(u, v)| camera.contains(u, v));
+            rung.ends_in_view = project(rung.end_a_m).is_some() && project(rung.end_b_m).is_some();
+            if let Some((u, v)) = camera.project(&Point3::from(rung.center_m)) {
+                rung.center_px = [u, v];
+                rung.center_visible =
+                    camera.pixel_index(u, v).is_some_and(|(pu, pv)| traced.primitive_at(pu, pv) == Some(id));
+            }
+            let (c, a) = (Vector3::from(rung.center_m), Vector3::from(rung.axis));
+            let strip_in_view =
+                [-VISIBLE_STRIP_HALF_M, VISIBLE_STRIP_HALF_M].iter().all(|s| project((c + a * *s).into()).is_some());
+            let away_from_edges = rung.center_px[1] >= VISIBLE_BORDER_PX
+                && rung.center_px[1] <= camera.height as f64 - 1.0 - VISIBLE_BORDER_PX;
+            rung.visible =
+                rung.center_visible && strip_in_view && away_from_edges && rung.visible_pixels >= visible_min_pixels;
+        }
+        for (distractor, ids) in self.truth.distractors.iter_mut().zip(&self.distractor_primitives) {
+            distractor.visible_pixels = ids.iter().map(|&i| counts[i]).sum();
+        }
+        self.truth.target = self
+            .truth
+            .rungs
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.visible)
+            .max_by_key(|(_, r)| r.visible_pixels)
+            .map(|(i, _)| i);
+    }
+}
+
+/// What [`write_ladder_dataset`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LadderSummary {
+    pub root: PathBuf,
+    pub frames: usize,
+    pub rungs: usize,
+    pub visible_rungs: usize,
+    /// Frames without a visible rung.
+    pub frames_without_rung: usize,
+}
+
+/// The columns ladder datasets add to `color,depth,u,v`.
+pub const LADDER_COLUMNS: [&str; 10] = [
+    "diameter_mm",
+    "truth",
+    "camera_pitch_down_deg",
+    "camera_roll_deg",
+    "camera_height_m",
+    "seed",
+    "frame",
+    "rungs",
+    "visible_rungs",
+    "lean_deg",
+];
+
+/// Renders `protocol.frames` ladder scenes under `seed` into a dataset folder at `root`: per
+/// frame a colour and 16-bit depth PNG and the truth sidecar `<stem>_truth.toml`; `u,v` is the
+/// true target rung's centre pixel (the image centre when no rung is visible), `diameter_mm` its
+/// diameter, `camera_pitch_down_deg` and `camera_roll_deg` the camera's true mounting.
+///
+/// ```
+/// use rung_sim::{write_ladder_dataset, LadderProtocol, SensorConfig};
+/// let dir = tempfile::tempdir().unwrap();
+/// let protocol = LadderProtocol { frames: 1, ..Default::default() };
+/// let summary = write_ladder_dataset(&protocol, &SensorConfig::default(), 3, dir.path(), &|_, _| {}).unwrap();
+/// let dataset = rung_rgbd::Dataset::open(dir.path()).unwrap();
+/// assert_eq!(summary.frames, 1);
+/// assert_eq!(dataset.column(&dataset.rows[0], "truth"), Some("l00000_truth.toml"));
+/// ```
+pub fn write_ladder_dataset(
+    protocol: &LadderProtocol,
+    sensor: &SensorConfig,
+    seed: u64,
+    root: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<LadderSummary, SimError> {
+    protocol.validate()?;
+    sensor.validate("sensor config")?;
+    let camera: CameraModel = sensor.camera_model();
+    let stale = root.join(rung_rgbd::FRAMES_FILE);
+    if stale.exists() {
+        std::fs::remove_file(&stale).map_err(|error| SimError::OutputIo { path: stale.clone(), error })?;
+    }
+    let mut dataset = Dataset::create(root, camera.clone(), &LADDER_COLUMNS)?;
+    let done = AtomicUsize::new(0);
+    let rows: Vec<(Vec<(&str, String)>, LadderTruth)> = (0..protocol.frames)
+        .into_par_iter()
+        .map(|index| {
+            let mut ladder = LadderScene::generate(protocol, seed, index)?;
+            let traced = trace(&ladder.scene, sensor)?;
+            ladder.count_pixels(&traced, protocol.visible_min_pixels);
+            let frame = traced.sense(seed, index as u64);
+            let stem = format!("l{index:05}");
+            let (color, depth) = dataset.write_frame_images(&stem, &frame.color, &frame.depth)?;
+            let truth_name = format!("{stem}_truth.toml");
+            let truth_path = root.join(&truth_name);
+            let text = toml::to_string(&ladder.truth).map_err(|e| SimError::InvalidScene { message: e.to_string() })?;
+            std::fs::write(&truth_path, text).map_err(|error| SimError::OutputIo { path: truth_path, error })?;
+            let t = &ladder.truth;
+            let (u, v, diameter) = match t.target {
+                Some(i) => {
+                    let r = &t.rungs[i];
+                    (r.center_px[0], r.center_px[1], format!("{:.3}", r.diameter_mm))
+                }
+                None => ((camera.width as f64 - 1.0) / 2.0, (camera.height as f64 - 1.0) / 2.0, String::new()),
+            };
+            let row = vec![
+                ("color", color),
+                ("depth", depth),
+                ("u", format!("{u:.3}")),
+                ("v", format!("{v:.3}")),
+                ("diameter_mm", diameter),
+                ("truth", truth_name),
+                ("camera_pitch_down_deg", format!("{:.4}", t.camera_pitch_down_deg)),
+                ("camera_roll_deg", format!("{:.4}", t.camera_roll_deg)),
+                ("camera_height_m", format!("{:.4}", t.camera_height_m)),
+                ("seed", seed.to_string()),
+                ("frame", index.to_string()),
+                ("rungs", t.rungs.len().to_string()),
+                ("visible_rungs", t.rungs.iter().filter(|r| r.visible).count().to_string()),
+                ("lean_deg", format!("{:.3}", t.lean_deg)),
+            ];
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, protocol.frames);
+            Ok((row, ladder.truth))
+        })
+        .collect::<Result<_, SimError>>()?;
+    let mut summary = LadderSummary {
+        root: root.to_path_buf(),
+        frames: protocol.frames,
+        rungs: 0,
+        visible_rungs: 0,
+        frames_without_rung: 0,
+    };
+    for (row, truth) in rows {
+        summary.rungs += truth.rungs.len();
+        summary.visible_rungs += truth.rungs.iter().filter(|r| r.visible).count();
+        summary.frames_without_rung += usize::from(truth.target.is_none());
+        dataset.push(&row)?;
+    }
+    dataset.write()?;
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenes_follow_the_protocol_and_see_their_rungs() {
+        let protocol = LadderProtocol::default();
+        let sensor = SensorConfig::default();
+        let mut visible = 0;
+        let mut total = 0;
+        for index in 0..6 {
+            let mut ladder = LadderScene::generate(&protocol, 11, index).unwrap();
+            let t = &ladder.truth;
+            assert!((3..=8).contains(&t.rungs.len()) && t.lean_deg <= 15.0);
+            for pair in t.rungs.windows(2) {
+                let gap = (Vector3::from(pair[1].center_m) - Vector3::from(pair[0].center_m)).norm();
+                assert!((0.25..=0.35).contains(&gap), "{gap}");
+            }
+            for r in &t.rungs {
+                // Level in the world: the axis is perpendicular to gravity seen by the camera.
+                let down = ladder.scene.camera_pose.inverse() * -Vector3::z();
+                assert!(Vector3::from(r.axis).dot(&down).abs() < 1e-9);
+            }
+            let traced = trace(&ladder.scene, &sensor).unwrap();
+            ladder.count_pixels(&traced, protocol.visible_min_pixels);
+            total += ladder.truth.rungs.len();
+            visible += ladder.truth.rungs.iter().filter(|r| r.visible).count();
+            if let Some(i) = ladder.truth.target {
+                let r = &ladder.truth.rungs[i];
+                let (u, v) = (r.center_px[0].round() as u32, r.center_px[1].round() as u32);
+                assert_eq!(traced.primitive_at(u, v), Some(ladder.rung_primitives[i]));
+            }
+        }
+        assert!(visible * 2 > total, "{visible} of {total} rungs visible");
+        assert_eq!(
+            LadderScene::generate(&protocol, 11, 2).unwrap().truth,
+            LadderScene::generate(&protocol, 11, 2).unwrap().truth
+        );
+    }
+
+    #[test]
+    fn the_camera_pose_matches_the_urdf_mounting() {
+        let pose = mast_camera_pose(Point3::new(0.0, 0.0, 1.0), 0.0, URDF_CAMERA_PITCH_DOWN_RAD, 0.0);
+        // Optical x is the robot's right (-y), optical y points down and forward.
+        assert!((pose * Vector3::x() - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
+        let down = pose.inverse() * -Vector3::z();
+        assert!((down - Vector3::new(0.0, 0.2f64.cos(), 0.2f64.sin())).norm() < 1e-12);
+        let bad = LadderProtocol { rungs: (5, 2), ..Default::default() };
+        assert!(bad.validate().unwrap_err().to_string().contains("rung count"));
+    }
+}
