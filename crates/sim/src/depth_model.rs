@@ -23,34 +23,42 @@ pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64, failed: bool) ->
     let (width, height) = (trace.width, trace.height);
     let config = &trace.sensor.depth;
     let fb = trace.sensor.camera.fx_px * config.baseline_m;
-    let noise = (config.disparity_noise_px > 0.0)
-        .then(|| unit_noise_field(width, height, config.noise_correlation_px, seed, frame));
+    let noise =
+        (config.disparity_noise_px > 0.0).then(|| NoiseField::new(width, config.noise_correlation_px, seed, frame));
     let sigma = config.disparity_noise_px;
     let step = config.disparity_step_px;
     let cos_start = config.grazing_dropout_start_deg.to_radians().cos() as f32;
     let mut data = vec![0f32; width * height];
-    data.par_chunks_mut(width).enumerate().for_each(|(v, row)| {
-        let mut rng = row_rng(seed, frame, Stream::DepthEvents, v as u64);
-        let mut failure = failed.then(|| row_rng(seed, frame, Stream::DepthFailure, v as u64));
-        for (u, out) in row.iter_mut().enumerate() {
-            if let Some(failure) = &mut failure {
-                if failure.random::<f64>() >= config.failed_frame_survival_fraction {
+    // In bands of rows, so that the noise field is only ever held a band at a time.
+    data.par_chunks_mut(width * BAND_ROWS).enumerate().for_each(|(b, band)| {
+        let band_noise = noise.as_ref().map(|field| {
+            let mut values = vec![0f32; band.len()];
+            field.fill_band(b, &mut values);
+            values
+        });
+        for (k, row) in band.chunks_exact_mut(width).enumerate() {
+            let v = b * BAND_ROWS + k;
+            let mut rng = row_rng(seed, frame, Stream::DepthEvents, v as u64);
+            let mut failure = failed.then(|| row_rng(seed, frame, Stream::DepthFailure, v as u64));
+            for (u, out) in row.iter_mut().enumerate() {
+                if let Some(failure) = &mut failure {
+                    if failure.random::<f64>() >= config.failed_frame_survival_fraction {
+                        continue;
+                    }
+                }
+                let Some(z) = reading(trace, v * width + u, config, cos_start, &mut rng) else { continue };
+                let mut disparity = fb / z;
+                if let Some(noise) = &band_noise {
+                    disparity += sigma * noise[k * width + u] as f64;
+                }
+                let quantised = (disparity / step).round() * step;
+                if quantised <= 0.0 {
                     continue;
                 }
-            }
-            let i = v * width + u;
-            let Some(z) = reading(trace, i, config, cos_start, &mut rng) else { continue };
-            let mut disparity = fb / z;
-            if let Some(noise) = &noise {
-                disparity += sigma * noise[i] as f64;
-            }
-            let quantised = (disparity / step).round() * step;
-            if quantised <= 0.0 {
-                continue;
-            }
-            let measured = fb / quantised;
-            if measured >= config.min_range_m && measured <= config.max_range_m {
-                *out = measured as f32;
+                let measured = fb / quantised;
+                if measured >= config.min_range_m && measured <= config.max_range_m {
+                    *out = measured as f32;
+                }
             }
         }
     });
@@ -106,36 +114,64 @@ pub fn grazing_dropout_probability(cos: f64, config: &DepthConfig) -> f64 {
 
 /// A zero-mean, unit-variance noise field: white Gaussian noise smoothed by a Gaussian of
 /// `correlation_px` and renormalised (exactly, from the kernel) to unit standard deviation.
-pub(crate) fn unit_noise_field(width: usize, height: usize, correlation_px: f64, seed: u64, frame: u64) -> Vec<f32> {
-    // Row `y` of the (padded) white field: its own random stream, whichever band asks for it.
-    let white_row = |y: usize, row: &mut [f32]| {
-        let mut normals = Normals::new(row_rng(seed, frame, Stream::DepthNoise, y as u64));
-        row.iter_mut().for_each(|x| *x = normals.next());
-    };
-    let mut field = vec![0f32; width * height];
-    if correlation_px <= 0.0 {
-        field.par_chunks_mut(width).enumerate().for_each(|(y, row)| white_row(y, row));
-        return field;
+/// Each band of [`BAND_ROWS`] rows is computed on its own, from the random streams of its rows
+/// and of the kernel's reach above and below.
+struct NoiseField {
+    width: usize,
+    seed: u64,
+    frame: u64,
+    /// The smoothing kernel and `1 / its white-noise gain` (`None`: white noise).
+    blur: Option<(Blur, f32)>,
+}
+
+impl NoiseField {
+    fn new(width: usize, correlation_px: f64, seed: u64, frame: u64) -> Self {
+        let blur = (correlation_px > 0.0).then(|| {
+            let blur = Blur::new(gaussian_kernel(correlation_px));
+            let gain = 1.0 / blur.white_noise_gain();
+            (blur, gain)
+        });
+        NoiseField { width, seed, frame, blur }
     }
-    let blur = Blur::new(gaussian_kernel(correlation_px));
-    let r = blur.radius();
-    let gain = 1.0 / blur.white_noise_gain();
-    let pw = width + 2 * r;
-    field.par_chunks_mut(width * BAND_ROWS).enumerate().for_each(|(b, band)| {
+
+    /// Row `y` of the (padded) white field: its own random stream, whichever band asks for it.
+    fn white_row(&self, y: usize, row: &mut [f32]) {
+        let mut normals = Normals::new(row_rng(self.seed, self.frame, Stream::DepthNoise, y as u64));
+        row.iter_mut().for_each(|x| *x = normals.next());
+    }
+
+    /// Band `b` of the field (rows from `b * BAND_ROWS`, `band.len() / width` of them).
+    fn fill_band(&self, b: usize, band: &mut [f32]) {
+        let width = self.width;
         let rows = band.len() / width;
+        let Some((blur, gain)) = &self.blur else {
+            for (k, row) in band.chunks_exact_mut(width).enumerate() {
+                self.white_row(b * BAND_ROWS + k, row);
+            }
+            return;
+        };
+        let r = blur.radius();
+        let pw = width + 2 * r;
         let mut white = vec![0f32; pw * (rows + 2 * r)];
         for (k, row) in white.chunks_exact_mut(pw).enumerate() {
-            white_row(b * BAND_ROWS + k, row);
+            self.white_row(b * BAND_ROWS + k, row);
         }
         blur.apply_padded_into(&white, width, rows, band);
         band.iter_mut().for_each(|x| *x *= gain);
-    });
-    field
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The whole field of `width` x `height` pixels.
+    fn unit_noise_field(width: usize, height: usize, correlation_px: f64, seed: u64, frame: u64) -> Vec<f32> {
+        let field = NoiseField::new(width, correlation_px, seed, frame);
+        let mut values = vec![0f32; width * height];
+        values.par_chunks_mut(width * BAND_ROWS).enumerate().for_each(|(b, band)| field.fill_band(b, band));
+        values
+    }
 
     #[test]
     fn noise_field_has_unit_std_and_correlation_of_its_kernel() {

@@ -4,6 +4,8 @@
 //! Tracing is exact and noise-free and is done once per placement; [`Trace::sense`] draws one
 //! frame of sensor noise from it, so the frames of one measurement share the tracing cost.
 
+use std::cell::RefCell;
+
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use rung_rgbd::{CameraModel, ColorImage, DepthImage};
@@ -76,6 +78,23 @@ pub struct Trace {
     pub(crate) radiance: Vec<[f32; 3]>,
 }
 
+/// A trace's per-pixel geometry and radiance buffers.
+type PixelBuffers = (Vec<PixelGeometry>, Vec<[f32; 3]>);
+
+thread_local! {
+    /// The per-pixel buffers of the last trace dropped on this thread, for the next trace to
+    /// reuse: refilling them costs less than the page faults of 10 MB of fresh memory a frame.
+    static SPARE_BUFFERS: RefCell<Option<PixelBuffers>> = const { RefCell::new(None) };
+}
+
+impl Drop for Trace {
+    fn drop(&mut self) {
+        let buffers = (std::mem::take(&mut self.pixels), std::mem::take(&mut self.radiance));
+        // During the thread's teardown the buffers are simply freed.
+        let _ = SPARE_BUFFERS.try_with(|spare| *spare.borrow_mut() = Some(buffers));
+    }
+}
+
 /// Traces `scene` and senses one frame: the same as `trace(scene, sensor)?.sense(seed, frame)`.
 ///
 /// ```
@@ -102,11 +121,15 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
     let (width, height) = (camera.width as usize, camera.height as usize);
 
     let empty = PixelGeometry { z: 0.0, cos: 0.0, lit: false, primitive: NO_PRIMITIVE, edge: NO_EDGE };
-    let mut pixels = vec![empty; width * height];
-    let mut radiance = vec![[0f32; 3]; width * height];
+    let (mut pixels, mut radiance) = SPARE_BUFFERS.with(|spare| spare.borrow_mut().take()).unwrap_or_default();
+    pixels.clear();
+    pixels.resize(width * height, empty);
+    radiance.clear();
+    radiance.resize(width * height, [0f32; 3]);
     pixels.par_chunks_mut(width).zip(radiance.par_chunks_mut(width)).enumerate().for_each(|(v, (geometry, color))| {
+        let masks = prepared.shadow_masks(v);
         for (u, (g, c)) in geometry.iter_mut().zip(color.iter_mut()).enumerate() {
-            (*g, *c) = prepared.centre_sample(u, v);
+            (*g, *c) = prepared.centre_sample(u, v, &masks);
         }
     });
 
@@ -137,8 +160,15 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
     };
     let mixed: Vec<(usize, bool)> =
         (0..height).into_par_iter().flat_map_iter(|v| (0..width).filter_map(move |u| classify(u, v))).collect();
-    let refined: Vec<(Option<EdgePixel>, [f32; 3])> =
-        mixed.par_iter().map(|&(i, jump)| prepared.refine(i % width, i / width, jump)).collect();
+    // Grouped by row, so that each row's shadow masks are built once.
+    let prepared = &prepared;
+    let refined: Vec<(Option<EdgePixel>, [f32; 3])> = mixed
+        .par_chunk_by(|a, b| a.0 / width == b.0 / width)
+        .flat_map_iter(|row| {
+            let masks = prepared.shadow_masks(row[0].0 / width);
+            row.iter().map(move |&(i, jump)| prepared.refine(i % width, i / width, jump, &masks))
+        })
+        .collect();
     let mut edges = Vec::new();
     for (&(i, _), (edge, color)) in mixed.iter().zip(refined) {
         radiance[i] = color;
@@ -375,6 +405,40 @@ struct Candidate {
     z_min: f64,
 }
 
+/// Most candidates of a row that [`ShadowMasks`] select among; the rest are always tested.
+const MASKED_CANDIDATES: usize = 64;
+
+/// For one image row, which of the row's first [`MASKED_CANDIDATES`] candidates (bit k: the
+/// k-th, nearest first) may block the projector from a point seen up to a pixel from the centre
+/// of a column's pixel: the planes anywhere, the others per column.
+struct ShadowMasks {
+    planes: u64,
+    columns: Vec<u64>,
+}
+
+/// Sets `bit` in the masks of the columns in `[lo, hi]`.
+fn mark_columns(masks: &mut [u64], lo: f64, hi: f64, bit: u64) {
+    let (first, last) = (lo.max(0.0).ceil(), hi.min(masks.len() as f64 - 1.0).floor());
+    if first <= last {
+        for m in &mut masks[first as usize..=last as usize] {
+            *m |= bit;
+        }
+    }
+}
+
+/// The candidates of `row` selected by `mask`, then those beyond the masked ones, nearest first.
+fn masked(row: &[Candidate], mut mask: u64) -> impl Iterator<Item = &Candidate> {
+    let (head, tail) = row.split_at(row.len().min(MASKED_CANDIDATES));
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            &head[k]
+        })
+    })
+    .chain(tail)
+}
+
 /// The scene in the optical frame, with per-row candidate lists for primary and shadow rays.
 struct Prepared<'a> {
     camera: &'a CameraModel,
@@ -479,6 +543,25 @@ impl<'a> Prepared<'a> {
         })
     }
 
+    /// The projector-shadow masks of row `v` (see [`ShadowMasks`]). A point at column `x` and
+    /// depth `z` is shadowed by candidate `c` only if the segment's columns, within
+    /// `x + side * fb * [0, 1/c.z_min - 1/z]`, meet `[c.u0, c.u1]`: so only for `x` within
+    /// `fb / c.z_min` of that span on the side away from the projector.
+    fn shadow_masks(&self, v: usize) -> ShadowMasks {
+        let mut masks = ShadowMasks { planes: 0, columns: vec![0; self.camera.width as usize] };
+        for (k, c) in self.rows[v].iter().take(MASKED_CANDIDATES).enumerate() {
+            let bit = 1u64 << k;
+            if self.planes[c.index as usize].is_some() {
+                masks.planes |= bit;
+                continue;
+            }
+            let reach = self.fb * self.inv_near[c.index as usize];
+            let (lo, hi) = if self.side > 0.0 { (c.u0 - reach, c.u1) } else { (c.u0, c.u1 + reach) };
+            mark_columns(&mut masks.columns, lo - BOUNDS_MARGIN_PX, hi + BOUNDS_MARGIN_PX, bit);
+        }
+        masks
+    }
+
     /// The nearest hit of the ray through image point `(x, y)` (a sub-ray of pixel `(pu, pv)`).
     fn cast(&self, x: f64, y: f64, pu: usize, pv: usize) -> Option<(f64, u32, Vector3<f64>, Vector3<f64>)> {
         let (nx, ny) = match self.pinhole {
@@ -516,12 +599,13 @@ impl<'a> Prepared<'a> {
     /// True when no primitive blocks the segment from `point` to the projector. The segment
     /// images on the point's own row: at depth `z` it is at column
     /// `x + side * fx * baseline * (1/z - 1/point.z)`, so only primitives whose bounds meet that
-    /// column range over their depth range are tested.
-    fn lit(&self, point: &Point3<f64>, normal_to_camera: &Vector3<f64>, x: f64, pv: usize) -> bool {
+    /// column range over their depth range (among those of the pixel's shadow mask, `mask`)
+    /// are tested.
+    fn lit(&self, point: &Point3<f64>, normal_to_camera: &Vector3<f64>, x: f64, pv: usize, mask: u64) -> bool {
         let origin = point + normal_to_camera * SHADOW_OFFSET_M;
         let ray = Ray::new(origin, self.projector - origin);
         let inv_pz = 1.0 / point.z;
-        for c in &self.rows[pv] {
+        for c in masked(&self.rows[pv], mask) {
             let i = c.index as usize;
             if c.z_min >= point.z {
                 break;
@@ -548,15 +632,23 @@ impl<'a> Prepared<'a> {
 
     /// Depth, projector visibility and incidence of the ray through `(x, y)`, and its hit for
     /// shading.
-    fn sample(&self, x: f64, y: f64, pu: usize, pv: usize) -> (Sample, Option<SurfaceHit>) {
+    fn sample(&self, x: f64, y: f64, pu: usize, pv: usize, masks: &ShadowMasks) -> (Sample, Option<SurfaceHit>) {
+        let (mut sample, hit) = self.unshadowed_sample(x, y, pu, pv);
+        if let Some((_, point, facing)) = &hit {
+            sample.lit = self.lit(point, facing, x, pv, masks.planes | masks.columns[pu]);
+        }
+        (sample, hit)
+    }
+
+    /// [`Prepared::sample`] without the projector's shadow test (`lit` false).
+    fn unshadowed_sample(&self, x: f64, y: f64, pu: usize, pv: usize) -> (Sample, Option<SurfaceHit>) {
         match self.cast(x, y, pu, pv) {
             None => (Sample { z: f64::INFINITY, lit: false, cos: 0.0 }, None),
             Some((t, i, normal, dir)) => {
                 let point = Point3::from(dir * t);
                 let facing = if normal.dot(&dir) > 0.0 { -normal } else { normal };
                 let cos = (-facing.dot(&dir) / dir.norm()).clamp(0.0, 1.0);
-                let lit = self.lit(&point, &facing, x, pv);
-                (Sample { z: t, lit, cos }, Some((i, point, facing)))
+                (Sample { z: t, lit: false, cos }, Some((i, point, facing)))
             }
         }
     }
@@ -600,8 +692,8 @@ impl<'a> Prepared<'a> {
         })
     }
 
-    fn centre_sample(&self, u: usize, v: usize) -> (PixelGeometry, [f32; 3]) {
-        let (s, hit) = self.sample(u as f64, v as f64, u, v);
+    fn centre_sample(&self, u: usize, v: usize, masks: &ShadowMasks) -> (PixelGeometry, [f32; 3]) {
+        let (s, hit) = self.sample(u as f64, v as f64, u, v, masks);
         let g = PixelGeometry {
             z: if hit.is_some() { s.z as f32 } else { 0.0 },
             cos: s.cos as f32,
@@ -614,14 +706,28 @@ impl<'a> Prepared<'a> {
 
     /// Sub-rays over a pixel where primitives meet: the depth edge it straddles (when a
     /// neighbour's depth differs by more than the edge jump) and its anti-aliased colour.
-    fn refine(&self, u: usize, v: usize, depth_jump: bool) -> (Option<EdgePixel>, [f32; 3]) {
+    fn refine(&self, u: usize, v: usize, depth_jump: bool, masks: &ShadowMasks) -> (Option<EdgePixel>, [f32; 3]) {
         let depth = &self.sensor.depth;
         let edge = depth_jump
             .then(|| {
                 let n = depth.edge_samples_per_axis as usize;
                 let mut samples = [Sample { z: 0.0, lit: false, cos: 0.0 }; MAX_SUB_RAYS];
-                for (slot, (dx, dy)) in samples.iter_mut().zip(sub_pixel_offsets(n, depth.edge_window_px)) {
-                    *slot = self.sample(u as f64 + dx, v as f64 + dy, u, v).0;
+                let mut hits = [None; MAX_SUB_RAYS];
+                let mut depths = [0f64; MAX_SUB_RAYS];
+                let offsets = sub_pixel_offsets(n, depth.edge_window_px);
+                for (((slot, hit), z), (dx, dy)) in samples.iter_mut().zip(&mut hits).zip(&mut depths).zip(offsets) {
+                    let x = u as f64 + dx;
+                    let (sample, surface) = self.unshadowed_sample(x, v as f64 + dy, u, v);
+                    (*slot, *hit, *z) = (sample, surface.map(|(_, point, facing)| (x, point, facing)), sample.z);
+                }
+                // The shadow test only matters where the window holds an edge.
+                let depths = &mut depths[..n * n];
+                depths.sort_by(f64::total_cmp);
+                depth_split(depths, depth.edge_jump_m)?;
+                for (slot, hit) in samples.iter_mut().zip(&hits) {
+                    if let Some((x, point, facing)) = hit {
+                        slot.lit = self.lit(point, facing, *x, v, masks.planes | masks.columns[u]);
+                    }
                 }
                 classify_edge(&mut samples[..n * n], depth.edge_jump_m)
             })
@@ -656,23 +762,32 @@ fn sub_pixel_offsets(n: usize, window: f64) -> impl Iterator<Item = (f64, f64)> 
     })
 }
 
-/// Splits a window's samples at their largest depth gap; an edge when it exceeds `jump_m`.
-fn classify_edge(samples: &mut [Sample], jump_m: f64) -> Option<EdgePixel> {
-    samples.sort_by(|a, b| a.z.total_cmp(&b.z));
+/// Where sorted depths split at their largest gap, when it exceeds `jump_m` (an edge): the
+/// count of the nearer side.
+fn depth_split(sorted: &[f64], jump_m: f64) -> Option<usize> {
     let mut split = None;
     let mut largest = jump_m;
-    for k in 0..samples.len().saturating_sub(1) {
-        let (a, b) = (samples[k].z, samples[k + 1].z);
-        if a.is_infinite() {
+    for (k, pair) in sorted.windows(2).enumerate() {
+        if pair[0].is_infinite() {
             break;
         }
-        let gap = b - a;
+        let gap = pair[1] - pair[0];
         if gap > largest {
             largest = gap;
             split = Some(k + 1);
         }
     }
-    let split = split?;
+    split
+}
+
+/// Splits a window's samples at their largest depth gap; an edge when it exceeds `jump_m`.
+fn classify_edge(samples: &mut [Sample], jump_m: f64) -> Option<EdgePixel> {
+    samples.sort_by(|a, b| a.z.total_cmp(&b.z));
+    let mut depths = [0f64; MAX_SUB_RAYS];
+    for (z, s) in depths.iter_mut().zip(samples.iter()) {
+        *z = s.z;
+    }
+    let split = depth_split(&depths[..samples.len()], jump_m)?;
     let readable = |x: &&Sample| x.lit && x.z.is_finite();
     let layer = |s: &[Sample]| {
         let (count, z, cos) =
@@ -775,6 +890,47 @@ mod tests {
                 let (u, v) = ((i % camera.width as usize) as u32, (i / camera.width as usize) as u32);
                 assert_eq!(traced.primitive_at(u, v), e.map(|e| e.0), "pixel ({u}, {v})");
             }
+        }
+    }
+
+    #[test]
+    fn shadow_masks_keep_every_primitive_that_may_shadow() {
+        for side in [ProjectorSide::Right, ProjectorSide::Left] {
+            let mut sensor = ideal();
+            sensor.depth.projector_side = side;
+            let mut scene = wall_scene(2.0);
+            scene.add(Shape::plane(Point3::new(0.0, 0.3, 0.0), -Vector3::y()).unwrap(), Material::matte([0.5; 3]));
+            for k in 0..4 {
+                let x = -0.3 + 0.2 * k as f64;
+                let axis = Vector3::new(0.2 * k as f64 - 0.3, 1.0, 0.3);
+                scene.add(
+                    Shape::pipe(Point3::new(x, 0.0, 0.8 + 0.2 * k as f64), axis, 0.03, 0.5).unwrap(),
+                    Material::pvc([0.4; 3]),
+                );
+                let pose = Isometry3::new(Vector3::new(-x, 0.1, 1.2), Vector3::new(0.3 * k as f64, 0.2, 0.0));
+                scene.add(Shape::cuboid(pose, Vector3::new(0.08, 0.1, 0.05)).unwrap(), Material::matte([0.3; 3]));
+            }
+            let camera = sensor.camera_model();
+            let prepared = Prepared::new(&scene, &sensor, &camera).unwrap();
+            let mut shadowed = 0;
+            for v in (0..480).step_by(6) {
+                let masks = prepared.shadow_masks(v);
+                let n = prepared.rows[v].len().min(MASKED_CANDIDATES);
+                let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+                for u in 0..640 {
+                    // Sub-rays up to 0.9 px from the centre.
+                    for (dx, dy) in sub_pixel_offsets(3, 2.0) {
+                        let x = u as f64 + dx;
+                        let Some((_, point, facing)) = prepared.unshadowed_sample(x, v as f64 + dy, u, v).1 else {
+                            continue;
+                        };
+                        let masked = prepared.lit(&point, &facing, x, v, masks.planes | masks.columns[u]);
+                        assert_eq!(masked, prepared.lit(&point, &facing, x, v, all), "({x}, {v}) {side:?}");
+                        shadowed += usize::from(!masked);
+                    }
+                }
+            }
+            assert!(shadowed > 1000, "{shadowed} shadowed sub-rays");
         }
     }
 
