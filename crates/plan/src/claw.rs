@@ -11,7 +11,7 @@ use rung_robot::{RobotModel, Shape};
 
 use crate::config::ClawConfig;
 use crate::error::{PlanError, Result};
-use crate::parry_bridge::ParryShape;
+use rung_robot::parry_bridge::ParryShape;
 
 /// What a claw box is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -14,7 +14,7 @@ use rung_robot::{Chain, CollisionModel, Obstacle, Pose2, RobotModel, Shape};
 use crate::claw::{ClawGeometry, ClawPart};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
-use crate::parry_bridge::{self, ParryShape};
+use rung_robot::parry_bridge::{self, ParryShape};
 
 /// The parts of a hook motion, in order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

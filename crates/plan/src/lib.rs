@@ -31,7 +31,6 @@ pub mod config;
 pub mod error;
 pub mod estimate;
 mod goal;
-mod parry_bridge;
 pub mod plan;
 pub mod trajectory;
 

@@ -22,7 +22,7 @@ pub mod ik_bench;
 pub mod joint;
 pub mod link;
 pub mod model;
-mod parry_bridge;
+pub mod parry_bridge;
 pub mod pose;
 mod urdf;
 

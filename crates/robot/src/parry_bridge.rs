@@ -1,4 +1,5 @@
-//! The one boundary with parry: its glam-based types never leave this module.
+//! The one boundary with parry in the workspace: its glam-based types never leave this module;
+//! callers (this crate's collision model, the hooking planner) see nalgebra poses only.
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Rotation, Vector};
@@ -9,7 +10,7 @@ use crate::link::Shape;
 
 /// A shape converted for parry, with the rotation that maps parry's axis (y) onto URDF's (z).
 #[derive(Clone)]
-pub(crate) struct ParryShape {
+pub struct ParryShape {
     shape: SharedShape,
     axis_fix: Option<UnitQuaternion<f64>>,
 }
@@ -22,7 +23,7 @@ impl std::fmt::Debug for ParryShape {
 
 impl ParryShape {
     /// Converts a primitive (sizes already checked positive by the URDF reader).
-    pub(crate) fn new(shape: &Shape) -> Self {
+    pub fn new(shape: &Shape) -> Self {
         let to_z = Some(UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2));
         match *shape {
             Shape::Box { half_extents: h } => Self { shape: SharedShape::cuboid(h.x, h.y, h.z), axis_fix: None },
@@ -48,7 +49,7 @@ impl ParryShape {
 }
 
 /// Whether two placed shapes touch or overlap.
-pub(crate) fn intersects(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> bool {
+pub fn intersects(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> bool {
     // Every pair of the supported primitives is convex; parry answers them all. An unsupported
     // pair would be a parry regression: count it as a contact (the safe answer).
     query::intersection_test(&a.pose(pa), a.shape.as_ref(), &b.pose(pb), b.shape.as_ref())
@@ -57,6 +58,15 @@ pub(crate) fn intersects(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb
 }
 
 /// The distance between two placed shapes (0 when they touch or overlap).
-pub(crate) fn distance(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> f64 {
+pub fn distance(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> f64 {
     query::distance(&a.pose(pa), a.shape.as_ref(), &b.pose(pb), b.shape.as_ref()).map(|r| r.distance).unwrap_or(0.0)
+}
+
+/// How deep two placed shapes overlap (m, 0 when apart; infinite for an unsupported pair).
+pub fn penetration(a: &ParryShape, pa: &Isometry3<f64>, b: &ParryShape, pb: &Isometry3<f64>) -> f64 {
+    match query::contact(&a.pose(pa), a.shape.as_ref(), &b.pose(pb), b.shape.as_ref(), 0.0) {
+        Ok(Some(c)) => (-c.dist).max(0.0),
+        Ok(None) => 0.0,
+        Err(_) => f64::INFINITY,
+    }
 }

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_cylinder::{Calibration, DiameterModel, IntrinsicsModel};
 use rung_detect::{evaluate, frame_mounting, CellVerdict, Detection, DetectionConfig, Detector, TargetRule};
 use rung_rgbd::{CameraModel, ColorImage, Dataset};
 
@@ -65,18 +64,7 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
         config.target.height_m = h;
     }
     let mut estimator = super::estimator_config(args.estimator_config.as_deref())?;
-    let model = match &args.calibration {
-        Some(path) => {
-            let calibration = Calibration::load(path)?;
-            estimator.point_count.sphere_diameter_m = calibration.sphere_diameter_m;
-            estimator.point_count.correct_inclination = calibration.inclination_corrected;
-            DiameterModel::Calibrated(calibration)
-        }
-        None => DiameterModel::Intrinsics(IntrinsicsModel {
-            sphere_radius_m: 0.5 * estimator.point_count.sphere_diameter_m,
-            losses: estimator.intrinsics,
-        }),
-    };
+    let model = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
     let detector = Detector::new(dataset.camera.clone(), config, estimator.point_count.clone(), model)?;
     if args.report {
         let report = evaluate(&dataset, &detector).with_context(|| format!("evaluating {}", args.dataset.display()))?;

@@ -8,8 +8,7 @@ use std::time::Instant;
 use anyhow::Context;
 use rayon::prelude::*;
 use rung_cylinder::{
-    AccuracyTable, Calibration, DiameterEstimator, DiameterModel, EdgeEstimator, IntrinsicsModel, Measured, Method,
-    PointCounter, WindowEstimate, WindowFrame,
+    AccuracyTable, DiameterEstimator, EdgeEstimator, Measured, Method, PointCounter, WindowEstimate, WindowFrame,
 };
 use rung_rgbd::Dataset;
 
@@ -72,26 +71,7 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let dataset = Dataset::open(&args.dataset)?;
     let mut config = super::estimator_config(args.config.as_deref())?;
-    let model = match &args.calibration {
-        Some(path) => {
-            let calibration = Calibration::load(path)?;
-            if calibration.sphere_diameter_m != config.point_count.sphere_diameter_m {
-                tracing::warn!(
-                    "{}: calibrated with a {:.0} mm sphere; using it instead of the configured {:.0} mm",
-                    path.display(),
-                    calibration.sphere_diameter_m * 1e3,
-                    config.point_count.sphere_diameter_m * 1e3
-                );
-                config.point_count.sphere_diameter_m = calibration.sphere_diameter_m;
-            }
-            config.point_count.correct_inclination = calibration.inclination_corrected;
-            DiameterModel::Calibrated(calibration)
-        }
-        None => DiameterModel::Intrinsics(IntrinsicsModel {
-            sphere_radius_m: 0.5 * config.point_count.sphere_diameter_m,
-            losses: config.intrinsics,
-        }),
-    };
+    let model = super::diameter_model(args.calibration.as_deref(), &mut config)?;
     let method = match args.method {
         MethodArg::Point => Method::Point,
         MethodArg::Edge => Method::Edge,

@@ -11,7 +11,9 @@ use std::time::Instant;
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_cylinder::{EstimatorConfig, PointCountMeasurement, PointCounter};
+use rung_cylinder::{
+    Calibration, DiameterModel, EstimatorConfig, IntrinsicsModel, PointCountMeasurement, PointCounter,
+};
 use rung_rgbd::Dataset;
 
 /// The estimator settings: `path` when given, else `config/estimator.toml` when it exists,
@@ -23,6 +25,29 @@ pub fn estimator_config(path: Option<&Path>) -> anyhow::Result<EstimatorConfig> 
         None if default.exists() => Ok(EstimatorConfig::load(&default)?),
         None => Ok(EstimatorConfig::default()),
     }
+}
+
+/// The count-to-diameter model: the calibration at `path` (whose sphere and inclination setting
+/// then override `config`'s, since its counts were taken with them), else the camera model alone.
+pub fn diameter_model(path: Option<&Path>, config: &mut EstimatorConfig) -> anyhow::Result<DiameterModel> {
+    let Some(path) = path else {
+        return Ok(DiameterModel::Intrinsics(IntrinsicsModel {
+            sphere_radius_m: 0.5 * config.point_count.sphere_diameter_m,
+            losses: config.intrinsics,
+        }));
+    };
+    let calibration = Calibration::load(path)?;
+    if calibration.sphere_diameter_m != config.point_count.sphere_diameter_m {
+        tracing::warn!(
+            "{}: calibrated with a {:.0} mm sphere; using it instead of the configured {:.0} mm",
+            path.display(),
+            calibration.sphere_diameter_m * 1e3,
+            config.point_count.sphere_diameter_m * 1e3
+        );
+        config.point_count.sphere_diameter_m = calibration.sphere_diameter_m;
+    }
+    config.point_count.correct_inclination = calibration.inclination_corrected;
+    Ok(DiameterModel::Calibrated(calibration))
 }
 
 /// One frame's point count (or why it failed) and the time the count took.
