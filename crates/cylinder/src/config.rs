@@ -143,6 +143,11 @@ pub struct FusionConfig {
     /// weight: about the spread each method shows on a good window.
     pub point_std_floor_m: f64,
     pub edge_std_floor_m: f64,
+    /// The edge estimate's standard deviation is also at least this many pixels at the axis's
+    /// range (`edge_std_floor_px * range / fx`): the frames of one approach share the same
+    /// pixel phase and the same neighbouring edges, so their spread misses the error of
+    /// locating an outline pair, which is fixed in pixels and so grows with distance.
+    pub edge_std_floor_px: f64,
 }
 
 impl Default for FusionConfig {
@@ -152,6 +157,7 @@ impl Default for FusionConfig {
             min_points_fraction_of_median: 0.5,
             point_std_floor_m: 0.0003,
             edge_std_floor_m: 0.0003,
+            edge_std_floor_px: 0.5,
         }
     }
 }
@@ -266,6 +272,9 @@ impl FusionConfig {
                 "min_points_fraction_of_median is {}; give a fraction within [0, 1]",
                 self.min_points_fraction_of_median
             ));
+        }
+        if !(self.edge_std_floor_px >= 0.0) {
+            return Err("edge_std_floor_px must be zero or positive (pixels)".into());
         }
         if !(self.point_std_floor_m > 0.0 && self.edge_std_floor_m > 0.0) {
             return Err("point_std_floor_m and edge_std_floor_m must be positive (metres), or a method with one frame takes all the weight".into());

@@ -101,7 +101,14 @@ impl DiameterEstimator {
         if self.method == Method::Edge {
             diameters.iter_mut().for_each(|d| d.point_m = None);
         }
-        let fusion = fuse(&diameters, &self.fusion);
+        let ranges: Vec<f64> = edges.iter().filter_map(|e| e.as_ref()?.as_ref().ok().map(|e| e.axis_range_m)).collect();
+        let mut fusion_config = self.fusion.clone();
+        if !ranges.is_empty() {
+            let range = ranges.iter().sum::<f64>() / ranges.len() as f64;
+            let floor = self.fusion.edge_std_floor_px * range / self.counter.camera.fx;
+            fusion_config.edge_std_floor_m = fusion_config.edge_std_floor_m.max(floor);
+        }
+        let fusion = fuse(&diameters, &fusion_config);
         let frames = measured
             .into_iter()
             .zip(edges)
