@@ -1,30 +1,18 @@
 //! Edge estimate per frame: a 640x480 colour image of a 26 mm pipe at 0.9 m, seeded by the
 //! point count of its depth image (not timed).
 
+mod common;
+
+use common::pipe_depth;
 use criterion::{criterion_group, criterion_main, Criterion};
 use rung_cylinder::{DiameterModel, EdgeEstimator, IntrinsicsModel, PointCounter, SensorLosses};
-use rung_rgbd::{CameraModel, ColorImage, DepthImage};
+use rung_rgbd::{CameraModel, ColorImage};
 
 /// The rows `(top, bottom)` where the tangent rays of a horizontal pipe of radius `r`, axis
 /// at depth `z` on the optical axis, meet the image.
 fn outline_rows(camera: &CameraModel, r: f64, z: f64) -> (f64, f64) {
     let h = camera.fy * (r / z).asin().tan();
     (camera.cy - h, camera.cy + h)
-}
-
-/// The pipe's depth in front of a wall at 2 m.
-fn pipe_depth(camera: &CameraModel, r: f64, z: f64) -> DepthImage {
-    let mut depth = DepthImage::new(camera.width, camera.height);
-    for v in 0..camera.height {
-        let y = (v as f64 - camera.cy) / camera.fy;
-        let (a, b, c) = (y * y + 1.0, -2.0 * z, z * z - r * r);
-        let disc = b * b - 4.0 * a * c;
-        let t = if disc >= 0.0 { (-b - disc.sqrt()) / (2.0 * a) } else { 2.0 };
-        for u in 0..camera.width {
-            depth.set(u, v, t as f32);
-        }
-    }
-    depth
 }
 
 /// The pipe's colour: each row's coverage of the band between the outlines (box-filtered), a

@@ -144,7 +144,7 @@ pub struct FusionConfig {
     pub point_std_floor_m: f64,
     pub edge_std_floor_m: f64,
     /// The edge estimate's standard deviation is also at least this many pixels at the axis's
-    /// range (`edge_std_floor_px * range / fx`): the frames of one approach share the same
+    /// range (`edge_std_floor_px * range / fx`, from each frame's `FrameDiameters::edge_pixel_m`): the frames of one approach share the same
     /// pixel phase and the same neighbouring edges, so their spread misses the error of
     /// locating an outline pair, which is fixed in pixels and so grows with distance.
     pub edge_std_floor_px: f64,

@@ -14,6 +14,9 @@ pub struct FrameDiameters {
     pub points: Option<usize>,
     /// The edge diameter, m.
     pub edge_m: Option<f64>,
+    /// One pixel at the axis's range for the edge estimate (range / fx), m: with
+    /// `FusionConfig::edge_std_floor_px` it floors the edge method's std in eq. 3.
+    pub edge_pixel_m: Option<f64>,
 }
 
 /// Whether a frame's point count enters the fusion.
@@ -65,7 +68,7 @@ pub struct Fusion {
 ///
 /// ```
 /// use rung_cylinder::{fuse, FrameDiameters};
-/// let f = |p: f64, e: f64| FrameDiameters { point_m: Some(p), points: Some(300), edge_m: Some(e) };
+/// let f = |p: f64, e: f64| FrameDiameters { point_m: Some(p), points: Some(300), edge_m: Some(e), edge_pixel_m: None };
 /// let frames = [f(0.020, 0.0180), f(0.018, 0.0182), f(0.022, 0.0181)];
 /// let fused = fuse(&frames, &Default::default()).unwrap();
 /// // s_p = 2 mm, s_e = 0.1 mm (floored to 0.3 mm): w_p = 0.09 / (0.09 + 4) = 0.022.
@@ -89,10 +92,18 @@ pub fn fuse(frames: &[FrameDiameters], config: &FusionConfig) -> Result<Fusion, 
             frames[..upto].iter().zip(&verdicts).filter(|(_, v)| v.1).filter_map(|(f, _)| f.edge_m).collect();
         (summary(&point), summary(&edge))
     };
+    // The edge floor in pixels at the window's mean range, over the frames whose edges are valid.
+    let pixels: Vec<f64> =
+        frames.iter().zip(&verdicts).filter(|(_, v)| v.1).filter_map(|(f, _)| f.edge_pixel_m).collect();
+    let edge_floor_m = match pixels.is_empty() {
+        true => config.edge_std_floor_m,
+        false => {
+            config.edge_std_floor_m.max(config.edge_std_floor_px * pixels.iter().sum::<f64>() / pixels.len() as f64)
+        }
+    };
     let weights = |point: &Option<MethodStats>, edge: &Option<MethodStats>| match (point, edge) {
         (Some(p), Some(e)) => {
-            let (vp, ve) =
-                (p.std_m.max(config.point_std_floor_m).powi(2), e.std_m.max(config.edge_std_floor_m).powi(2));
+            let (vp, ve) = (p.std_m.max(config.point_std_floor_m).powi(2), e.std_m.max(edge_floor_m).powi(2));
             Some((ve / (ve + vp), vp / (ve + vp)))
         }
         (Some(_), None) => Some((1.0, 0.0)),
@@ -130,7 +141,7 @@ pub fn fuse(frames: &[FrameDiameters], config: &FusionConfig) -> Result<Fusion, 
 ///
 /// ```
 /// use rung_cylinder::{point_verdicts, FrameDiameters, PointVerdict};
-/// let f = |n: usize| FrameDiameters { point_m: Some(0.02), points: Some(n), edge_m: None };
+/// let f = |n: usize| FrameDiameters { point_m: Some(0.02), points: Some(n), edge_m: None, edge_pixel_m: None };
 /// let v = point_verdicts(&[f(300), f(40), f(310)], &Default::default());
 /// assert_eq!((v[0], v[1]), (PointVerdict::Valid, PointVerdict::FewPoints { points: 40, median: 300.0 }));
 /// ```
@@ -162,7 +173,23 @@ mod tests {
     use super::*;
 
     fn frame(point_mm: Option<f64>, points: Option<usize>, edge_mm: Option<f64>) -> FrameDiameters {
-        FrameDiameters { point_m: point_mm.map(|d| d * 1e-3), points, edge_m: edge_mm.map(|d| d * 1e-3) }
+        FrameDiameters {
+            point_m: point_mm.map(|d| d * 1e-3),
+            points,
+            edge_m: edge_mm.map(|d| d * 1e-3),
+            edge_pixel_m: None,
+        }
+    }
+
+    #[test]
+    fn edge_floor_in_pixels_grows_with_range() {
+        // Point 19 +- 2 mm; edges identical (std 0) one 2.6 mm pixel at 1.5 m: floor 0.5 px = 1.3 mm.
+        let f = |p: f64, n| FrameDiameters { edge_pixel_m: Some(0.0026), ..frame(Some(p), Some(n), Some(18.2)) };
+        let frames = [f(17.0, 300), f(19.0, 310), f(21.0, 290)];
+        let fused = fuse(&frames, &Default::default()).unwrap();
+        let (vp, ve) = (4.0, 1.3f64 * 1.3);
+        assert!((fused.weight_point - ve / (ve + vp)).abs() < 1e-9, "{}", fused.weight_point);
+        assert!((fused.diameter_m * 1e3 - (19.0 * ve + 18.2 * vp) / (ve + vp)).abs() < 1e-9);
     }
 
     #[test]

@@ -71,8 +71,10 @@ impl DiameterEstimator {
                 (m, d)
             })
             .collect();
-        let mut diameters: Vec<FrameDiameters> =
-            measured.iter().map(|(m, d)| FrameDiameters { point_m: *d, points: points_of(m), edge_m: None }).collect();
+        let mut diameters: Vec<FrameDiameters> = measured
+            .iter()
+            .map(|(m, d)| FrameDiameters { point_m: *d, points: points_of(m), edge_m: None, edge_pixel_m: None })
+            .collect();
         let verdicts = point_verdicts(&diameters, &self.fusion);
         let mut edges: Vec<Option<Result<EdgeEstimate, CylinderError>>> = Vec::with_capacity(frames.len());
         for (i, frame) in frames.iter().enumerate() {
@@ -95,20 +97,14 @@ impl DiameterEstimator {
                 .flatten();
             if let Some(Ok(e)) = &edge {
                 diameters[i].edge_m = Some(e.diameter_m);
+                diameters[i].edge_pixel_m = Some(e.axis_range_m / self.counter.camera.fx);
             }
             edges.push(edge);
         }
         if self.method == Method::Edge {
             diameters.iter_mut().for_each(|d| d.point_m = None);
         }
-        let ranges: Vec<f64> = edges.iter().filter_map(|e| e.as_ref()?.as_ref().ok().map(|e| e.axis_range_m)).collect();
-        let mut fusion_config = self.fusion.clone();
-        if !ranges.is_empty() {
-            let range = ranges.iter().sum::<f64>() / ranges.len() as f64;
-            let floor = self.fusion.edge_std_floor_px * range / self.counter.camera.fx;
-            fusion_config.edge_std_floor_m = fusion_config.edge_std_floor_m.max(floor);
-        }
-        let fusion = fuse(&diameters, &fusion_config);
+        let fusion = fuse(&diameters, &self.fusion);
         let frames = measured
             .into_iter()
             .zip(edges)
