@@ -165,4 +165,56 @@ impl ClawGeometry {
     pub fn depth_m(&self) -> f64 {
         self.tips_m - self.bottom_face_m
     }
+
+    /// Coordinate along `open_axis` of the lower tine's inner face (m, TCP frame).
+    pub fn lower_face_m(&self) -> f64 {
+        self.open_centre_m - 0.5 * self.throat_width_m
+    }
+
+    /// Coordinate along `open_axis` of the upper tine's inner face (m, TCP frame).
+    pub fn upper_face_m(&self) -> f64 {
+        self.open_centre_m + 0.5 * self.throat_width_m
+    }
+
+    /// The gaps (m) between a rung of `diameter_m` and the lower and upper tines when it sits
+    /// `lower_gap_m` above the lower tine, or centred when the throat is too tight for that.
+    ///
+    /// ```
+    /// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/rung_robot.urdf");
+    /// # let robot = rung_robot::RobotModel::from_urdf_file(path).unwrap();
+    /// # let config = rung_plan::PlannerConfig::default();
+    /// let claw = rung_plan::ClawGeometry::from_model(&robot, &config.claw, "claw_tcp").unwrap();
+    /// let (lower, upper) = claw.seat_gaps_m(0.018, 0.005);
+    /// assert!((lower - 0.005).abs() < 1e-12 && (upper - 0.034).abs() < 1e-12);
+    /// let (lower, upper) = claw.seat_gaps_m(0.048, 0.005); // 4.5 mm each side: centred
+    /// assert!((lower - 0.0045).abs() < 1e-12 && (upper - 0.0045).abs() < 1e-12);
+    /// ```
+    pub fn seat_gaps_m(&self, diameter_m: f64, lower_gap_m: f64) -> (f64, f64) {
+        let free = self.throat_width_m - diameter_m;
+        let lower = lower_gap_m.min(0.5 * free);
+        (lower, free - lower)
+    }
+
+    /// Coordinate along `open_axis` of the axis of a rung seated as [`ClawGeometry::seat_gaps_m`]
+    /// says (m, TCP frame).
+    pub fn seat_m(&self, diameter_m: f64, lower_gap_m: f64) -> f64 {
+        self.lower_face_m() + self.seat_gaps_m(diameter_m, lower_gap_m).0 + 0.5 * diameter_m
+    }
+
+    /// How deep each of the claw's boxes overlaps `obstacle` (m, 0 when apart), with the claw
+    /// link at `claw_link_pose` (the obstacle's frame).
+    pub fn part_penetrations(
+        &self,
+        claw_link_pose: &Isometry3<f64>,
+        obstacle: &rung_robot::Obstacle,
+    ) -> Vec<(ClawPart, f64)> {
+        let shape = ParryShape::new(&obstacle.shape);
+        self.elements
+            .iter()
+            .map(|e| {
+                let pose = claw_link_pose * e.origin;
+                (e.part, rung_robot::parry_bridge::penetration(&e.parry, &pose, &shape, &obstacle.pose))
+            })
+            .collect()
+    }
 }

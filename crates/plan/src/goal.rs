@@ -87,9 +87,10 @@ pub(crate) fn key_poses(
         UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(hook_frame * claw_frame.transpose()));
     let centre = Vector3::new(standoff_m, lateral_m, estimate.centre.z);
     let r = 0.5 * estimate.diameter_m;
-    // The TCP such that the rung axis sits `depth` along the claw's insert axis, centred
-    // between the tines.
-    let at = |depth: f64| Isometry3::from_parts(Translation3::from(centre - xb * depth - zb * claw.open_centre_m), rot);
+    // The TCP such that the rung axis sits `depth` along the claw's insert axis, its surface
+    // `lower_tine_gap_m` above the lower tine (centred when the throat is tighter).
+    let seat = claw.seat_m(estimate.diameter_m, hook.lower_tine_gap_m);
+    let at = |depth: f64| Isometry3::from_parts(Translation3::from(centre - xb * depth - zb * seat), rot);
     let insert = at(claw.bottom_face_m + r + hook.bottom_gap_m);
     let mut lift = insert;
     lift.translation.vector += zb * hook.lift_m;

@@ -105,7 +105,8 @@ impl TcpPose {
 /// The clearances of the plan (m unless stated).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Clearances {
-    /// (throat opening - diameter) / 2: how far off-centre the rung may be.
+    /// The smaller of the rung's gaps to the two tines as seated (`hook.lower_tine_gap_m`):
+    /// how far off its seat the rung may be.
     pub throat_clearance_m: f64,
     /// sigma_factor x (centre std + diameter std / 2): what the estimate may be off.
     pub uncertainty_m: f64,
@@ -428,7 +429,8 @@ impl HookPlanner {
         }
         let k = c.uncertainty.sigma_factor;
         let lateral = k * (e.centre_std_m + 0.5 * e.diameter_std_m);
-        let clearance = 0.5 * (w - e.diameter_m);
+        let (lower, upper) = self.claw.seat_gaps_m(e.diameter_m, c.hook.lower_tine_gap_m);
+        let clearance = lower.min(upper);
         if lateral > clearance {
             return Err(PlanError::TooUncertain {
                 rule: "lateral",
@@ -654,9 +656,9 @@ impl HookPlanner {
                 .collect();
         // Clearance figures.
         let e = &request.estimate;
-        let w = self.claw.throat_width_m;
         let r = 0.5 * e.diameter_m;
-        let throat_clearance_m = 0.5 * (w - e.diameter_m);
+        let (lower_gap, upper_gap) = self.claw.seat_gaps_m(e.diameter_m, c.hook.lower_tine_gap_m);
+        let throat_clearance_m = lower_gap.min(upper_gap);
         let uncertainty_m = c.uncertainty.sigma_factor * (e.centre_std_m + 0.5 * e.diameter_std_m);
         let finite = |d: f64| d.is_finite().then_some(d);
         let (base_d, _) = checker.min_distance(q_pre, &goal_iso, scene, &self.base_links, true)?;
@@ -670,7 +672,7 @@ impl HookPlanner {
             lateral_margin_m: throat_clearance_m - uncertainty_m,
             bottom_gap_m: c.hook.bottom_gap_m,
             axis_past_tips_m: self.claw.tips_m - (self.claw.bottom_face_m + r + c.hook.bottom_gap_m),
-            lower_tine_gap_after_lift_m: throat_clearance_m - c.hook.lift_m,
+            lower_tine_gap_after_lift_m: lower_gap - c.hook.lift_m,
             base_clearance_m: finite(base_d),
             arm_clearance_m: finite(arm_d),
             limit_margin_fraction: cand.limit_margin,

@@ -87,26 +87,29 @@ fn known_rung_has_the_hand_checked_pre_insert_pose() {
     assert!(plan.base_goal.x_m.abs() < 1e-12 && plan.base_goal.y_m.abs() < 1e-12 && plan.base_goal.theta_rad == 0.0);
     // By hand, from the URDF: the tine tips are 0.05 m ahead of the TCP, the throat bottom's inner
     // face 0.05 m behind it. Pre-insert puts the tips 0.08 m before the rung's near surface
-    // (0.55 - 0.016): TCP x = 0.55 - 0.016 - 0.08 - 0.05 = 0.404 m, centred on the rung (y 0,
-    // z 0.6), with the zero configuration's orientation: x forward, z up (identity).
-    assert_close(plan.pre_insert_tcp.position_m, [0.404, 0.0, 0.6], 1e-12);
+    // (0.55 - 0.016): TCP x = 0.55 - 0.016 - 0.08 - 0.05 = 0.404 m. The tines' inner faces are
+    // 28.5 mm either side of the TCP along z; the rung's surface sits 5 mm above the lower one, so
+    // its axis is 28.5 - 5 - 16 = 7.5 mm below the TCP: TCP z = 0.6075 m. Orientation: the zero
+    // configuration's, x forward, z up (identity).
+    assert_close(plan.pre_insert_tcp.position_m, [0.404, 0.0, 0.6075], 1e-12);
     let q = plan.pre_insert_tcp.isometry().rotation;
     assert!(q.angle_to(&UnitQuaternion::identity()) < 1e-12);
     // End of insertion: the bottom 5 mm from the surface: TCP x = 0.55 + 0.05 - 0.016 - 0.005.
-    assert_close(plan.insert_tcp.position_m, [0.579, 0.0, 0.6], 1e-12);
-    assert_close(plan.lift_tcp.position_m, [0.579, 0.0, 0.61], 1e-12);
-    // Figures: clearance (57 - 32) / 2 = 12.5 mm; 2 x (2 + 0.25) mm = 4.5 mm uncertainty; the
-    // axis 0.05 - (-0.05 + 0.016 + 0.005) = 0.079 m past the tips; the lower tine 2.5 mm short.
+    assert_close(plan.insert_tcp.position_m, [0.579, 0.0, 0.6075], 1e-12);
+    assert_close(plan.lift_tcp.position_m, [0.579, 0.0, 0.6175], 1e-12);
+    // Figures: gaps 5 mm below and 57 - 32 - 5 = 20 mm above, so 5 mm clearance; 2 x (2 + 0.25)
+    // mm = 4.5 mm uncertainty; the axis 0.05 - (-0.05 + 0.016 + 0.005) = 0.079 m past the tips;
+    // after the lift the lower tine carries the rung by 10 - 5 = 5 mm.
     let c = &plan.clearances;
-    assert!((c.throat_clearance_m - 0.0125).abs() < 1e-12 && (c.uncertainty_m - 0.0045).abs() < 1e-12);
+    assert!((c.throat_clearance_m - 0.005).abs() < 1e-12 && (c.uncertainty_m - 0.0045).abs() < 1e-12);
     assert!((c.axis_past_tips_m - 0.079).abs() < 1e-12);
-    assert!((c.lower_tine_gap_after_lift_m - 0.0025).abs() < 1e-12);
+    assert!((c.lower_tine_gap_after_lift_m + 0.005).abs() < 1e-12);
     assert!(c.base_clearance_m.unwrap() >= 0.10);
     // FK of the trajectory's first insertion point is the pre-insert pose.
     let arm = planner.chain();
     let first = points_in(&plan, "insertion")[0];
     let fk = arm.fk(&first.positions).unwrap();
-    assert_close(fk.translation.vector.into(), [0.404, 0.0, 0.6], 1e-9);
+    assert_close(fk.translation.vector.into(), [0.404, 0.0, 0.6075], 1e-9);
     assert!(fk.rotation.angle_to(&UnitQuaternion::identity()) < 1e-9);
     // The base drives 0.3 m straight ahead.
     let last = plan.base_path.last().unwrap();
@@ -122,13 +125,14 @@ fn default_candidates_put_the_pre_insert_in_front_of_the_rung_from_the_chosen_go
     request.base = Pose2::new(0.0, 0.0, 0.0);
     let plan = planner.plan(&request).unwrap();
     let g = plan.base_goal;
-    // The rung in the goal's base_link frame, then the pre-insert 0.146 m before it.
+    // The rung in the goal's base_link frame, then the pre-insert 0.146 m before it and 7.5 mm
+    // above its axis (the seat).
     let (s, c) = g.theta_rad.sin_cos();
     let (dx, dy) = (1.0 - g.x_m, 0.1 - g.y_m);
     let rung = [c * dx + s * dy, -s * dx + c * dy, 0.6];
     assert!(g.theta_rad.abs() < 1e-12);
     assert!(planner.config().goal.standoff_candidates_m.iter().any(|&x| (x - rung[0]).abs() < 1e-9));
-    assert_close(plan.pre_insert_tcp.position_m, [rung[0] - 0.146, rung[1], 0.6], 1e-9);
+    assert_close(plan.pre_insert_tcp.position_m, [rung[0] - 0.146, rung[1], 0.6075], 1e-9);
     assert!(plan.clearances.limit_margin_fraction >= 0.05);
     // The camera re-measures during the approach, within the Xtion's range.
     assert!(!plan.observation_poses.is_empty());
@@ -159,7 +163,7 @@ fn insertion_waypoints_lie_on_a_straight_line() {
     // The lift goes straight up by 10 mm.
     for p in points_in(&plan, "lift") {
         let t = arm.fk(&p.positions).unwrap().translation.vector;
-        assert!((t.x - 0.579).abs() < 1e-6 && t.y.abs() < 1e-6 && t.z >= 0.6 - 1e-9 && t.z <= 0.61 + 1e-9);
+        assert!((t.x - 0.579).abs() < 1e-6 && t.y.abs() < 1e-6 && t.z >= 0.6075 - 1e-9 && t.z <= 0.6175 + 1e-9);
     }
 }
 
@@ -225,7 +229,8 @@ fn a_rung_2_m_high_is_refused_as_unreachable_naming_the_pose() {
     match &err {
         PlanError::Unreachable { pose, z, .. } => {
             assert_eq!(pose, "pre-insert");
-            assert!((z - 2.0).abs() < 1e-12);
+            // The TCP 7.5 mm above the rung's axis (the 32 mm rung's seat).
+            assert!((z - 2.0075).abs() < 1e-12, "{z}");
         }
         other => panic!("expected unreachable, got {other}"),
     }
@@ -265,8 +270,12 @@ fn uncertain_estimates_are_refused_naming_the_rule() {
         }
         other => panic!("expected too uncertain, got {other}"),
     }
-    // An 18 mm rung with a 4 mm centre std passes the lateral rule (8.5 <= 19.5 mm) but not the
-    // depth rule: 2 x 4 mm = 8 mm > 5 mm gap + 2 mm allowed interference.
+    // An 18 mm rung seated 10 mm above the lower tine with a 4 mm centre std passes the lateral
+    // rule (8.5 <= 10 mm) but not the depth rule: 2 x 4 mm = 8 mm > 5 mm gap + 2 mm allowed
+    // interference.
+    let mut config = PlannerConfig::default();
+    config.hook.lower_tine_gap_m = 0.010;
+    let (planner, _, _) = self::planner(config);
     request.estimate.diameter_m = 0.018;
     request.estimate.centre_std_m = 0.004;
     let err = planner.plan(&request).unwrap_err();
@@ -294,14 +303,14 @@ fn check_plan_finds_a_tampered_plan_and_a_rung_off_its_estimate() {
     let k = fast.arm.points.len() / 2;
     fast.arm.points[k].velocities[1] = 10.0;
     assert!(matches!(check_plan(&fast, &[], &model), Err(PlanError::LimitViolation { .. })));
-    // The true rung 14 mm higher than estimated: beyond the 12.5 mm clearance, the upper tine hits it.
+    // The true rung 6 mm lower than estimated: beyond the 5 mm gap, the lower tine hits it.
     let mut scene = known_request().obstacles;
-    scene[1].pose.translation.vector.z += 0.014;
+    scene[1].pose.translation.vector.z -= 0.006;
     match check_plan(&plan, &scene, &model).unwrap_err() {
         PlanError::Collision { link, other, segment, .. } => {
             assert_eq!(
                 (link.as_str(), other.as_str(), segment.as_str()),
-                ("claw_link/upper_tine", "rung 1", "insertion")
+                ("claw_link/lower_tine", "rung 1", "insertion")
             );
         }
         other => panic!("expected a collision, got {other}"),
