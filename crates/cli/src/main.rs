@@ -34,6 +34,8 @@ enum Command {
     },
     /// Render the paper's protocol with the simulated Xtion into a dataset folder.
     Simulate(commands::simulate::SimulateArgs),
+    /// Autonomous ladder hooking trials in simulation: detect, estimate, plan, execute, judge.
+    Trials(commands::trials::TrialsArgs),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::Estimate(args) => commands::estimate::run(args),
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Robot { command } => commands::robot::run(command),
+        Command::Trials(args) => commands::trials::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

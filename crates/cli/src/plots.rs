@@ -174,3 +174,103 @@ pub fn weights(path: &Path, sequence: &str, fusion: &rung_cylinder::Fusion) -> a
     root.present().map_err(&err)?;
     Ok(())
 }
+
+/// A scatter of the trials' final diameter error (mm) against the camera's range to the rung at
+/// the start (m): green successes, red failures.
+pub fn trial_diameter_errors(path: &Path, outcomes: &[rung_sim::TrialOutcome]) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_error(path);
+    let points: Vec<(f64, f64, bool)> =
+        outcomes.iter().filter_map(|o| Some((o.target?.start_range_m, o.diameter_error_mm?, o.success))).collect();
+    let span = points.iter().map(|p| p.1.abs()).fold(1.0, f64::max) * 1.1;
+    let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (lo, hi) = if lo.is_finite() { (lo - 0.05, hi + 0.05) } else { (0.0, 2.0) };
+    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Final diameter error against range at the start", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, -span..span)
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc("camera to rung at the start (m)")
+        .y_desc("estimate - truth (mm)")
+        .draw()
+        .map_err(&err)?;
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|&(x, y, ok)| Circle::new((x, y), 3, if ok { GREEN.mix(0.6) } else { RED.mix(0.9) }.filled())),
+        )
+        .map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+/// Bars of the success rate per 6 mm of rung diameter, with the trial count on each.
+pub fn trial_success_by_diameter(path: &Path, summary: &rung_sim::TrialSummary) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_error(path);
+    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Success against rung diameter", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(18.0..48.0, 0.0..105.0)
+        .map_err(&err)?;
+    chart.configure_mesh().x_desc("rung diameter (mm)").y_desc("success (%)").draw().map_err(&err)?;
+    for b in summary.by_diameter.iter().filter(|b| b.trials > 0) {
+        let rate = 100.0 * b.successes as f64 / b.trials as f64;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(b.from_mm + 0.5, 0.0), (b.to_mm - 0.5, rate)],
+                BLUE.mix(0.5).filled(),
+            )))
+            .map_err(&err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{}/{}", b.successes, b.trials),
+                (b.from_mm + 1.0, (rate - 8.0).max(2.0)),
+                ("sans-serif", 15),
+            )))
+            .map_err(&err)?;
+    }
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+/// The base paths from above in the ladder's frame (the start at the origin): true paths
+/// green (failures red), believed (odometry) paths grey.
+pub fn trial_base_paths(path: &Path, outcomes: &[rung_sim::TrialOutcome]) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_error(path);
+    let root = BitMapBackend::new(path, (800, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let all = outcomes.iter().flat_map(|o| o.base_true.iter().chain(&o.base_odom));
+    let (mut x0, mut x1, mut y0, mut y1) = (0.0f64, 0.1f64, -0.1f64, 0.1f64);
+    for p in all {
+        (x0, x1, y0, y1) = (x0.min(p[0]), x1.max(p[0]), y0.min(p[1]), y1.max(p[1]));
+    }
+    let pad = 0.05;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Base paths from above (odom = start; x toward the ladder)", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0 - pad)..(x1 + pad), (y0 - pad)..(y1 + pad))
+        .map_err(&err)?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(&err)?;
+    for o in outcomes.iter().take(300) {
+        chart.draw_series(LineSeries::new(o.base_odom.iter().map(|p| (p[0], p[1])), BLACK.mix(0.15))).map_err(&err)?;
+        let colour = if o.success { GREEN.mix(0.5) } else { RED.mix(0.9) };
+        chart.draw_series(LineSeries::new(o.base_true.iter().map(|p| (p[0], p[1])), colour)).map_err(&err)?;
+    }
+    root.present().map_err(&err)?;
+    Ok(())
+}

@@ -145,10 +145,7 @@ pub(crate) struct Checker<'a> {
 
 /// The planar base pose as a 3-D isometry (base_link on the floor).
 pub(crate) fn base_isometry(p: &Pose2) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(p.x, p.y, 0.0),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.theta),
-    )
+    p.isometry()
 }
 
 impl Checker<'_> {

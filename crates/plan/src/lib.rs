@@ -32,6 +32,7 @@ pub mod error;
 pub mod estimate;
 mod goal;
 pub mod plan;
+pub mod scene_file;
 pub mod trajectory;
 
 pub use arm_path::joint_line;
@@ -47,4 +48,5 @@ pub use plan::{
     BasePathPoint, CheckSettings, Clearances, HookPlan, HookPlanner, ObservationPose, PhaseTiming, PlanRequest,
     PlanarPose, TcpPose, Timings,
 };
+pub use scene_file::{parse_scene, read_scene, scene_text};
 pub use trajectory::{time_path, JointTrajectory, TrajectoryPoint};

@@ -164,6 +164,47 @@ impl JointTrajectory {
         self.points.last().map_or(0.0, |p| p.time_from_start_s)
     }
 
+    /// The commanded positions at `t_s` (s from the start): cubic Hermite between the two
+    /// points around it (their positions and velocities), held before the first point and after
+    /// the last. Empty for an empty trajectory.
+    ///
+    /// ```
+    /// let t = rung_plan::JointTrajectory {
+    ///     joint_names: vec!["joint1".into()],
+    ///     points: rung_plan::time_path(&[vec![0.0], vec![0.3]], &[1.0], 2.0, 0.0),
+    /// };
+    /// assert_eq!(t.positions_at(-1.0), vec![0.0]);
+    /// assert!((t.positions_at(t.duration_s())[0] - 0.3).abs() < 1e-12);
+    /// let mid = t.positions_at(0.5 * t.duration_s())[0];
+    /// assert!((mid - 0.15).abs() < 1e-9); // a symmetric profile is half way at half time
+    /// ```
+    pub fn positions_at(&self, t_s: f64) -> Vec<f64> {
+        let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else {
+            return Vec::new();
+        };
+        if t_s <= first.time_from_start_s {
+            return first.positions.clone();
+        }
+        if t_s >= last.time_from_start_s {
+            return last.positions.clone();
+        }
+        let k = self.points.partition_point(|p| p.time_from_start_s <= t_s);
+        let (a, b) = (&self.points[k - 1], &self.points[k]);
+        let h = b.time_from_start_s - a.time_from_start_s;
+        let s = (t_s - a.time_from_start_s) / h;
+        let (h00, h10, h01, h11) = (
+            2.0 * s.powi(3) - 3.0 * s * s + 1.0,
+            s.powi(3) - 2.0 * s * s + s,
+            -2.0 * s.powi(3) + 3.0 * s * s,
+            s.powi(3) - s * s,
+        );
+        (0..a.positions.len())
+            .map(|j| {
+                h00 * a.positions[j] + h10 * h * a.velocities[j] + h01 * b.positions[j] + h11 * h * b.velocities[j]
+            })
+            .collect()
+    }
+
     /// Appends points, dropping a first point that repeats the last one's time.
     pub fn append(&mut self, points: Vec<TrajectoryPoint>) {
         for p in points {

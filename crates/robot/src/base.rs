@@ -30,6 +30,31 @@ impl Pose2 {
     fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }
+
+    /// The pose as a 3-D isometry on the floor (z = 0, yaw `theta`).
+    ///
+    /// ```
+    /// let p = rung_robot::Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2).isometry();
+    /// let ahead = p * nalgebra::Point3::new(1.0, 0.0, 0.0);
+    /// assert!((ahead - nalgebra::Point3::new(1.0, 3.0, 0.0)).norm() < 1e-12);
+    /// ```
+    pub fn isometry(&self) -> nalgebra::Isometry3<f64> {
+        nalgebra::Isometry3::new(nalgebra::Vector3::new(self.x, self.y, 0.0), nalgebra::Vector3::z() * self.theta)
+    }
+
+    /// `other` seen from this pose (this pose's inverse composed with `other`).
+    ///
+    /// ```
+    /// use rung_robot::Pose2;
+    /// let a = Pose2::new(1.0, 0.0, std::f64::consts::FRAC_PI_2);
+    /// let d = a.relative(&Pose2::new(1.0, 1.0, std::f64::consts::FRAC_PI_2));
+    /// assert!((d.x - 1.0).abs() < 1e-12 && d.y.abs() < 1e-12 && d.theta.abs() < 1e-12);
+    /// ```
+    pub fn relative(&self, other: &Pose2) -> Pose2 {
+        let (s, c) = self.theta.sin_cos();
+        let (dx, dy) = (other.x - self.x, other.y - self.y);
+        Pose2::new(c * dx + s * dy, -s * dx + c * dy, wrap(other.theta - self.theta))
+    }
 }
 
 /// `a` wrapped into (-pi, pi].

@@ -141,17 +141,30 @@ impl CollisionModel {
     /// ```
     pub fn obstacle_contacts(&self, link_poses: &[Isometry3<f64>], obstacles: &[Obstacle]) -> Result<Vec<Contact>> {
         self.check_poses(link_poses)?;
+        // Each element placed once, and the box around all their bounding spheres: most
+        // obstacles of a scanned scene are rejected by it without a parry call.
+        let placed: Vec<Isometry3<f64>> = self.elements.iter().map(|e| self.placed(e, link_poses)).collect();
+        let (mut lo, mut hi) = (nalgebra::Vector3::repeat(f64::INFINITY), nalgebra::Vector3::repeat(f64::NEG_INFINITY));
+        for (e, p) in self.elements.iter().zip(&placed) {
+            let c = p.translation.vector;
+            lo = lo.inf(&c.add_scalar(-e.radius));
+            hi = hi.sup(&c.add_scalar(e.radius));
+        }
         let mut out: Vec<Contact> = Vec::new();
         for o in obstacles {
             check_obstacle(o)?;
-            let po = ParryShape::new(&o.shape);
             let ro = o.shape.bounding_radius();
-            for e in &self.elements {
-                let pe = self.placed(e, link_poses);
-                if (pe.translation.vector - o.pose.translation.vector).norm() > e.radius + ro {
+            let oc = o.pose.translation.vector;
+            if (0..3).any(|k| oc[k] + ro < lo[k] || oc[k] - ro > hi[k]) {
+                continue;
+            }
+            let mut po = None;
+            for (e, pe) in self.elements.iter().zip(&placed) {
+                if (pe.translation.vector - oc).norm() > e.radius + ro {
                     continue;
                 }
-                if parry_bridge::intersects(&e.parry, &pe, &po, &o.pose) {
+                let po = po.get_or_insert_with(|| ParryShape::new(&o.shape));
+                if parry_bridge::intersects(&e.parry, pe, po, &o.pose) {
                     let c = Contact { first: self.link_names[e.link].clone(), second: o.name.clone() };
                     if !out.contains(&c) {
                         out.push(c);

@@ -68,6 +68,9 @@ pub struct LadderProtocol {
     pub lean_deg: (f64, f64),
     /// A rung must show this many pixels (and its centre) to be visible.
     pub visible_min_pixels: usize,
+    /// Every distractor stands at least this much farther aside from the rails (m): 0 for the
+    /// detection scenes; trials keep the base's corridor clear of what its camera cannot see.
+    pub distractor_clearance_m: f64,
 }
 
 impl Default for LadderProtocol {
@@ -94,6 +97,7 @@ impl Default for LadderProtocol {
             leaning_fraction: 0.6,
             lean_deg: (3.0, 15.0),
             visible_min_pixels: 150,
+            distractor_clearance_m: 0.0,
         }
     }
 }
@@ -132,6 +136,7 @@ impl LadderProtocol {
             ("lateral offset", self.lateral_m, 2.0),
             ("heading", self.heading_deg, 45.0),
             ("roll", self.camera_roll_deg, 20.0),
+            ("distractor clearance", self.distractor_clearance_m, 3.0),
         ] {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
                 return fail(what, v.to_string(), &format!("give 0 to {max}"));
@@ -362,7 +367,7 @@ impl LadderScene {
         // Distractors beside the ladder, one side or the other.
         let beside = |d: &mut Draw, clearance: f64| {
             let side = d.sign();
-            (side, lateral + side * (width / 2.0 + rail_width / 2.0 + clearance))
+            (side, lateral + side * (width / 2.0 + rail_width / 2.0 + protocol.distractor_clearance_m + clearance))
         };
         if d.chance(0.75) {
             let dia = d.uniform((0.02, 0.06));

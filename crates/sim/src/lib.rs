@@ -21,9 +21,12 @@
 mod config;
 mod depth_model;
 mod error;
+mod execute;
 mod filter;
+mod judge;
 mod ladder;
 mod noise_report;
+mod perception;
 mod presets;
 mod primitive;
 mod ray;
@@ -31,15 +34,24 @@ mod render;
 mod scene;
 mod seed;
 mod shading;
+mod trial;
+mod trial_summary;
+mod world;
 
 pub use config::{CameraConfig, ColorConfig, DepthConfig, ProjectorSide, SensorConfig};
 pub use depth_model::grazing_dropout_probability;
 pub use error::SimError;
+pub use execute::{execute, MotionConfig, MotionSample, RobotState, Through};
+pub use judge::{Failure, FailureReason, HookFigures, Judge, Verdict, BASE_CHECK_STEP_M, JOINT_CHECK_STEP_RAD};
 pub use ladder::{
     mast_camera_pose, write_ladder_dataset, DistractorTruth, LadderProtocol, LadderScene, LadderSummary, LadderTruth,
     RungTruth, LADDER_COLUMNS, URDF_CAMERA_HEIGHT_M, URDF_CAMERA_PITCH_DOWN_RAD, VISIBLE_BORDER_PX,
 };
 pub use noise_report::{noise_report, NoiseReportRow, PAPER_REPEATABILITY};
+pub use perception::{
+    camera_in_odom, candidate_obstacles, occupancy_obstacles, Measured, OccupancySettings, Perception,
+    PerceptionConfig, SeenFrame, Sighting,
+};
 pub use presets::{
     write_dataset, Clutter, DatasetSummary, Orientation, Placement, Preset, Protocol, SECOND_PIPE_MIN_GAP_M,
 };
@@ -48,3 +60,6 @@ pub use ray::{Hit, Ray};
 pub use render::{render, trace, Frame, Trace};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
+pub use trial::{Evidence, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner};
+pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, TrialSummary};
+pub use world::{RungGeometry, TrialWorld};

@@ -45,7 +45,7 @@ pub struct DetectArgs {
     pub cells: bool,
 }
 
-fn detection_config(path: Option<&Path>) -> anyhow::Result<DetectionConfig> {
+pub(crate) fn detection_config(path: Option<&Path>) -> anyhow::Result<DetectionConfig> {
     let default = PathBuf::from("config/detection.toml");
     match path {
         Some(p) => Ok(DetectionConfig::load(p)?),
@@ -152,7 +152,7 @@ const PALETTE: [[u8; 3]; 6] =
 
 /// The colour image, darkened, with the kept cells outlined (grey; tinted by their cluster's
 /// colour), each candidate's axis, and the target in red with its diameter in millimetres.
-fn overlay(camera: &CameraModel, color: &ColorImage, found: &Detection) -> ColorImage {
+pub(crate) fn overlay(camera: &CameraModel, color: &ColorImage, found: &Detection) -> ColorImage {
     let mut img = color.clone();
     img.data.iter_mut().for_each(|b| *b = (*b as u16 * 3 / 5) as u8);
     for (cell, cluster) in found.cells.iter().zip(&found.cell_cluster) {
@@ -193,7 +193,7 @@ fn put(img: &mut ColorImage, u: i64, v: i64, rgb: [u8; 3]) {
     }
 }
 
-fn line(img: &mut ColorImage, a: (f64, f64), b: (f64, f64), rgb: [u8; 3], thickness: i64) {
+pub(crate) fn line(img: &mut ColorImage, a: (f64, f64), b: (f64, f64), rgb: [u8; 3], thickness: i64) {
     let steps = (b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil().clamp(1.0, 4000.0) as usize;
     for k in 0..=steps {
         let s = k as f64 / steps as f64;

@@ -5,6 +5,8 @@ pub mod detect;
 pub mod estimate;
 pub mod robot;
 pub mod simulate;
+pub mod trials;
+mod trials_report;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

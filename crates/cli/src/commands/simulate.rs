@@ -157,7 +157,7 @@ fn print_noise_report(sensor: &SensorConfig, args: &SimulateArgs) -> anyhow::Res
 
 /// The sensor settings: `path` when given, else `config/sensor.toml` when it exists, else the
 /// built-in defaults (the same values).
-fn sensor_config(path: Option<&Path>) -> anyhow::Result<SensorConfig> {
+pub(crate) fn sensor_config(path: Option<&Path>) -> anyhow::Result<SensorConfig> {
     let default = PathBuf::from("config/sensor.toml");
     match path {
         Some(p) => Ok(SensorConfig::load(p)?),

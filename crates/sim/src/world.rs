@@ -1,0 +1,198 @@
+//! The world of a hooking trial: a ladder scene of the detection protocol (rails, rungs, wall,
+//! floor, distractors) with the robot's start pose, and the same geometry as collision
+//! obstacles for the judge.
+//!
+//! Frames: the world is REP-105 `odom` at the start of the trial (odometry starts at the true
+//! start pose, so the two agree until the base moves), z up. The ladder stands in front of the
+//! robot: its foot line `start_distance_m` ahead of base_link, offset sideways and turned by the
+//! protocol's lateral offset and heading.
+
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use rung_robot::{Obstacle, Pose2};
+
+use crate::{LadderProtocol, LadderScene, Shape, SimError};
+
+/// One rung's true geometry in the world (m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RungGeometry {
+    /// Index of the rung from the bottom.
+    pub index: usize,
+    /// The middle of its axis.
+    pub centre: Point3<f64>,
+    /// Unit axis.
+    pub axis: Unit<Vector3<f64>>,
+    pub diameter_m: f64,
+    /// Half its length (rail centre to rail centre).
+    pub half_length_m: f64,
+}
+
+impl RungGeometry {
+    /// Distance (m) from `p` to the rung's axis line.
+    pub fn distance_to_axis(&self, p: &Point3<f64>) -> f64 {
+        let d = p - self.centre;
+        (d - self.axis.into_inner() * self.axis.dot(&d)).norm()
+    }
+}
+
+/// What a trial world holds.
+#[derive(Debug, Clone)]
+pub struct TrialWorld {
+    /// The rendered scene; its camera pose is the robot's at the start.
+    pub ladder: LadderScene,
+    /// The rungs, bottom first.
+    pub rungs: Vec<RungGeometry>,
+    /// Everything the robot may touch, floor excluded (the wheels stand on it): `rung K`,
+    /// `rail`, `wall`, and the distractors by kind.
+    pub obstacles: Vec<Obstacle>,
+    /// The true start pose of base_link (= odom at the start).
+    pub start: Pose2,
+}
+
+/// Thickness (m) of the box that stands for the wall plane in collision checks.
+const WALL_THICKNESS_M: f64 = 0.1;
+/// Half the size (m) of the wall box along the wall.
+const WALL_HALF_SIZE_M: f64 = 5.0;
+
+/// An obstacle for a scene primitive; planes (not the floor) become a thick box behind them.
+fn obstacle(name: String, shape: &Shape) -> Option<Obstacle> {
+    match shape {
+        Shape::Cylinder { center, axis, radius, half_length } => Some(Obstacle {
+            name,
+            shape: rung_robot::Shape::Cylinder { radius: *radius, half_length: *half_length },
+            pose: Isometry3::from_parts(
+                Translation3::from(center.coords),
+                UnitQuaternion::rotation_between(&Vector3::z(), axis)
+                    .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)),
+            ),
+        }),
+        Shape::Cuboid { pose, half_extents } => {
+            Some(Obstacle { name, shape: rung_robot::Shape::Box { half_extents: *half_extents }, pose: *pose })
+        }
+        Shape::Plane { point, normal } => {
+            if normal.z.abs() > 0.9 {
+                return None;
+            }
+            // The box's +x face is the plane (x and -x have no unique rotation between them).
+            let rotation = UnitQuaternion::rotation_between(&Vector3::x(), normal)
+                .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
+            let centre = point - normal.into_inner() * (0.5 * WALL_THICKNESS_M);
+            Some(Obstacle {
+                name,
+                shape: rung_robot::Shape::Box {
+                    half_extents: Vector3::new(0.5 * WALL_THICKNESS_M, WALL_HALF_SIZE_M, WALL_HALF_SIZE_M),
+                },
+                pose: Isometry3::from_parts(Translation3::from(centre.coords), rotation),
+            })
+        }
+    }
+}
+
+impl TrialWorld {
+    /// Trial `index` under `seed`: a ladder of `protocol` (whose distance, lateral offset and
+    /// heading place the ladder relative to base_link), the camera where the robot carries it
+    /// (`camera_in_base`: the optical frame in base_link, from the URDF).
+    ///
+    /// ```
+    /// use rung_sim::{LadderProtocol, TrialWorld};
+    /// let camera = rung_sim::mast_camera_pose(nalgebra::Point3::new(0.1, 0.0, 1.0), 0.0, 0.2, 0.0);
+    /// let world = TrialWorld::generate(&LadderProtocol::default(), &camera, 3, 0).unwrap();
+    /// assert!(world.start.theta.abs() <= 10f64.to_radians());
+    /// assert!(world.obstacles.iter().any(|o| o.name == "wall"));
+    /// assert_eq!(world.obstacles.iter().filter(|o| o.name.starts_with("rung ")).count(), world.rungs.len());
+    /// ```
+    pub fn generate(
+        protocol: &LadderProtocol,
+        camera_in_base: &Isometry3<f64>,
+        seed: u64,
+        index: usize,
+    ) -> Result<TrialWorld, SimError> {
+        let mut ladder = LadderScene::generate(protocol, seed, index)?;
+        // The protocol turned its camera by the robot's heading; the robot stands at the origin.
+        let forward = ladder.scene.camera_pose * Vector3::z();
+        let start = Pose2::new(0.0, 0.0, forward.y.atan2(forward.x));
+        ladder.scene.camera_pose = start.isometry() * camera_in_base;
+        let mut names: Vec<Option<String>> = vec![None; ladder.scene.primitives.len()];
+        for (k, &id) in ladder.rung_primitives.iter().enumerate() {
+            names[id] = Some(format!("rung {k}"));
+        }
+        for (truth, ids) in ladder.truth.distractors.iter().zip(&ladder.distractor_primitives) {
+            for &id in ids {
+                names[id] = Some(truth.kind.clone());
+            }
+        }
+        let mut obstacles = Vec::new();
+        for (p, name) in ladder.scene.primitives.iter().zip(names) {
+            let name =
+                name.unwrap_or_else(|| if matches!(p.shape, Shape::Plane { .. }) { "wall" } else { "thing" }.into());
+            obstacles.extend(obstacle(name, &p.shape));
+        }
+        let rungs = ladder
+            .rung_primitives
+            .iter()
+            .enumerate()
+            .filter_map(|(index, &id)| match ladder.scene.primitives[id].shape {
+                Shape::Cylinder { center, axis, radius, half_length } => Some(RungGeometry {
+                    index,
+                    centre: center,
+                    axis,
+                    diameter_m: 2.0 * radius,
+                    half_length_m: half_length,
+                }),
+                _ => None,
+            })
+            .collect();
+        Ok(TrialWorld { ladder, rungs, obstacles, start })
+    }
+
+    /// The rung whose axis passes nearest `p`, and that distance (m).
+    pub fn nearest_rung(&self, p: &Point3<f64>) -> Option<(&RungGeometry, f64)> {
+        self.rungs
+            .iter()
+            .map(|r| {
+                let along = r.axis.dot(&(p - r.centre)).abs();
+                let beyond = (along - r.half_length_m).max(0.0);
+                (r, r.distance_to_axis(p).hypot(beyond))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// The obstacle standing for rung `index`.
+    pub fn rung_obstacle(&self, index: usize) -> Option<&Obstacle> {
+        let name = format!("rung {index}");
+        self.obstacles.iter().find(|o| o.name == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn obstacles_match_the_rendered_primitives() {
+        let camera = crate::mast_camera_pose(Point3::new(0.1, 0.0, 1.0), 0.0, 0.2, 0.0);
+        let world = TrialWorld::generate(&LadderProtocol::default(), &camera, 5, 2).unwrap();
+        for r in &world.rungs {
+            let o = world.rung_obstacle(r.index).unwrap();
+            // The obstacle's local z is the rung axis, its origin the centre.
+            assert!((o.pose * Vector3::z() - r.axis.into_inner()).norm() < 1e-12);
+            assert!((o.pose.translation.vector - r.centre.coords).norm() < 1e-12);
+            assert!(
+                matches!(o.shape, rung_robot::Shape::Cylinder { radius, .. } if (2.0 * radius - r.diameter_m).abs() < 1e-15)
+            );
+            let (nearest, d) = world.nearest_rung(&r.centre).unwrap();
+            assert_eq!((nearest.index, d), (r.index, 0.0));
+        }
+        // The wall box's front face is the rendered plane.
+        let wall = world.obstacles.iter().find(|o| o.name == "wall").unwrap();
+        let plane = world.ladder.scene.primitives.iter().find_map(|p| match p.shape {
+            Shape::Plane { point, normal } if normal.z.abs() < 0.9 => Some((point, normal)),
+            _ => None,
+        });
+        let (point, normal) = plane.unwrap();
+        let front = wall.pose * Point3::new(0.5 * WALL_THICKNESS_M, 0.0, 0.0);
+        assert!(normal.dot(&(front - point)).abs() < 1e-12);
+        // The camera is where the robot carries it.
+        let expected = world.start.isometry() * camera;
+        assert!((world.ladder.scene.camera_pose.translation.vector - expected.translation.vector).norm() < 1e-12);
+    }
+}
