@@ -1,0 +1,103 @@
+//! `geometry_msgs`: points, poses, twists (REP-103 units: metres, radians, seconds).
+
+use serde::{Deserialize, Serialize};
+
+use crate::cdr::{ros_array, ros_message};
+use crate::std_msgs::Header;
+
+/// `geometry_msgs/msg/Point`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+ros_message!(Point, "geometry_msgs", "Point");
+
+/// `geometry_msgs/msg/Vector3`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+ros_message!(Vector3, "geometry_msgs", "Vector3");
+
+/// `geometry_msgs/msg/Quaternion`; the default is the identity (`w = 1`), as in ROS.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+ros_message!(Quaternion, "geometry_msgs", "Quaternion");
+
+impl Default for Quaternion {
+    fn default() -> Self {
+        Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+    }
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Point,
+    pub orientation: Quaternion,
+}
+ros_message!(Pose, "geometry_msgs", "Pose");
+
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+ros_message!(PoseStamped, "geometry_msgs", "PoseStamped");
+
+/// `geometry_msgs/msg/PointStamped` (what RViz's "Publish Point" sends on `/clicked_point`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PointStamped {
+    pub header: Header,
+    pub point: Point,
+}
+ros_message!(PointStamped, "geometry_msgs", "PointStamped");
+
+/// `geometry_msgs/msg/Twist`: linear (m/s) and angular (rad/s) velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Twist {
+    pub linear: Vector3,
+    pub angular: Vector3,
+}
+ros_message!(Twist, "geometry_msgs", "Twist");
+
+/// `geometry_msgs/msg/PoseWithCovariance`: row-major 6x6 covariance of (x, y, z, rot x, rot y,
+/// rot z).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    pub pose: Pose,
+    #[serde(with = "ros_array")]
+    pub covariance: [f64; 36],
+}
+ros_message!(PoseWithCovariance, "geometry_msgs", "PoseWithCovariance");
+
+impl Default for PoseWithCovariance {
+    fn default() -> Self {
+        PoseWithCovariance { pose: Pose::default(), covariance: [0.0; 36] }
+    }
+}
+
+/// `geometry_msgs/msg/TwistWithCovariance`: row-major 6x6 covariance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    pub twist: Twist,
+    #[serde(with = "ros_array")]
+    pub covariance: [f64; 36],
+}
+ros_message!(TwistWithCovariance, "geometry_msgs", "TwistWithCovariance");
+
+impl Default for TwistWithCovariance {
+    fn default() -> Self {
+        TwistWithCovariance { twist: Twist::default(), covariance: [0.0; 36] }
+    }
+}
