@@ -151,6 +151,17 @@ impl CameraModel {
     }
 }
 
+/// `Ok` for the distortion models [`CameraModel`] applies (none given counts as none).
+pub(crate) fn check_distortion_model(model: &str) -> Result<(), String> {
+    if matches!(model, "plumb_bob" | "rational_polynomial" | "none" | "") {
+        Ok(())
+    } else {
+        Err(format!(
+            "distortion_model {model:?} is not supported; use plumb_bob or rational_polynomial, or rectify the images"
+        ))
+    }
+}
+
 /// The undistorted normalised coordinates `(x/z, y/z)` of every pixel centre, computed once so
 /// that back-projecting a window of a distorted image costs a table look-up per pixel.
 ///

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::camera::check_distortion_model;
 use crate::{CameraModel, RgbdError};
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -61,11 +62,7 @@ pub(crate) fn parse_camera_info(text: &str, source: &Path) -> Result<CameraModel
         camera.name = name;
     }
     if let Some(model) = yaml.distortion_model {
-        if !matches!(model.as_str(), "plumb_bob" | "rational_polynomial" | "none" | "") {
-            return Err(bad(format!(
-                "distortion_model {model:?} is not supported; use plumb_bob or rational_polynomial, or rectify the images"
-            )));
-        }
+        check_distortion_model(&model).map_err(bad)?;
         camera.distortion_model = model;
     }
     if let Some(d) = yaml.distortion_coefficients {

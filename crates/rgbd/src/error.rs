@@ -26,6 +26,11 @@ pub enum RgbdError {
     Csv { path: PathBuf, line: u64, message: String },
     #[error("{what}: {message}")]
     Invalid { what: String, message: String },
+    #[error("{path}: {message}")]
+    Bag { path: PathBuf, message: String },
+    /// A bag message that does not decode (the message error is part of this one's text).
+    #[error("{what}: {error}")]
+    Message { what: String, error: rung_msgs::MsgError },
 }
 
 impl RgbdError {

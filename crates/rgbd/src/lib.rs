@@ -1,4 +1,5 @@
-//! RGB-D core: the camera model, depth and colour images, back-projection and the dataset folder.
+//! RGB-D core: the camera model, depth and colour images, back-projection, the dataset folder,
+//! conversions from ROS 2 image and camera_info messages, and rosbag2 (MCAP) input ([`Bag`]).
 //!
 //! Points are in the camera's optical frame (REP-103: x right, y down, z forward), in metres.
 //!
@@ -11,13 +12,19 @@
 //! assert!((p.z - 1.0).abs() < 1e-12 && (p.x - 0.5 / 570.0).abs() < 1e-12);
 //! ```
 
+mod bag;
 mod camera;
 mod camera_info;
 mod color;
 mod dataset;
 mod depth;
 mod error;
+mod ros;
 
+pub use bag::{
+    Bag, BagFrame, BagFrames, BagMessage, FrameTopics, Messages, TopicInfo, METADATA_FILE, REALSENSE_CAMERA_INFO_TOPIC,
+    REALSENSE_COLOR_TOPIC, REALSENSE_DEPTH_TOPIC,
+};
 pub use camera::{CameraModel, PixelRays};
 pub use camera_info::{read_camera_info, write_camera_info};
 pub use color::ColorImage;

@@ -1,0 +1,640 @@
+//! rosbag2 input: a bag folder (`metadata.yaml` and the `.mcap` files it lists) or a bare `.mcap`
+//! file, read with the `mcap` crate; its topics, its messages in log-time order, and RGB-D frames
+//! paired from colour, depth and `camera_info` topics.
+//!
+//! Chunks must be uncompressed (this build enables neither zstd nor lz4), and so must the bag's
+//! files (`compression_format` empty in `metadata.yaml`).
+
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use mcap::sans_io::indexed_reader::ReadOrder;
+use mcap::sans_io::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, SummaryReadEvent, SummaryReader};
+use mcap::{McapError, Summary};
+use rung_msgs::builtin_interfaces::Time;
+use rung_msgs::sensor_msgs::{CameraInfo, Image};
+use rung_msgs::{from_cdr, RosMessage};
+use serde::Deserialize;
+
+use crate::{CameraModel, ColorImage, DepthImage, RgbdError};
+
+/// The metadata file of a rosbag2 folder.
+pub const METADATA_FILE: &str = "metadata.yaml";
+
+/// The colour topic of the RealSense ROS 2 driver.
+pub const REALSENSE_COLOR_TOPIC: &str = "/camera/color/image_raw";
+/// The depth-aligned-to-colour topic of the RealSense ROS 2 driver.
+pub const REALSENSE_DEPTH_TOPIC: &str = "/camera/aligned_depth_to_color/image_raw";
+/// The colour camera_info topic of the RealSense ROS 2 driver.
+pub const REALSENSE_CAMERA_INFO_TOPIC: &str = "/camera/color/camera_info";
+
+/// One topic of a bag.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicInfo {
+    pub name: String,
+    /// The ROS type, `sensor_msgs/msg/Image`.
+    pub type_name: String,
+    /// `cdr` for ROS 2 bags.
+    pub serialization_format: String,
+    pub message_count: u64,
+}
+
+/// One message as recorded: its topic, when it was logged, and its serialized (CDR) bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BagMessage {
+    pub topic: Arc<str>,
+    /// When the recorder received it, ns since the epoch.
+    pub log_time_ns: u64,
+    pub data: Vec<u8>,
+}
+
+/// An opened rosbag2 (MCAP) bag.
+///
+/// ```no_run
+/// let bag = rung_rgbd::Bag::open(std::path::Path::new("my_bag"))?;
+/// for topic in bag.topics() {
+///     println!("{} {} x{}", topic.name, topic.type_name, topic.message_count);
+/// }
+/// for message in bag.messages(&["/camera/color/camera_info"])? {
+///     let info: rung_msgs::sensor_msgs::CameraInfo = rung_msgs::from_cdr(&message?.data).unwrap();
+/// }
+/// # Ok::<(), rung_rgbd::RgbdError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Bag {
+    path: PathBuf,
+    files: Vec<PathBuf>,
+    topics: Vec<TopicInfo>,
+}
+
+#[derive(Deserialize)]
+struct Metadata {
+    rosbag2_bagfile_information: BagInformation,
+}
+
+#[derive(Deserialize)]
+struct BagInformation {
+    #[serde(default)]
+    storage_identifier: String,
+    #[serde(default)]
+    relative_file_paths: Vec<String>,
+    #[serde(default)]
+    compression_format: String,
+    #[serde(default)]
+    topics_with_message_count: Vec<TopicCount>,
+}
+
+#[derive(Deserialize)]
+struct TopicCount {
+    message_count: u64,
+    topic_metadata: TopicMetadata,
+}
+
+#[derive(Deserialize)]
+struct TopicMetadata {
+    name: String,
+    #[serde(rename = "type")]
+    type_name: String,
+    #[serde(default)]
+    serialization_format: String,
+}
+
+fn bag_error(path: &Path, message: impl Into<String>) -> RgbdError {
+    RgbdError::Bag { path: path.to_path_buf(), message: message.into() }
+}
+
+fn mcap_error(path: &Path, e: McapError) -> RgbdError {
+    let message = match e {
+        McapError::UnsupportedCompression(c) => format!(
+            "chunks are compressed with {c}, which this build does not read; rewrite the bag uncompressed (for example `mcap compress --compression none`)"
+        ),
+        McapError::Io(e) => format!("read failed: {e}"),
+        other => format!("not a readable MCAP file: {other}"),
+    };
+    bag_error(path, message)
+}
+
+impl Bag {
+    /// Opens a rosbag2 folder (reading `metadata.yaml`) or a bare `.mcap` file (reading its
+    /// summary, or scanning it when it has none).
+    pub fn open(path: &Path) -> Result<Self, RgbdError> {
+        if path.is_dir() {
+            Self::open_folder(path)
+        } else if path.is_file() {
+            let topics = mcap_topics(path)?;
+            Ok(Bag { path: path.to_path_buf(), files: vec![path.to_path_buf()], topics })
+        } else {
+            Err(bag_error(
+                path,
+                "no such file or folder; give a rosbag2 folder (metadata.yaml + .mcap) or an .mcap file",
+            ))
+        }
+    }
+
+    fn open_folder(path: &Path) -> Result<Self, RgbdError> {
+        let meta_path = path.join(METADATA_FILE);
+        if !meta_path.is_file() {
+            return Err(bag_error(
+                path,
+                format!("no {METADATA_FILE}; a rosbag2 folder has one (or give the .mcap file itself)"),
+            ));
+        }
+        let text = std::fs::read_to_string(&meta_path).map_err(|e| RgbdError::io(&meta_path, e))?;
+        let meta: Metadata = serde_yaml_ng::from_str(&text).map_err(|e| {
+            bag_error(&meta_path, format!("not rosbag2 metadata: {}", e.to_string().replace('\n', " ")))
+        })?;
+        let info = meta.rosbag2_bagfile_information;
+        if info.storage_identifier != "mcap" {
+            return Err(bag_error(
+                &meta_path,
+                format!(
+                    "storage {:?} is not supported; convert the bag to MCAP (`ros2 bag convert`)",
+                    info.storage_identifier
+                ),
+            ));
+        }
+        if !info.compression_format.is_empty() {
+            return Err(bag_error(
+                &meta_path,
+                format!(
+                    "the bag's files are compressed with {}; rewrite it uncompressed (`ros2 bag convert`)",
+                    info.compression_format
+                ),
+            ));
+        }
+        if info.relative_file_paths.is_empty() {
+            return Err(bag_error(&meta_path, "relative_file_paths lists no .mcap file"));
+        }
+        let files: Vec<PathBuf> = info.relative_file_paths.iter().map(|f| path.join(f)).collect();
+        if let Some(missing) = files.iter().find(|f| !f.is_file()) {
+            return Err(bag_error(missing, format!("listed in {METADATA_FILE} but missing")));
+        }
+        let topics = info
+            .topics_with_message_count
+            .into_iter()
+            .map(|t| TopicInfo {
+                name: t.topic_metadata.name,
+                type_name: t.topic_metadata.type_name,
+                serialization_format: t.topic_metadata.serialization_format,
+                message_count: t.message_count,
+            })
+            .collect();
+        Ok(Bag { path: path.to_path_buf(), files, topics })
+    }
+
+    /// The path the bag was opened from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Every topic with its type and message count.
+    pub fn topics(&self) -> &[TopicInfo] {
+        &self.topics
+    }
+
+    /// The topic called `name`, or an error that lists the topics the bag has.
+    pub fn topic(&self, name: &str) -> Result<&TopicInfo, RgbdError> {
+        self.topics.iter().find(|t| t.name == name).ok_or_else(|| {
+            let names: Vec<String> = self.topics.iter().map(|t| format!("{} ({})", t.name, t.type_name)).collect();
+            bag_error(&self.path, format!("no topic {name}; the bag has {}", names.join(", ")))
+        })
+    }
+
+    /// The messages of `topics` in log-time order (file by file, as rosbag2 splits files in time).
+    pub fn messages(&self, topics: &[&str]) -> Result<Messages, RgbdError> {
+        for topic in topics {
+            self.topic(topic)?;
+        }
+        Ok(Messages {
+            files: self.files.iter().cloned().collect(),
+            topics: topics.iter().map(|t| t.to_string()).collect(),
+            current: None,
+        })
+    }
+
+    /// RGB-D frames from the topics `topics`, each depth image paired with the colour image and
+    /// camera_info nearest to it in stamp, when within `tolerance_s` seconds.
+    pub fn frames(&self, topics: &FrameTopics, tolerance_s: f64) -> Result<BagFrames, RgbdError> {
+        for (name, type_name) in [
+            (&topics.color, Image::ROS_TYPE),
+            (&topics.depth, Image::ROS_TYPE),
+            (&topics.camera_info, CameraInfo::ROS_TYPE),
+        ] {
+            let topic = self.topic(name)?;
+            if topic.type_name != type_name {
+                return Err(bag_error(&self.path, format!("topic {name} is {}, not {type_name}", topic.type_name)));
+            }
+            if !topic.serialization_format.is_empty() && topic.serialization_format != "cdr" {
+                return Err(bag_error(
+                    &self.path,
+                    format!("topic {name} is serialized as {:?}; only cdr is supported", topic.serialization_format),
+                ));
+            }
+        }
+        let messages = self.messages(&[&topics.color, &topics.depth, &topics.camera_info])?;
+        Ok(BagFrames {
+            messages,
+            topics: topics.clone(),
+            tolerance_ns: (tolerance_s * 1e9).round() as i64,
+            colors: VecDeque::new(),
+            infos: VecDeque::new(),
+            pending: VecDeque::new(),
+            ready: VecDeque::new(),
+            skipped: Vec::new(),
+            done: false,
+            next_index: 0,
+        })
+    }
+}
+
+/// Reads the summary section of an MCAP file (`None` when it has none).
+fn read_summary(path: &Path, file: &mut File) -> Result<Option<Summary>, RgbdError> {
+    let mut reader = SummaryReader::new();
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|e| mcap_error(path, e))? {
+            SummaryReadEvent::SeekRequest(to) => {
+                let at = file.seek(to).map_err(|e| RgbdError::io(path, e))?;
+                reader.notify_seeked(at);
+            }
+            SummaryReadEvent::ReadRequest(need) => {
+                let read = file.read(reader.insert(need)).map_err(|e| RgbdError::io(path, e))?;
+                reader.notify_read(read);
+            }
+        }
+    }
+    Ok(reader.finish())
+}
+
+fn open_mcap(path: &Path) -> Result<File, RgbdError> {
+    let mut file = File::open(path).map_err(|e| RgbdError::io(path, e))?;
+    let mut magic = [0u8; 8];
+    if file.read_exact(&mut magic).is_err() || magic != mcap::MAGIC {
+        return Err(bag_error(
+            path,
+            "not an MCAP file (no MCAP magic at the start); give a rosbag2 folder or an .mcap file",
+        ));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
+    Ok(file)
+}
+
+/// The topics of a bare MCAP file: from its summary, else by reading it through.
+fn mcap_topics(path: &Path) -> Result<Vec<TopicInfo>, RgbdError> {
+    let mut file = open_mcap(path)?;
+    let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
+    let mut add = |channel: &mcap::Channel, count: u64| {
+        let entry = topics.entry(channel.topic.clone()).or_insert_with(|| TopicInfo {
+            name: channel.topic.clone(),
+            type_name: channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+            serialization_format: channel.message_encoding.clone(),
+            message_count: 0,
+        });
+        entry.message_count += count;
+    };
+    match read_summary(path, &mut file)? {
+        Some(summary) if summary.stats.is_some() => {
+            let counts = &summary.stats.as_ref().expect("checked").channel_message_counts;
+            for (id, channel) in &summary.channels {
+                add(channel, counts.get(id).copied().unwrap_or(0));
+            }
+        }
+        _ => {
+            file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
+            for message in mcap::io::MessageReader::new(BufReader::new(file)) {
+                add(&message.map_err(|e| mcap_error(path, e))?.channel, 1);
+            }
+        }
+    }
+    Ok(topics.into_values().collect())
+}
+
+/// The messages of some topics of a bag in log-time order; see [`Bag::messages`].
+pub struct Messages {
+    files: VecDeque<PathBuf>,
+    topics: BTreeSet<String>,
+    current: Option<FileMessages>,
+}
+
+/// The selected messages of one file.
+enum FileMessages {
+    /// Through the summary's chunk indexes, in log-time order.
+    Indexed { path: PathBuf, file: File, reader: Box<IndexedReader>, channels: HashMap<u16, Arc<str>>, buffer: Vec<u8> },
+    /// A file without chunk indexes, read through and sorted by log time.
+    Sorted(std::vec::IntoIter<BagMessage>),
+}
+
+impl FileMessages {
+    fn open(path: &Path, topics: &BTreeSet<String>) -> Result<Self, RgbdError> {
+        let mut file = open_mcap(path)?;
+        if let Some(summary) = read_summary(path, &mut file)?.filter(|s| !s.chunk_indexes.is_empty()) {
+            if let Some(chunk) = summary.chunk_indexes.iter().find(|c| !c.compression.is_empty()) {
+                return Err(mcap_error(path, McapError::UnsupportedCompression(chunk.compression.clone())));
+            }
+            let channels = summary
+                .channels
+                .iter()
+                .filter(|(_, c)| topics.contains(&c.topic))
+                .map(|(id, c)| (*id, Arc::from(c.topic.as_str())))
+                .collect();
+            let options =
+                IndexedReaderOptions::new().with_order(ReadOrder::LogTime).include_topics(topics.iter().cloned());
+            let reader = IndexedReader::new_with_options(&summary, options).map_err(|e| mcap_error(path, e))?;
+            return Ok(FileMessages::Indexed {
+                path: path.to_path_buf(),
+                file,
+                reader: Box::new(reader),
+                channels,
+                buffer: Vec::new(),
+            });
+        }
+        file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
+        let mut names: HashMap<String, Arc<str>> = HashMap::new();
+        let mut messages = Vec::new();
+        for message in mcap::io::MessageReader::new(BufReader::new(file)) {
+            let message = message.map_err(|e| mcap_error(path, e))?;
+            if topics.contains(&message.channel.topic) {
+                let topic = names.entry(message.channel.topic.clone()).or_insert_with_key(|t| Arc::from(t.as_str()));
+                messages.push(BagMessage {
+                    topic: topic.clone(),
+                    log_time_ns: message.log_time,
+                    data: message.data.into_owned(),
+                });
+            }
+        }
+        messages.sort_by_key(|m| m.log_time_ns);
+        Ok(FileMessages::Sorted(messages.into_iter()))
+    }
+
+    fn next(&mut self) -> Option<Result<BagMessage, RgbdError>> {
+        let (path, file, reader, channels, buffer) = match self {
+            FileMessages::Sorted(messages) => return messages.next().map(Ok),
+            FileMessages::Indexed { path, file, reader, channels, buffer } => (path, file, reader, channels, buffer),
+        };
+        loop {
+            let event = match reader.next_event()? {
+                Ok(event) => event,
+                Err(e) => return Some(Err(mcap_error(path, e))),
+            };
+            match event {
+                IndexedReadEvent::ReadChunkRequest { offset, length } => {
+                    buffer.resize(length, 0);
+                    if let Err(e) = file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(buffer)) {
+                        return Some(Err(bag_error(path, format!("reading a chunk at byte {offset}: {e}"))));
+                    }
+                    if let Err(e) = reader.insert_chunk_record_data(offset, buffer) {
+                        return Some(Err(mcap_error(path, e)));
+                    }
+                }
+                IndexedReadEvent::Message { header, data } => {
+                    // The reader does not filter when no channel of this file has a chosen topic.
+                    if let Some(topic) = channels.get(&header.channel_id) {
+                        return Some(Ok(BagMessage {
+                            topic: topic.clone(),
+                            log_time_ns: header.log_time,
+                            data: data.to_vec(),
+                        }));
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Iterator for Messages {
+    type Item = Result<BagMessage, RgbdError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(current) = &mut self.current {
+                match current.next() {
+                    Some(Err(e)) => {
+                        self.files.clear();
+                        self.current = None;
+                        return Some(Err(e));
+                    }
+                    Some(ok) => return Some(ok),
+                    None => self.current = None,
+                }
+            }
+            let path = self.files.pop_front()?;
+            match FileMessages::open(&path, &self.topics) {
+                Ok(file) => self.current = Some(file),
+                Err(e) => {
+                    self.files.clear();
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+/// The topics an RGB-D frame is made of (by default the RealSense driver's names).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FrameTopics {
+    pub color: String,
+    /// Depth aligned to the colour camera (same size and intrinsics).
+    pub depth: String,
+    /// The colour camera's calibration.
+    pub camera_info: String,
+}
+
+impl Default for FrameTopics {
+    fn default() -> Self {
+        FrameTopics {
+            color: REALSENSE_COLOR_TOPIC.into(),
+            depth: REALSENSE_DEPTH_TOPIC.into(),
+            camera_info: REALSENSE_CAMERA_INFO_TOPIC.into(),
+        }
+    }
+}
+
+/// One RGB-D frame of a bag.
+#[derive(Debug, Clone)]
+pub struct BagFrame {
+    /// Position among the frames of the bag, from 0.
+    pub index: usize,
+    /// The depth image's header stamp.
+    pub stamp: Time,
+    /// The optical frame (`header.frame_id` of the depth image).
+    pub frame_id: String,
+    pub camera: CameraModel,
+    pub depth: DepthImage,
+    pub color: ColorImage,
+}
+
+/// Depth images waiting this long (in messages) for a later colour image or camera_info are
+/// paired with what has arrived.
+const MAX_PENDING: usize = 32;
+/// Colour images and camera_infos kept for pairing.
+const MAX_KEPT: usize = 64;
+
+/// RGB-D frames paired from a bag's messages; see [`Bag::frames`]. Depth images without a colour
+/// image or camera_info within the tolerance are skipped and listed in [`BagFrames::skipped`].
+pub struct BagFrames {
+    messages: Messages,
+    topics: FrameTopics,
+    tolerance_ns: i64,
+    colors: VecDeque<(i64, Image)>,
+    infos: VecDeque<(i64, CameraInfo)>,
+    pending: VecDeque<(i64, Image)>,
+    ready: VecDeque<Result<BagFrame, RgbdError>>,
+    skipped: Vec<String>,
+    done: bool,
+    next_index: usize,
+}
+
+/// The entry of `kept` nearest to `t` in stamp, and its distance in ns.
+fn nearest<T>(kept: &VecDeque<(i64, T)>, t: i64) -> Option<(&T, i64)> {
+    kept.iter().map(|(s, m)| (m, (s - t).abs())).min_by_key(|&(_, d)| d)
+}
+
+impl BagFrames {
+    /// Why depth images were skipped so far (no colour or camera_info near their stamp).
+    pub fn skipped(&self) -> &[String] {
+        &self.skipped
+    }
+
+    fn decode<T: RosMessage>(message: &BagMessage) -> Result<T, RgbdError> {
+        from_cdr(&message.data).map_err(|error| RgbdError::Message {
+            what: format!("{} message logged at {:.3} s", message.topic, message.log_time_ns as f64 * 1e-9),
+            error,
+        })
+    }
+
+    fn take(&mut self, message: BagMessage) -> Result<(), RgbdError> {
+        let topic = &*message.topic;
+        if topic == self.topics.camera_info {
+            let info: CameraInfo = Self::decode(&message)?;
+            self.infos.push_back((info.header.stamp.as_nanos(), info));
+        }
+        // A topic may serve as both colour and depth only in a broken setup; test each role.
+        if topic == self.topics.color {
+            let image: Image = Self::decode(&message)?;
+            self.colors.push_back((image.header.stamp.as_nanos(), image));
+        }
+        if topic == self.topics.depth {
+            let image: Image = Self::decode(&message)?;
+            self.pending.push_back((image.header.stamp.as_nanos(), image));
+        }
+        Ok(())
+    }
+
+    /// Pairs the pending depth images whose partners have arrived (or will never arrive).
+    fn resolve(&mut self) {
+        while let Some(&(t, _)) = self.pending.front() {
+            let settled = |newest: Option<i64>| newest.is_some_and(|s| s >= t);
+            let wait = !self.done
+                && self.pending.len() < MAX_PENDING
+                && !(settled(self.colors.back().map(|c| c.0)) && settled(self.infos.back().map(|c| c.0)));
+            if wait {
+                return;
+            }
+            let (t, depth) = self.pending.pop_front().expect("front exists");
+            let tol = self.tolerance_ns;
+            let ms = |ns: i64| ns as f64 * 1e-6;
+            let color = nearest(&self.colors, t);
+            let info = nearest(&self.infos, t);
+            let gap = |d: Option<i64>| d.map_or("none".into(), |d| format!("{:.1} ms off", ms(d)));
+            match (color, info) {
+                (Some((color, dc)), Some((info, di))) if dc <= tol && di <= tol => {
+                    let index = self.next_index;
+                    self.next_index += 1;
+                    let frame = make_frame(index, &self.topics, &depth, color, info);
+                    self.ready.push_back(frame);
+                }
+                (color, info) => {
+                    self.skipped.push(format!(
+                        "depth image stamped {:.3} s: no colour image and camera_info within {:.1} ms (colour {}, camera_info {})",
+                        t as f64 * 1e-9,
+                        ms(tol),
+                        gap(color.map(|c| c.1)),
+                        gap(info.map(|c| c.1))
+                    ));
+                }
+            }
+            prune(&mut self.colors, t - tol);
+            prune(&mut self.infos, t - tol);
+        }
+    }
+}
+
+/// Drops colour images or camera_infos too old to pair with any later depth image.
+fn prune<T>(kept: &mut VecDeque<(i64, T)>, before: i64) {
+    while kept.len() > MAX_KEPT || (kept.len() > 1 && kept[0].0 < before) {
+        kept.pop_front();
+    }
+}
+
+fn make_frame(
+    index: usize,
+    topics: &FrameTopics,
+    depth: &Image,
+    color: &Image,
+    info: &CameraInfo,
+) -> Result<BagFrame, RgbdError> {
+    let camera = CameraModel::from_camera_info(info)?;
+    let stamp = depth.header.stamp;
+    let at = |topic: &str| format!("{topic} at {:.3} s", stamp.as_secs_f64());
+    let depth_image = DepthImage::from_msg(depth).map_err(|e| prefix(e, &at(&topics.depth)))?;
+    let color_image = ColorImage::from_msg(color).map_err(|e| prefix(e, &at(&topics.color)))?;
+    for (topic, w, h) in [(&topics.depth, depth.width, depth.height), (&topics.color, color.width, color.height)] {
+        if (w, h) != (camera.width, camera.height) {
+            return Err(RgbdError::SizeMismatch {
+                what: at(topic),
+                found_width: w,
+                found_height: h,
+                against: topics.camera_info.clone(),
+                width: camera.width,
+                height: camera.height,
+            });
+        }
+    }
+    Ok(BagFrame {
+        index,
+        stamp,
+        frame_id: depth.header.frame_id.clone(),
+        camera,
+        depth: depth_image,
+        color: color_image,
+    })
+}
+
+/// `e` with `what` naming where the offending message came from.
+fn prefix(e: RgbdError, what: &str) -> RgbdError {
+    match e {
+        RgbdError::Invalid { what: inner, message } => RgbdError::Invalid { what: format!("{what}: {inner}"), message },
+        other => other,
+    }
+}
+
+impl Iterator for BagFrames {
+    type Item = Result<BagFrame, RgbdError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(frame) = self.ready.pop_front() {
+                return Some(frame);
+            }
+            if self.done {
+                return None;
+            }
+            match self.messages.next() {
+                Some(Ok(message)) => {
+                    if let Err(e) = self.take(message) {
+                        return Some(Err(e));
+                    }
+                }
+                Some(Err(e)) => {
+                    self.done = true;
+                    self.pending.clear();
+                    return Some(Err(e));
+                }
+                None => self.done = true,
+            }
+            self.resolve();
+        }
+    }
+}
