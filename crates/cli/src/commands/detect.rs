@@ -1,18 +1,24 @@
 //! `rung detect DIR [--report]`: the rungs found in each frame of a dataset folder (printed, and
 //! drawn over the colour image as `<stem>_detect.png`), and with `--report` the figures of
-//! issue 5 against the simulator's truth.
+//! issue 5 against the simulator's truth. `rung detect --bag PATH` detects in the frames of a
+//! rosbag2 recording instead.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use rayon::prelude::*;
 use rung_detect::{evaluate, frame_mounting, CellVerdict, Detection, DetectionConfig, Detector, TargetRule};
-use rung_rgbd::{CameraModel, ColorImage, Dataset};
+use rung_rgbd::{CameraModel, ColorImage};
+
+use super::input::{BagArgs, Input};
 
 #[derive(clap::Args)]
 pub struct DetectArgs {
-    /// Dataset folder (camera.yaml + frames.csv + PNGs); u,v are not used.
-    pub dataset: PathBuf,
+    /// Dataset folder (camera.yaml + frames.csv + PNGs); u,v are not used. Or give --bag.
+    #[arg(required_unless_present = "bag", conflicts_with = "bag")]
+    pub dataset: Option<PathBuf>,
+    #[command(flatten)]
+    pub bag: BagArgs,
     /// Detection settings (default: config/detection.toml, else built-in defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -28,7 +34,7 @@ pub struct DetectArgs {
     /// With --target nearest-height: the height above the floor to aim for, m.
     #[arg(long)]
     pub height_m: Option<f64>,
-    /// Folder for the overlay PNGs (default: DIR/detections).
+    /// Folder for the overlay PNGs (default: DIR/detections; with --bag, ./detections).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Write no overlays.
@@ -37,7 +43,7 @@ pub struct DetectArgs {
     /// Compare with the truth sidecars of `rung simulate --preset ladder` and print the figures
     /// (target precision, recall of visible rungs, distractor-free frames, axis, centre and
     /// diameter errors) instead of the candidates.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "bag")]
     pub report: bool,
     /// Also print every cell that has a foreground: its pixels, nearest depth, points, tilt,
     /// elongation, thickness and verdict.
@@ -55,8 +61,13 @@ fn detection_config(path: Option<&Path>) -> anyhow::Result<DetectionConfig> {
 }
 
 pub fn run(args: DetectArgs) -> anyhow::Result<()> {
-    let dataset = Dataset::open(&args.dataset)?;
     let mut config = detection_config(args.config.as_deref())?;
+    let input = match (&args.dataset, &args.bag.bag) {
+        (_, Some(bag)) => Input::bag(&args.bag, bag, None, 1)?,
+        (Some(folder), None) => Input::folder(folder)?,
+        (None, None) => anyhow::bail!("give a dataset folder or --bag PATH"),
+    };
+    let dataset = &input.dataset;
     if let Some(rule) = args.target {
         config.target.rule = rule;
     }
@@ -67,10 +78,10 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
     let model = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
     let detector = Detector::new(dataset.camera.clone(), config, estimator.point_count.clone(), model)?;
     if args.report {
-        let report = evaluate(&dataset, &detector).with_context(|| format!("evaluating {}", args.dataset.display()))?;
+        let report = evaluate(dataset, &detector).with_context(|| format!("evaluating {}", input.label))?;
         println!(
             "{}: {} frames, diameters {}, target rule {:?}",
-            args.dataset.display(),
+            input.label,
             report.frames,
             detector.model.name(),
             detector.config.target.rule
@@ -78,24 +89,28 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
         println!("{report}");
         return Ok(());
     }
-    let out_dir = args.output.clone().unwrap_or_else(|| args.dataset.join("detections"));
+    let out_dir = match (&args.output, &args.dataset) {
+        (Some(dir), _) => dir.clone(),
+        (None, Some(folder)) if !input.is_bag() => folder.join("detections"),
+        _ => PathBuf::from("detections"),
+    };
     if !args.no_overlay {
         std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     }
     let bar = crate::progress::bar(dataset.rows.len(), "detecting");
-    let lines = dataset
-        .rows
-        .par_iter()
-        .map(|row| {
-            let where_ = || format!("frames.csv line {}", row.line);
-            let depth = dataset.depth(row).with_context(where_)?;
-            let mounting = frame_mounting(&dataset, row, &detector.config.mounting);
-            let name = row.color.display().to_string();
+    let lines = (0..dataset.rows.len())
+        .into_par_iter()
+        .map(|i| {
+            let row = &dataset.rows[i];
+            let depth = input.depth(i)?;
+            let mounting = frame_mounting(dataset, row, &detector.config.mounting);
+            let name = input.name(i);
             let text = match detector.detect(&depth, &mounting) {
                 Ok(found) => {
                     if !args.no_overlay {
-                        let color = dataset.color(row).with_context(where_)?;
-                        let stem = row.color.file_stem().map_or("frame".into(), |s| s.to_string_lossy().to_string());
+                        let color = input.color(i)?;
+                        let stem =
+                            Path::new(&name).file_stem().map_or("frame".into(), |s| s.to_string_lossy().to_string());
                         let path = out_dir.join(format!("{stem}_detect.png"));
                         overlay(&detector.camera, &color, &found).write_png(&path)?;
                     }

@@ -1,6 +1,7 @@
 //! `rung estimate DIR [--calibration FILE] [--method point|edge|fused] [-o results.csv]`: a
 //! diameter per frame and per sequence, and the paper's accuracy table when the folder knows
-//! the truth.
+//! the truth. `rung estimate --bag PATH --pixel U,V` replays a rosbag2 recording instead, fused
+//! in windows of the estimator's `window_frames`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -11,6 +12,8 @@ use rung_cylinder::{
     AccuracyTable, DiameterEstimator, EdgeEstimator, Measured, Method, PointCounter, WindowEstimate, WindowFrame,
 };
 use rung_rgbd::Dataset;
+
+use super::input::{parse_pixel, BagArgs, Input};
 
 /// Columns `rung estimate` appends to the input's.
 const OUTPUT_COLUMNS: [&str; 12] = [
@@ -40,8 +43,14 @@ pub enum MethodArg {
 
 #[derive(clap::Args)]
 pub struct EstimateArgs {
-    /// Dataset folder (camera.yaml + frames.csv + PNGs).
-    pub dataset: PathBuf,
+    /// Dataset folder (camera.yaml + frames.csv + PNGs); or give --bag.
+    #[arg(required_unless_present = "bag", conflicts_with = "bag")]
+    pub dataset: Option<PathBuf>,
+    #[command(flatten)]
+    pub bag: BagArgs,
+    /// With --bag: the rung's representative pixel U,V (column, row) in every frame.
+    #[arg(long, value_parser = parse_pixel, requires = "bag", value_name = "U,V")]
+    pub pixel: Option<(f64, f64)>,
     /// A calibration from `rung calibrate`; without one, the camera model alone is used.
     #[arg(long)]
     pub calibration: Option<PathBuf>,
@@ -69,8 +78,17 @@ pub struct EstimateArgs {
 
 pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
     let started = Instant::now();
-    let dataset = Dataset::open(&args.dataset)?;
     let mut config = super::estimator_config(args.config.as_deref())?;
+    let input = match (&args.dataset, &args.bag.bag) {
+        (_, Some(bag)) => {
+            let pixel =
+                args.pixel.context("--bag needs --pixel U,V: the rung's representative pixel in every frame")?;
+            Input::bag(&args.bag, bag, Some(pixel), config.fusion.window_frames)?
+        }
+        (Some(folder), None) => Input::folder(folder)?,
+        (None, None) => anyhow::bail!("give a dataset folder or --bag PATH"),
+    };
+    let dataset = &input.dataset;
     let model = super::diameter_model(args.calibration.as_deref(), &mut config)?;
     let method = match args.method {
         MethodArg::Point => Method::Point,
@@ -90,17 +108,17 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
     let windows = sequences
         .par_iter()
         .map(|rows| {
-            let depths = rows.iter().map(|&i| dataset.depth(&dataset.rows[i])).collect::<Result<Vec<_>, _>>()?;
+            let depths = rows.iter().map(|&i| input.depth(i)).collect::<anyhow::Result<Vec<_>>>()?;
             let colors = match method {
                 Method::Point => None,
-                _ => Some(rows.iter().map(|&i| dataset.color(&dataset.rows[i])).collect::<Result<Vec<_>, _>>()?),
+                _ => Some(rows.iter().map(|&i| input.color(i)).collect::<anyhow::Result<Vec<_>>>()?),
             };
             let frames: Vec<WindowFrame> = rows
                 .iter()
                 .enumerate()
                 .map(|(k, &i)| WindowFrame {
                     depth: &depths[k],
-                    color: colors.as_ref().map(|c| &c[k]),
+                    color: colors.as_ref().map(|c| &*c[k]),
                     u: dataset.rows[i].u,
                     v: dataset.rows[i].v,
                 })
@@ -130,7 +148,7 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
     }
 
     if let Some(path) = &args.output {
-        write_results(path, &dataset, &sequences, &windows)?;
+        write_results(path, dataset, &sequences, &windows)?;
     }
     if let Some(dir) = &args.plot_weights {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -154,15 +172,20 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
     times.sort_by(f64::total_cmp);
     println!(
         "{}: {frames} frames in {} sequences, method {}, model {}; {point_failed} point-count failures, {edge_failed} edge failures, {sequence_failed} sequences without an estimate; median estimate time {:.3} ms per frame, total {:.1} s",
-        args.dataset.display(),
+        input.label,
         sequences.len(),
         method_name(method),
         estimator.model.name(),
         rung_cylinder::median(&times),
         started.elapsed().as_secs_f64()
     );
-    if let Some((row, reason)) = first_failure(&dataset, &sequences, &windows) {
-        println!("first failure: frames.csv line {}: {reason}", row);
+    if let Some((row, reason)) = first_failure(&sequences, &windows) {
+        println!("first failure: {}: {reason}", input.locate(row));
+    }
+    if input.is_bag() {
+        for (rows, (window, _)) in sequences.iter().zip(&windows) {
+            println!("{}", describe_window(&input, rows, window, method));
+        }
     }
     if !measured.is_empty() {
         let table = AccuracyTable::new(&measured, args.distance_gap_m);
@@ -187,12 +210,34 @@ fn sanitize(name: &str) -> String {
     name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
 }
 
-/// The first frame without a point-count or edge estimate, and why.
-fn first_failure(
-    dataset: &Dataset,
-    sequences: &[Vec<usize>],
-    windows: &[(WindowEstimate, f64)],
-) -> Option<(u64, String)> {
+/// One window's fused estimate (or why there is none), one line.
+fn describe_window(input: &Input, rows: &[usize], window: &WindowEstimate, method: Method) -> String {
+    let first = &input.dataset.rows[rows[0]];
+    let name = first.sequence.clone().unwrap_or_default();
+    let span = format!("frames {}-{}", rows[0], rows[rows.len() - 1]);
+    match &window.fusion {
+        Ok(f) => {
+            let stats = |s: Option<&rung_cylinder::MethodStats>| {
+                s.map_or("none".to_string(), |s| {
+                    format!("{:.2} ± {:.2} mm over {} frames", s.mean_m * 1e3, s.std_m * 1e3, s.frames)
+                })
+            };
+            format!(
+                "{name} ({span}): {} diameter {:.2} mm (point {}, edge {}, weights {:.2} point / {:.2} edge)",
+                method_name(method),
+                f.diameter_m * 1e3,
+                stats(f.point.as_ref()),
+                stats(f.edge.as_ref()),
+                f.weight_point,
+                f.weight_edge
+            )
+        }
+        Err(e) => format!("{name} ({span}): no estimate: {e}"),
+    }
+}
+
+/// The first frame (row index) without a point-count or edge estimate, and why.
+fn first_failure(sequences: &[Vec<usize>], windows: &[(WindowEstimate, f64)]) -> Option<(usize, String)> {
     sequences.iter().zip(windows).find_map(|(rows, (w, _))| {
         rows.iter().zip(&w.frames).find_map(|(&i, f)| {
             let reason = match (&f.measurement, &f.edge) {
@@ -200,7 +245,7 @@ fn first_failure(
                 (_, Some(Err(e))) => e.to_string(),
                 _ => return None,
             };
-            Some((dataset.rows[i].line, reason))
+            Some((i, reason))
         })
     })
 }

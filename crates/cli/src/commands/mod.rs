@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod detect;
 pub mod estimate;
+pub mod input;
 pub mod robot;
 pub mod simulate;
 
