@@ -42,7 +42,7 @@ pub struct CheckReport {
 /// let request = rung_plan::PlanRequest {
 ///     estimate: rung_plan::RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002),
 ///     base: rung_robot::Pose2::new(0.0, 0.0, 0.0),
-///     arm: vec![0.0; 6],
+///     arm: vec![0.0, -1.05, 0.15, 0.0, -1.5, 0.0], // stowed: config/trials.toml
 ///     obstacles: vec![],
 /// };
 /// let plan = planner.plan(&request).unwrap();
@@ -125,9 +125,8 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         joint_resolution_rad: s.collision_joint_resolution_rad,
         tcp_resolution_m: s.collision_tcp_resolution_m,
     };
-    let start = base_isometry(&plan.start.into());
     let goal = base_isometry(&plan.base_goal.into());
-    for (segment, base) in [(Segment::ToPreInsert, &start), (Segment::Insertion, &goal), (Segment::Lift, &goal)] {
+    for (segment, base) in [(Segment::ToPreInsert, &goal), (Segment::Insertion, &goal), (Segment::Lift, &goal)] {
         let Some(phase) = plan.phase(segment.name()) else {
             return Err(violation(format!("the plan has no `{}` phase", segment.name())));
         };

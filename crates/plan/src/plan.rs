@@ -484,7 +484,7 @@ impl HookPlanner {
     /// let request = rung_plan::PlanRequest {
     ///     estimate: rung_plan::RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002),
     ///     base: rung_robot::Pose2::new(0.0, 0.0, 0.0),
-    ///     arm: vec![0.0; 6],
+    ///     arm: vec![0.0, -1.05, 0.15, 0.0, -1.5, 0.0], // stowed: config/trials.toml
     ///     obstacles: vec![],
     /// };
     /// let plan = planner.plan(&request).unwrap();
@@ -579,19 +579,16 @@ impl HookPlanner {
     ) -> Result<HookPlan> {
         let c = &self.config;
         let checker = self.checker();
-        let start_iso = base_isometry(&request.base);
         let goal_iso = base_isometry(&cand.goal);
         let q_pre = &cand.q[0];
         let mut checked = 0;
-        // The arm to pre-insert at the start pose.
-        let to_pre = joint_line(&request.arm, q_pre, c.arm.collision_joint_resolution_rad);
-        checked += checker.check_path(&to_pre, &start_iso, scene, Segment::ToPreInsert)?;
-        // The base path with the arm held at pre-insert.
+        // The base path with the arm held as it is (stowed for travel), then the arm to
+        // pre-insert at the goal: nothing sweeps the arm's reach through the approach.
         let mut base = None;
         let mut first_error = None;
         for path in approach::base_paths(&self.drive, c.base.path, request.base, cand.goal)? {
             let poses: Vec<Pose2> = path.samples.iter().map(|s| s.pose).collect();
-            match checker.check_base_path(q_pre, &poses, scene, c.base.check_step_m, c.base.check_step_rad) {
+            match checker.check_base_path(&request.arm, &poses, scene, c.base.check_step_m, c.base.check_step_rad) {
                 Ok(n) => {
                     checked += n;
                     base = Some(path);
@@ -605,6 +602,8 @@ impl HookPlanner {
         let Some(base) = base else {
             return Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base path".into() }));
         };
+        let to_pre = joint_line(&request.arm, q_pre, c.arm.collision_joint_resolution_rad);
+        checked += checker.check_path(&to_pre, &goal_iso, scene, Segment::ToPreInsert)?;
         // Insertion and lift: straight TCP lines.
         let step = c.arm.cartesian_step_m;
         let jump = c.arm.max_joint_step_rad;
@@ -621,25 +620,25 @@ impl HookPlanner {
             joint_names: self.chain.joints().iter().map(|j| j.name.clone()).collect(),
             points: Vec::new(),
         };
-        arm.append(time_path(&to_pre, v, a, 0.0));
+        let t_base = base.duration();
+        arm.append(time_path(&to_pre, v, a, t_base));
         let t_pre = arm.duration_s();
-        let t_base = t_pre + base.duration();
-        arm.append(time_path(&insertion, v, a, t_base));
+        arm.append(time_path(&insertion, v, a, t_pre));
         let t_insert = arm.duration_s();
         arm.append(time_path(&lift, v, a, t_insert));
         let t_lift = arm.duration_s();
         let phase = |name: &str, start_s, end_s| PhaseTiming { name: name.into(), start_s, end_s };
         let phases = vec![
-            phase(Segment::ToPreInsert.name(), 0.0, t_pre),
-            phase(Segment::Base.name(), t_pre, t_base),
-            phase(Segment::Insertion.name(), t_base, t_insert),
+            phase(Segment::Base.name(), 0.0, t_base),
+            phase(Segment::ToPreInsert.name(), t_base, t_pre),
+            phase(Segment::Insertion.name(), t_pre, t_insert),
             phase(Segment::Lift.name(), t_insert, t_lift),
         ];
         let base_path: Vec<BasePathPoint> = base
             .samples
             .iter()
             .map(|s| BasePathPoint {
-                time_from_start_s: t_pre + s.t,
+                time_from_start_s: s.t,
                 pose: s.pose.into(),
                 v_m_per_s: s.v,
                 omega_rad_per_s: s.omega,
@@ -649,7 +648,7 @@ impl HookPlanner {
             approach::observation_samples(&base, &self.camera_in_base, &request.estimate.centre, &c.approach)
                 .into_iter()
                 .map(|(i, range_m)| ObservationPose {
-                    time_from_start_s: t_pre + base.samples[i].t,
+                    time_from_start_s: base.samples[i].t,
                     base: base.samples[i].pose.into(),
                     range_m,
                 })

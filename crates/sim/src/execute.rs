@@ -60,7 +60,7 @@ impl MotionConfig {
 pub struct MotionSample {
     /// Time (s) on the execution's clock.
     pub t_s: f64,
-    /// The plan phase (`move to pre-insert`, `base path`, `insertion`, `lift`).
+    /// The plan phase (`base path`, `move to pre-insert`, `insertion`, `lift`).
     pub phase: &'static str,
     /// Where base_link truly is (world).
     pub base_true: Pose2,
@@ -104,7 +104,7 @@ impl RobotState {
 /// Which phases of a plan to execute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Through {
-    /// The arm to pre-insert and the base path: the approach, after which the robot re-plans.
+    /// The base path (the arm stowed): the approach, after which the robot re-plans.
     BasePath,
     /// Everything, through the lift.
     Lift,
@@ -155,7 +155,6 @@ pub fn execute(
             }
         }
     };
-    arm_phase("move to pre-insert", state, &mut log, &mut clock);
     // The base: odometry tracks the planned path exactly; the ground moves the wheels' rolled
     // distances times (1 + slip).
     let noise = Normal::new(0.0, 1.0).expect("unit normal");
@@ -188,6 +187,7 @@ pub fn execute(
         observe(state);
     }
     if through == Through::Lift {
+        arm_phase("move to pre-insert", state, &mut log, &mut clock);
         arm_phase("insertion", state, &mut log, &mut clock);
         arm_phase("lift", state, &mut log, &mut clock);
     }

@@ -325,10 +325,11 @@ impl Judge {
                 _ => 0.0,
             };
             if depth > allowed + TOUCH_TOLERANCE_M {
-                return fail(
-                    FailureReason::TineContact,
-                    at(format!("{part:?} {:.1} mm into {}", depth * 1e3, target.name)),
-                );
+                let reason = match part {
+                    ClawPart::ThroatBottom => FailureReason::BottomInterference,
+                    _ => FailureReason::TineContact,
+                };
+                return fail(reason, at(format!("{part:?} {:.1} mm into {}", depth * 1e3, target.name)));
             }
         }
         Ok(())

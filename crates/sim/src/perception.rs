@@ -97,6 +97,33 @@ pub struct Measured {
 }
 
 impl Perception {
+    /// The perception of a camera: the detector with `detection`'s settings but its target rule
+    /// set to the reachable rung nearest `config.target_height_m`, and the paper's estimator
+    /// (point count and edges fused) with `estimator`'s settings and `model`.
+    pub fn new(
+        camera: &rung_rgbd::CameraModel,
+        mut detection: rung_detect::DetectionConfig,
+        estimator: &rung_cylinder::EstimatorConfig,
+        model: rung_cylinder::DiameterModel,
+        config: PerceptionConfig,
+    ) -> Result<Self, rung_detect::DetectError> {
+        detection.target.rule = rung_detect::TargetRule::NearestHeight;
+        detection.target.height_m = config.target_height_m;
+        let detector = Detector::new(camera.clone(), detection.clone(), estimator.point_count.clone(), model.clone())?;
+        Ok(Perception {
+            detector,
+            estimator: DiameterEstimator {
+                counter: rung_cylinder::PointCounter::new(camera.clone(), estimator.point_count.clone()),
+                model,
+                edges: rung_cylinder::EdgeEstimator::new(camera, estimator.edge.clone()),
+                fusion: estimator.fusion.clone(),
+                method: rung_cylinder::Method::Fused,
+            },
+            mounting: detection.mounting,
+            config,
+        })
+    }
+
     /// Detects in `frame` and picks the rung: near `known` when given, else the detector's target.
     pub fn sight(
         &self,

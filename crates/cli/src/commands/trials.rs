@@ -7,8 +7,6 @@ use std::time::Instant;
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_cylinder::{DiameterEstimator, EdgeEstimator, Method, PointCounter};
-use rung_detect::Detector;
 use rung_plan::PlannerConfig;
 use rung_robot::{RobotConfig, RobotModel};
 use rung_sim::{Perception, TrialConfig, TrialOutcome, TrialRunner, TrialSummary};
@@ -86,23 +84,8 @@ pub fn runner(args: &TrialsArgs) -> anyhow::Result<TrialRunner> {
     let sensor = super::simulate::sensor_config(args.sensor_config.as_deref())?;
     let mut estimator = super::estimator_config(args.estimator_config.as_deref())?;
     let model = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
-    let mut detection = super::detect::detection_config(args.detection_config.as_deref())?;
-    detection.target.rule = rung_detect::TargetRule::NearestHeight;
-    detection.target.height_m = config.perception.target_height_m;
-    let camera = sensor.camera_model();
-    let detector = Detector::new(camera.clone(), detection.clone(), estimator.point_count.clone(), model.clone())?;
-    let perception = Perception {
-        detector,
-        estimator: DiameterEstimator {
-            counter: PointCounter::new(camera.clone(), estimator.point_count.clone()),
-            model,
-            edges: EdgeEstimator::new(&camera, estimator.edge.clone()),
-            fusion: estimator.fusion.clone(),
-            method: Method::Fused,
-        },
-        mounting: detection.mounting,
-        config: config.perception,
-    };
+    let detection = super::detect::detection_config(args.detection_config.as_deref())?;
+    let perception = Perception::new(&sensor.camera_model(), detection, &estimator, model, config.perception)?;
     let robot_model = RobotModel::from_urdf_file(&args.robot.urdf)
         .with_context(|| format!("loading the robot from {}", args.robot.urdf.display()))?;
     let robot = RobotConfig::from_file(&args.robot.config)?;

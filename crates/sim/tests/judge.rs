@@ -1,0 +1,153 @@
+//! The judge on hand-made hooks: a plan for an estimate executed exactly, judged against true
+//! rungs placed where the estimate is, or off it.
+
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rung_plan::{HookPlanner, PlanRequest, PlannerConfig, RungEstimate};
+use rung_robot::{DiffDriveGeometry, Obstacle, Pose2, RobotConfig, RobotModel, Shape};
+use rung_sim::{
+    execute, FailureReason, Judge, LadderProtocol, LadderScene, MotionConfig, MotionSample, RobotState, RungGeometry,
+    Through, TrialWorld,
+};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+/// The travel pose of config/trials.toml.
+const STOWED: [f64; 6] = [0.0, -1.05, 0.15, 0.0, -1.5, 0.0];
+
+struct Setup {
+    planner: HookPlanner,
+    judge: Judge,
+    wheels: DiffDriveGeometry,
+}
+
+fn setup() -> Setup {
+    let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
+    let robot = RobotConfig::from_file(format!("{ROOT}/config/robot.toml")).unwrap();
+    let config = PlannerConfig::default();
+    Setup {
+        planner: HookPlanner::new(&model, &robot, config.clone()).unwrap(),
+        judge: Judge::new(&model, &robot, &config).unwrap(),
+        wheels: DiffDriveGeometry::from_model(&model).unwrap(),
+    }
+}
+
+/// A perfect robot: no slip, no joint offsets, servos that follow at once.
+fn exact() -> MotionConfig {
+    MotionConfig {
+        wheel_slip_std_fraction: 0.0,
+        wheel_slip_noise_std_per_sqrt_m: 0.0,
+        joint_offset_std_rad: 0.0,
+        servo_time_constant_s: 0.0,
+        control_period_s: 0.01,
+        settle_tolerance_rad: 1e-6,
+    }
+}
+
+/// A world of one rung across y at `centre` of `diameter`, and optionally a wall `wall_behind_m`
+/// behind its axis.
+fn world(centre: Point3<f64>, diameter: f64, wall_behind_m: Option<f64>) -> TrialWorld {
+    let ladder = LadderScene::generate(&LadderProtocol::default(), 1, 0).unwrap();
+    let rung = RungGeometry { index: 0, centre, axis: Vector3::y_axis(), diameter_m: diameter, half_length_m: 0.2 };
+    let mut obstacles = vec![Obstacle {
+        name: "rung 0".into(),
+        shape: Shape::Cylinder { radius: 0.5 * diameter, half_length: 0.2 },
+        pose: nalgebra::Isometry3::from_parts(
+            centre.coords.into(),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+        ),
+    }];
+    if let Some(d) = wall_behind_m {
+        obstacles.push(Obstacle {
+            name: "wall".into(),
+            shape: Shape::Box { half_extents: Vector3::new(0.05, 2.0, 2.0) },
+            pose: nalgebra::Isometry3::translation(centre.x + d + 0.05, 0.0, 1.0),
+        });
+    }
+    TrialWorld { ladder, rungs: vec![rung], obstacles, start: Pose2::new(0.0, 0.0, 0.0) }
+}
+
+/// The plan for `estimate` from the origin, executed exactly.
+fn executed(s: &Setup, estimate: RungEstimate) -> Vec<MotionSample> {
+    let plan = s
+        .planner
+        .plan(&PlanRequest { estimate, base: Pose2::new(0.0, 0.0, 0.0), arm: STOWED.to_vec(), obstacles: vec![] })
+        .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let motion = exact();
+    let mut state = RobotState::new(Pose2::new(0.0, 0.0, 0.0), STOWED.to_vec(), &motion, &mut rng);
+    execute(&plan, Through::Lift, &mut state, &motion, &s.wheels, &mut rng, |_| {})
+}
+
+#[test]
+fn an_exact_hook_succeeds_with_the_planned_seat() {
+    let s = setup();
+    let centre = Point3::new(1.0, 0.05, 0.6);
+    let log = executed(&s, RungEstimate::horizontal_across(centre.into(), 0.032, 0.0005, 0.001));
+    let verdict = s.judge.judge(&log, &world(centre, 0.032, Some(0.2)));
+    assert!(verdict.failure.is_none(), "{:?}", verdict.failure);
+    let f = verdict.figures.unwrap();
+    // Planned: 5 mm above the lower tine, 57 - 32 - 5 = 20 mm below the upper one, the throat
+    // bottom 5 mm from the surface (interference -5 mm), the axis 0.05 - (-0.05 + 0.016 + 0.005)
+    // = 79 mm behind the tips.
+    assert!((f.lower_gap_m - 0.005).abs() < 1e-4, "{f:?}");
+    assert!((f.upper_gap_m - 0.020).abs() < 1e-4, "{f:?}");
+    assert!((f.bottom_interference_m + 0.005).abs() < 1e-4, "{f:?}");
+    assert!((f.axis_past_tips_m - 0.079).abs() < 1e-4, "{f:?}");
+}
+
+#[test]
+fn a_claw_6_mm_off_centre_on_a_48_mm_rung_fails() {
+    let s = setup();
+    let truth = Point3::new(1.0, 0.0, 0.6);
+    // 4.5 mm either side in the throat: 6 mm off puts a tine into the rung.
+    for dz in [0.006, -0.006] {
+        let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6 + dz], 0.048, 0.0003, 0.0005);
+        let verdict = s.judge.judge(&executed(&s, estimate), &world(truth, 0.048, None));
+        let failure = verdict.failure.expect("6 mm off must fail");
+        assert_eq!(failure.reason, FailureReason::TineContact, "{}", failure.detail);
+        assert!(failure.detail.contains("insertion"), "{}", failure.detail);
+    }
+    // 3 mm off passes.
+    let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.603], 0.048, 0.0003, 0.0005);
+    assert!(s.judge.judge(&executed(&s, estimate), &world(truth, 0.048, None)).failure.is_none());
+}
+
+#[test]
+fn a_rung_out_of_the_lift_s_reach_is_not_held() {
+    let s = setup();
+    // An 18 mm rung 6 mm higher than estimated: 11 mm above the lower tine, beyond the 10 mm lift.
+    let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.018, 0.0003, 0.0005);
+    let verdict = s.judge.judge(&executed(&s, estimate), &world(Point3::new(1.0, 0.0, 0.606), 0.018, None));
+    let failure = verdict.failure.unwrap();
+    assert_eq!(failure.reason, FailureReason::NotHeld, "{}", failure.detail);
+    assert!((verdict.figures.unwrap().lower_gap_m - 0.011).abs() < 1e-4);
+}
+
+#[test]
+fn a_rung_nearer_than_estimated_meets_the_throat_bottom() {
+    let s = setup();
+    // 8 mm nearer: the bottom presses 3 mm into it (2 mm allowed).
+    let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0003, 0.0005);
+    let verdict = s.judge.judge(&executed(&s, estimate), &world(Point3::new(0.992, 0.0, 0.6), 0.032, None));
+    let failure = verdict.failure.unwrap();
+    assert_eq!(failure.reason, FailureReason::BottomInterference, "{}", failure.detail);
+}
+
+#[test]
+fn a_wall_close_behind_the_rung_is_a_collision() {
+    let s = setup();
+    let centre = Point3::new(1.0, 0.0, 0.6);
+    let estimate = RungEstimate::horizontal_across(centre.into(), 0.032, 0.0003, 0.0005);
+    // The tine tips end 79 mm past the axis: a wall 50 mm behind it is hit.
+    let verdict = s.judge.judge(&executed(&s, estimate), &world(centre, 0.032, Some(0.05)));
+    let failure = verdict.failure.unwrap();
+    assert_eq!(failure.reason, FailureReason::Collision, "{}", failure.detail);
+    assert!(failure.detail.contains("wall") && failure.detail.contains("insertion"), "{}", failure.detail);
+}
+
+#[test]
+fn no_insertion_is_not_a_hook() {
+    let s = setup();
+    let verdict = s.judge.judge(&[], &world(Point3::new(1.0, 0.0, 0.6), 0.032, None));
+    assert_eq!(verdict.failure.unwrap().reason, FailureReason::NotDeep);
+}
