@@ -27,6 +27,10 @@ enum Command {
     Detect(commands::detect::DetectArgs),
     /// Estimate the diameter at each frame's representative pixel of a dataset folder.
     Estimate(commands::estimate::EstimateArgs),
+    /// One hook plan for a given rung pose or a dataset frame: plan.json and trajectory.csv.
+    Plan(commands::plan::PlanArgs),
+    /// Re-validate a saved plan's limits and collisions against a scene file.
+    Check(commands::plan::CheckArgs),
     /// The robot's kinematics: info, fk, ik, ik-bench.
     Robot {
         #[command(subcommand)]
@@ -54,6 +58,8 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Robot { command } => commands::robot::run(command),
         Command::Trials(args) => commands::trials::run(args),
+        Command::Plan(args) => commands::plan::run_plan(args),
+        Command::Check(args) => commands::plan::run_check(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
