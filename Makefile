@@ -5,18 +5,25 @@ CARGO ?= cargo
 OUT ?= out
 SEED_CALIBRATION ?= 1
 SEED_EVALUATION ?= 2
+TRIALS ?= 200
+SEED_TRIALS ?= 1
 RUNG = $(CARGO) run --release --quiet -p rung-cli --
 
-.PHONY: deps run test bench paper accuracy clean
+.PHONY: deps run trials test bench paper accuracy clean
 
 deps:
 	@scripts/ensure-deps.sh
 
-## The main job: until the hooking trials exist, the paper's experiment in simulation:
-## calibrate on one seed, evaluate on another, print the accuracy table.
-run: deps paper
+## The main job: autonomous ladder hooking trials in simulation (detect, estimate, plan,
+## execute, judge), with the report under $(OUT)/trials (open index.html).
+run: deps trials
 
-paper:
+trials:
+	$(RUNG) trials --count $(TRIALS) --seed $(SEED_TRIALS) --report $(OUT)/trials
+
+## The paper's experiment in simulation: calibrate on one seed, evaluate on another, print the
+## accuracy table.
+paper: deps
 	$(RUNG) simulate --preset paper-calibration --seed $(SEED_CALIBRATION) -o $(OUT)/paper-calibration
 	$(RUNG) simulate --preset paper-evaluation --seed $(SEED_EVALUATION) -o $(OUT)/paper-evaluation
 	$(RUNG) calibrate $(OUT)/paper-calibration -o $(OUT)/calibration.toml --plots $(OUT)

@@ -176,6 +176,21 @@ pub struct EstimatorConfig {
 }
 
 impl EstimatorConfig {
+    /// The count-to-diameter model of the camera alone (no calibration): eq. 1-2 over the
+    /// visible surface with this config's sphere and sensor losses.
+    ///
+    /// ```
+    /// let config = rung_cylinder::EstimatorConfig::default();
+    /// assert_eq!(config.intrinsics_model().name(), rung_cylinder::DiameterModel::Intrinsics(
+    ///     rung_cylinder::IntrinsicsModel { sphere_radius_m: 0.08, losses: config.intrinsics }).name());
+    /// ```
+    pub fn intrinsics_model(&self) -> crate::DiameterModel {
+        crate::DiameterModel::Intrinsics(crate::IntrinsicsModel {
+            sphere_radius_m: 0.5 * self.point_count.sphere_diameter_m,
+            losses: self.intrinsics,
+        })
+    }
+
     /// Reads a TOML file; missing fields keep their defaults, unknown fields are an error.
     ///
     /// ```

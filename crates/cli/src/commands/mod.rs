@@ -15,9 +15,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_cylinder::{
-    Calibration, DiameterModel, EstimatorConfig, IntrinsicsModel, PointCountMeasurement, PointCounter,
-};
+use rung_cylinder::{Calibration, DiameterModel, EstimatorConfig, PointCountMeasurement, PointCounter};
 use rung_rgbd::Dataset;
 
 /// The estimator settings: `path` when given, else `config/estimator.toml` when it exists,
@@ -35,10 +33,7 @@ pub fn estimator_config(path: Option<&Path>) -> anyhow::Result<EstimatorConfig> 
 /// then override `config`'s, since its counts were taken with them), else the camera model alone.
 pub fn diameter_model(path: Option<&Path>, config: &mut EstimatorConfig) -> anyhow::Result<DiameterModel> {
     let Some(path) = path else {
-        return Ok(DiameterModel::Intrinsics(IntrinsicsModel {
-            sphere_radius_m: 0.5 * config.point_count.sphere_diameter_m,
-            losses: config.intrinsics,
-        }));
+        return Ok(config.intrinsics_model());
     };
     let calibration = Calibration::load(path)?;
     if calibration.sphere_diameter_m != config.point_count.sphere_diameter_m {
