@@ -1,5 +1,5 @@
-//! The simulated robot executing a hook plan: the base follows the planned path by odometry
-//! while its wheels slip, so the true pose drifts from the odometry's; the arm's servos follow
+//! The simulated robot executing a hook plan: the base rolls its wheels along the planned path
+//! while they slip, so the true pose drifts from what odometry integrates; the arm's servos follow
 //! the joint trajectory with a first-order lag, on joints whose zero is calibrated only to a
 //! small offset. Every control period is logged (true and believed base pose, true joints) for
 //! the judge.
@@ -155,14 +155,15 @@ pub fn execute(
             }
         }
     };
-    // The base: odometry tracks the planned path exactly; the ground moves the wheels' rolled
-    // distances times (1 + slip).
+    // The base: the wheels roll what each step of the planned path needs, odometry integrates
+    // that, and the ground moves the rolled distances times (1 + slip).
     let noise = Normal::new(0.0, 1.0).expect("unit normal");
     let mut observations = plan.observation_poses.iter().peekable();
     for pair in plan.base_path.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
         let from = Pose2::new(a.pose.x_m, a.pose.y_m, a.pose.theta_rad);
         let to = Pose2::new(b.pose.x_m, b.pose.y_m, b.pose.theta_rad);
+        // Each planned step as an arc (ds, dtheta) of the differential drive.
         let step = from.relative(&to);
         let ds = step.x.hypot(step.y) * if step.x < 0.0 { -1.0 } else { 1.0 };
         let half = 0.5 * wheels.tread_m * step.theta;
@@ -171,10 +172,13 @@ pub fn execute(
             |d: f64, rng: &mut ChaCha8Rng| motion.wheel_slip_noise_std_per_sqrt_m * d.abs().sqrt() * noise.sample(rng);
         let left_true = left * (1.0 + state.slip.0) + walk(left, rng);
         let right_true = right * (1.0 + state.slip.1) + walk(right, rng);
+        // The encoders read the rolled distances; the ground takes the slipped ones.
         let mut truth = Odometry::new(wheels.clone(), state.base_true);
         truth.update(left_true / wheels.wheel_radius_m, right_true / wheels.wheel_radius_m);
         state.base_true = truth.pose;
-        state.base_odom = to;
+        let mut odometry = Odometry::new(wheels.clone(), state.base_odom);
+        odometry.update(left / wheels.wheel_radius_m, right / wheels.wheel_radius_m);
+        state.base_odom = odometry.pose;
         state.travelled_m += 0.5 * (left.abs() + right.abs());
         clock += b.time_from_start_s - a.time_from_start_s;
         push(&mut log, state, "base path", clock);

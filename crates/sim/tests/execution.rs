@@ -1,5 +1,6 @@
-//! The judge on hand-made hooks: a plan for an estimate executed exactly, judged against true
-//! rungs placed where the estimate is, or off it.
+//! The simulated robot executing plans (exactly, and with slipping wheels, joint offsets and
+//! servo lag), and the judge on hand-made hooks: a plan for an estimate executed exactly, judged
+//! against true rungs placed where the estimate is, or off it.
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
@@ -66,16 +67,102 @@ fn world(centre: Point3<f64>, diameter: f64, wall_behind_m: Option<f64>) -> Tria
     TrialWorld { ladder, rungs: vec![rung], obstacles, start: Pose2::new(0.0, 0.0, 0.0) }
 }
 
+fn plan(s: &Setup, estimate: RungEstimate) -> rung_plan::HookPlan {
+    s.planner
+        .plan(&PlanRequest { estimate, base: Pose2::new(0.0, 0.0, 0.0), arm: STOWED.to_vec(), obstacles: vec![] })
+        .unwrap()
+}
+
+/// `plan` executed from the origin with `motion`; the log and the final state.
+fn run(s: &Setup, plan: &rung_plan::HookPlan, motion: &MotionConfig, seed: u64) -> (Vec<MotionSample>, RobotState) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut state = RobotState::new(Pose2::new(0.0, 0.0, 0.0), STOWED.to_vec(), motion, &mut rng);
+    let log = execute(plan, Through::Lift, &mut state, motion, &s.wheels, &mut rng, |_| {});
+    (log, state)
+}
+
 /// The plan for `estimate` from the origin, executed exactly.
 fn executed(s: &Setup, estimate: RungEstimate) -> Vec<MotionSample> {
-    let plan = s
-        .planner
-        .plan(&PlanRequest { estimate, base: Pose2::new(0.0, 0.0, 0.0), arm: STOWED.to_vec(), obstacles: vec![] })
-        .unwrap();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let motion = exact();
+    run(s, &plan(s, estimate), &exact(), 1).0
+}
+
+#[test]
+fn an_exact_robot_ends_where_it_was_planned_to() {
+    let s = setup();
+    let p = plan(&s, RungEstimate::horizontal_across([1.0, 0.2, 0.6], 0.032, 0.0005, 0.001));
+    let (log, state) = run(&s, &p, &exact(), 1);
+    // The wheels roll each planned step as an arc: the goal within a fraction of a millimetre,
+    // and without slip odometry is the truth.
+    let g = p.base_goal;
+    assert!((state.base_true.x - g.x_m).hypot(state.base_true.y - g.y_m) < 2e-4, "{:?} vs {g:?}", state.base_true);
+    assert_eq!(state.base_true, state.base_odom);
+    let last = p.arm.points.last().unwrap();
+    for (q, planned) in state.arm_true().iter().zip(&last.positions) {
+        assert!((q - planned).abs() < 1e-6, "{q} vs {planned}");
+    }
+    // The phases come in the plan's order, on a rising clock.
+    let phases: Vec<&str> = log.iter().map(|m| m.phase).fold(Vec::new(), |mut v, p| {
+        if v.last() != Some(&p) {
+            v.push(p);
+        }
+        v
+    });
+    assert_eq!(phases, ["base path", "move to pre-insert", "insertion", "lift"]);
+    assert!(log.windows(2).all(|w| w[1].t_s > w[0].t_s));
+}
+
+#[test]
+fn slipping_wheels_drift_the_true_pose_from_odometry() {
+    let s = setup();
+    let p = plan(&s, RungEstimate::horizontal_across([1.2, 0.0, 0.6], 0.032, 0.0005, 0.001));
+    // Both wheels 2 % long, no noise: the base goes 2 % farther than odometry says, straight.
+    let mut motion = exact();
+    motion.wheel_slip_std_fraction = 1e-12;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let mut state = RobotState::new(Pose2::new(0.0, 0.0, 0.0), STOWED.to_vec(), &motion, &mut rng);
-    execute(&plan, Through::Lift, &mut state, &motion, &s.wheels, &mut rng, |_| {})
+    state.slip = (0.02, 0.02);
+    execute(&p, Through::BasePath, &mut state, &motion, &s.wheels, &mut rng, |_| {});
+    let travelled = p.base_goal.x_m;
+    assert!(travelled > 0.5, "{travelled}");
+    assert!((state.base_true.x - 1.02 * travelled).abs() < 1e-6, "{:?}", state.base_true);
+    assert!(state.base_true.y.abs() < 1e-9 && state.base_true.theta.abs() < 1e-9);
+    assert!((state.base_odom.x - travelled).abs() < 1e-9);
+    // The default noise: a few millimetres over half a metre, different per seed.
+    let noisy = rung_sim::TrialConfig::default().motion;
+    let ends: Vec<Pose2> = (0..20).map(|seed| run(&s, &p, &noisy, seed).1.base_true).collect();
+    let errors: Vec<f64> = ends.iter().map(|e| (e.x - p.base_goal.x_m).hypot(e.y - p.base_goal.y_m)).collect();
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean > 5e-4 && mean < 0.01, "mean drift {mean} m");
+}
+
+#[test]
+fn servos_lag_their_command_and_joint_offsets_shift_the_true_arm() {
+    let s = setup();
+    let p = plan(&s, RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.001));
+    let mut motion = exact();
+    motion.servo_time_constant_s = 0.05;
+    motion.joint_offset_std_rad = 0.001;
+    let (log, state) = run(&s, &p, &motion, 5);
+    // At rest after each phase (settled), the true arm is the command plus the drawn offsets.
+    let last = p.arm.points.last().unwrap();
+    for ((q, planned), offset) in state.arm_true().iter().zip(&last.positions).zip(&state.joint_offsets) {
+        assert!((q - planned - offset).abs() < 1e-5);
+    }
+    assert!(state.joint_offsets.iter().any(|o| o.abs() > 1e-5));
+    // Mid-insertion the servos trail the command.
+    let insertion = p.phase("insertion").unwrap();
+    let base_end = p.phase("base path").unwrap().end_s;
+    let mid =
+        log.iter().find(|m| m.phase == "insertion" && m.t_s > base_end + 0.5 * (insertion.end_s - base_end)).unwrap();
+    let commanded = p.arm.positions_at(mid.t_s);
+    let lag: f64 = mid
+        .arm_true
+        .iter()
+        .zip(&commanded)
+        .zip(&state.joint_offsets)
+        .map(|((a, c), o)| (a - o - c).abs())
+        .fold(0.0, f64::max);
+    assert!(lag > 1e-5, "{lag}");
 }
 
 #[test]
