@@ -1,0 +1,131 @@
+//! One ROS 2 node on `ros2-client`: its DDS participant, and publishers and subscriptions of
+//! the `rung-msgs` types (serde types whose CDR matches ROS 2's, which `ros2-client` encodes
+//! with the same `cdr-encoding` crate).
+
+use std::time::Duration;
+
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile, Subscription,
+};
+use rung_msgs::RosMessage;
+
+use crate::config::{QosSettings, RosArgs};
+use crate::NodeError;
+
+/// Which QoS a topic gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TopicKind {
+    /// Images and camera_info: best effort (as ROS "sensor data") unless configured reliable.
+    Sensor,
+    /// Everything else: reliable, keep-last.
+    Command,
+}
+
+/// A node and its DDS participant.
+pub struct Bus {
+    node: Node,
+    qos: QosSettings,
+    // The context owns the participant; it must outlive the node's readers and writers.
+    _context: Context,
+}
+
+fn dds(what: impl Into<String>) -> impl FnOnce(ros2_client::CreateError) -> NodeError {
+    let what = what.into();
+    move |e| NodeError::Dds { what, message: format!("{e:?}") }
+}
+
+/// `pkg/msg/T` as ros2-client's type name.
+fn type_name<M: RosMessage>() -> MessageTypeName {
+    let mut parts = M::ROS_TYPE.split('/');
+    let package = parts.next().unwrap_or_default();
+    let name = parts.last().unwrap_or_default();
+    MessageTypeName::new(package, name)
+}
+
+impl Bus {
+    /// A node `/name` (no namespace) on DDS domain 0 (or `ROS_DOMAIN_ID`).
+    pub fn new(name: &str, qos: &QosSettings, args: &RosArgs) -> Result<Self, NodeError> {
+        let domain = std::env::var("ROS_DOMAIN_ID").ok().and_then(|d| d.parse::<u16>().ok()).unwrap_or(0);
+        let context = Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))
+            .map_err(dds("creating the DDS participant"))?;
+        let node_name = NodeName::new("/", name)
+            .map_err(|e| NodeError::Config { what: format!("node name {name:?}"), message: format!("{e:?}") })?;
+        let node = context
+            .new_node(node_name, NodeOptions::new().enable_rosout(false))
+            .map_err(|e| NodeError::Dds { what: format!("creating node {name}"), message: format!("{e:?}") })?;
+        if args.use_sim_time {
+            node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
+                .map_err(|message| NodeError::Config { what: "use_sim_time".into(), message })?;
+        }
+        Ok(Bus { node, qos: qos.clone(), _context: context })
+    }
+
+    /// The QoS of a topic of `kind`, for a publisher (`publishing`) or a subscription.
+    fn profile(&self, kind: TopicKind, publishing: bool) -> QosProfile {
+        let depth = |d: i32| ros2_client::qos::History::KeepLast { depth: d.max(1) as usize };
+        let reliable = QosProfile::publisher_default()
+            .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(50)));
+        match kind {
+            TopicKind::Sensor if publishing && self.qos.sensor_reliable => {
+                reliable.history(depth(self.qos.sensor_depth))
+            }
+            TopicKind::Sensor => QosProfile::subscription_default().history(depth(self.qos.sensor_depth)),
+            TopicKind::Command => reliable.history(depth(self.qos.command_depth)),
+        }
+    }
+
+    fn topic<M: RosMessage>(
+        &self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+        let parsed = Name::parse(name)
+            .map_err(|e| NodeError::Config { what: format!("topic {name:?}"), message: format!("{e:?}") })?;
+        self.node.create_topic(&parsed, type_name::<M>(), qos).map_err(dds(format!("topic {name}")))
+    }
+
+    /// A publisher of `M` on `topic`.
+    pub fn publisher<M: RosMessage>(&mut self, topic: &str, kind: TopicKind) -> Result<Publisher<M>, NodeError> {
+        let qos = self.profile(kind, true);
+        let t = self.topic::<M>(topic, &qos)?;
+        self.node.create_publisher(&t, Some(qos)).map_err(dds(format!("publisher on {topic}")))
+    }
+
+    /// A subscription to `M` on `topic`.
+    pub fn subscription<M: RosMessage + 'static>(
+        &mut self,
+        topic: &str,
+        kind: TopicKind,
+    ) -> Result<Subscription<M>, NodeError> {
+        let qos = self.profile(kind, false);
+        let t = self.topic::<M>(topic, &qos)?;
+        self.node.create_subscription(&t, Some(qos)).map_err(dds(format!("subscription to {topic}")))
+    }
+}
+
+/// Takes every message waiting on `sub` (never blocks); an undecodable one is logged with its
+/// topic and skipped.
+pub fn drain<M: RosMessage + 'static>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
+    let mut out = Vec::new();
+    loop {
+        match sub.take() {
+            Ok(Some((m, _))) => out.push(m),
+            Ok(None) => return out,
+            Err(e) => {
+                tracing::warn!("{topic}: rejected a message that does not decode as {}: {e:?}", M::ROS_TYPE);
+            }
+        }
+    }
+}
+
+/// Takes the newest message waiting on `sub`, dropping older ones.
+pub fn latest<M: RosMessage + 'static>(sub: &Subscription<M>, topic: &str) -> Option<M> {
+    drain(sub, topic).pop()
+}
+
+/// Publishes, logging (not failing) when the writer refuses.
+pub fn send<M: RosMessage>(publisher: &Publisher<M>, topic: &str, message: M) {
+    if let Err(e) = publisher.publish(message) {
+        tracing::warn!("{topic}: could not publish a {}: {e}", M::ROS_TYPE);
+    }
+}

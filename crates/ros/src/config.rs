@@ -1,0 +1,330 @@
+//! The nodes' settings (`config/node.toml`) and the ROS command-line arguments that override
+//! them: `--remap from:=to` (or `--ros-args -r from:=to`) renames a topic, `-p name:=value`
+//! sets a parameter (`use_sim_time` is accepted).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::NodeError;
+
+/// Every setting of `rung node`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeConfig {
+    pub topics: Topics,
+    pub frames: Frames,
+    pub qos: QosSettings,
+    pub window: WindowSettings,
+    pub control: ControlSettings,
+    pub sim: SimSettings,
+}
+
+/// Topic names (absolute ROS names).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Topics {
+    /// `sensor_msgs/Image`, rgb8 or bgr8.
+    pub color_image: String,
+    /// `sensor_msgs/Image`, 16UC1 (mm) or 32FC1 (m), aligned to the colour image.
+    pub depth_image: String,
+    /// `sensor_msgs/CameraInfo` of the colour (and aligned depth) image.
+    pub camera_info: String,
+    /// `geometry_msgs/PointStamped` from RViz "Publish Point".
+    pub clicked_point: String,
+    /// `geometry_msgs/PointStamped` with `x` = u (column), `y` = v (row).
+    pub pixel: String,
+    /// `std_msgs/Bool`: true executes the plan shown (assist mode).
+    pub confirm: String,
+    /// `sensor_msgs/JointState` of the arm.
+    pub joint_states: String,
+    /// `nav_msgs/Odometry` of the base.
+    pub odom: String,
+    /// `rung_msgs/RungEstimate`.
+    pub estimate: String,
+    /// `visualization_msgs/MarkerArray`.
+    pub markers: String,
+    /// `geometry_msgs/Twist` for the base.
+    pub cmd_vel: String,
+    /// `trajectory_msgs/JointTrajectory` for the arm controller.
+    pub joint_trajectory: String,
+    /// `std_msgs/String` (JSON): the simulated robot's judge.
+    pub verdict: String,
+}
+
+impl Topics {
+    /// Every topic with its config key.
+    pub fn all(&self) -> [(&'static str, &str); 13] {
+        [
+            ("color_image", &self.color_image),
+            ("depth_image", &self.depth_image),
+            ("camera_info", &self.camera_info),
+            ("clicked_point", &self.clicked_point),
+            ("pixel", &self.pixel),
+            ("confirm", &self.confirm),
+            ("joint_states", &self.joint_states),
+            ("odom", &self.odom),
+            ("estimate", &self.estimate),
+            ("markers", &self.markers),
+            ("cmd_vel", &self.cmd_vel),
+            ("joint_trajectory", &self.joint_trajectory),
+            ("verdict", &self.verdict),
+        ]
+    }
+
+    fn all_mut(&mut self) -> [&mut String; 13] {
+        [
+            &mut self.color_image,
+            &mut self.depth_image,
+            &mut self.camera_info,
+            &mut self.clicked_point,
+            &mut self.pixel,
+            &mut self.confirm,
+            &mut self.joint_states,
+            &mut self.odom,
+            &mut self.estimate,
+            &mut self.markers,
+            &mut self.cmd_vel,
+            &mut self.joint_trajectory,
+            &mut self.verdict,
+        ]
+    }
+}
+
+/// Frame ids (REP-105).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Frames {
+    pub odom: String,
+    pub base: String,
+    /// The camera's optical frame (z forward, x right, y down).
+    pub camera_optical: String,
+}
+
+/// Quality of service.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QosSettings {
+    /// Publish images and camera_info reliably (subscriptions are always best effort).
+    pub sensor_reliable: bool,
+    /// Keep-last depth of image and camera_info topics.
+    pub sensor_depth: i32,
+    /// Keep-last depth of every other topic (reliable).
+    pub command_depth: i32,
+}
+
+/// The window of frames an estimate fuses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindowSettings {
+    /// Frames per estimate.
+    pub frames: usize,
+    /// Largest stamp difference of a colour and depth pair (s).
+    pub pair_tolerance_s: f64,
+    /// Frames older than this are dropped (s, wall clock).
+    pub max_age_s: f64,
+}
+
+/// The base and arm controllers of assist and auto mode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSettings {
+    /// Base controller rate (Hz).
+    pub rate_hz: f64,
+    /// Along-track gain (1/s).
+    pub k_along_per_s: f64,
+    /// Cross-track gain (1/m^2).
+    pub k_cross_per_m2: f64,
+    /// Heading gain (1/m).
+    pub k_heading_per_m: f64,
+    /// Arm arrival tolerance (rad).
+    pub arm_tolerance_rad: f64,
+    /// Extra time for the arm beyond a trajectory's duration (s).
+    pub arm_timeout_s: f64,
+    /// Longest wait for camera frames (s).
+    pub frame_timeout_s: f64,
+}
+
+/// The simulated robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSettings {
+    /// Target camera rate (Hz).
+    pub frame_rate_hz: f64,
+    /// Rate of /odom and /joint_states (Hz).
+    pub state_rate_hz: f64,
+    /// The base stops after this long without /cmd_vel (s).
+    pub cmd_vel_timeout_s: f64,
+}
+
+impl Default for NodeConfig {
+    /// The repository's `config/node.toml`.
+    fn default() -> Self {
+        NodeConfig::from_toml(include_str!("../../../config/node.toml")).expect("config/node.toml is valid")
+    }
+}
+
+impl NodeConfig {
+    /// Parses and checks TOML text.
+    ///
+    /// ```
+    /// let err = rung_ros::NodeConfig::from_toml("[topics]\ncolor = 1").unwrap_err();
+    /// assert!(err.to_string().contains("color"), "{err}");
+    /// ```
+    pub fn from_toml(text: &str) -> Result<Self, NodeError> {
+        let config: NodeConfig = toml::from_str(text).map_err(|e| NodeError::Config {
+            what: "node config".into(),
+            message: e.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads and checks a config file; the error names the file.
+    pub fn from_file(path: &Path) -> Result<Self, NodeError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| NodeError::Config { what: path.display().to_string(), message: e.to_string() })?;
+        Self::from_toml(&text)
+            .map_err(|e| NodeError::Config { what: path.display().to_string(), message: e.to_string() })
+    }
+
+    /// Checks every value: topic names must be absolute ROS names, rates and times positive.
+    pub fn validate(&self) -> Result<(), NodeError> {
+        let bad = |message: String| Err(NodeError::Config { what: "node config".into(), message });
+        for (key, name) in self.topics.all() {
+            if ros2_client::Name::parse(name).map(|n| n.is_absolute()) != Ok(true) {
+                return bad(format!(
+                    "`topics.{key}` = {name:?} is not an absolute ROS topic name like /camera/color/image_raw"
+                ));
+            }
+        }
+        for (key, v) in [
+            ("window.pair_tolerance_s", self.window.pair_tolerance_s),
+            ("window.max_age_s", self.window.max_age_s),
+            ("control.rate_hz", self.control.rate_hz),
+            ("control.arm_tolerance_rad", self.control.arm_tolerance_rad),
+            ("control.arm_timeout_s", self.control.arm_timeout_s),
+            ("control.frame_timeout_s", self.control.frame_timeout_s),
+            ("sim.frame_rate_hz", self.sim.frame_rate_hz),
+            ("sim.state_rate_hz", self.sim.state_rate_hz),
+            ("sim.cmd_vel_timeout_s", self.sim.cmd_vel_timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("`{key}` = {v}: give a positive value"));
+            }
+        }
+        for (key, v) in [
+            ("control.k_along_per_s", self.control.k_along_per_s),
+            ("control.k_cross_per_m2", self.control.k_cross_per_m2),
+            ("control.k_heading_per_m", self.control.k_heading_per_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("`{key}` = {v}: give a gain of 0 or more"));
+            }
+        }
+        if !(1..=100).contains(&self.window.frames) {
+            return bad(format!("`window.frames` = {}: give 1 to 100 frames", self.window.frames));
+        }
+        if self.qos.sensor_depth < 1 || self.qos.command_depth < 1 {
+            return bad("`qos.sensor_depth` and `qos.command_depth` must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// Renames every topic named `from` to `to` for each remap; a remap that names no topic of
+    /// the node is an error (a typo would otherwise go unnoticed).
+    ///
+    /// ```
+    /// let mut c = rung_ros::NodeConfig::default();
+    /// c.remap(&[("/camera/color/image_raw".into(), "/camera/rgb/image_raw".into())]).unwrap();
+    /// assert_eq!(c.topics.color_image, "/camera/rgb/image_raw");
+    /// assert!(c.remap(&[("/nope".into(), "/x".into())]).is_err());
+    /// ```
+    pub fn remap(&mut self, remaps: &[(String, String)]) -> Result<(), NodeError> {
+        for (from, to) in remaps {
+            let mut hit = false;
+            for topic in self.topics.all_mut() {
+                if topic == from {
+                    *topic = to.clone();
+                    hit = true;
+                }
+            }
+            if !hit {
+                let known: Vec<&str> = self.topics.all().iter().map(|(_, t)| *t).collect();
+                return Err(NodeError::Config {
+                    what: format!("remap {from}:={to}"),
+                    message: format!("{from} is none of the node's topics ({})", known.join(", ")),
+                });
+            }
+        }
+        self.validate()
+    }
+}
+
+/// ROS command-line arguments: remaps and parameters.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RosArgs {
+    /// `from:=to` topic renames.
+    pub remaps: Vec<(String, String)>,
+    /// The `use_sim_time` parameter.
+    pub use_sim_time: bool,
+}
+
+impl RosArgs {
+    /// Parses what follows `--ros-args`: `-r`/`--remap from:=to`, `-p`/`--param name:=value`
+    /// (`use_sim_time:=true|false`; other parameters are refused), and `--remap` values given as
+    /// plain `from:=to`. `__node:=` and `__ns:=` remaps are refused: the node's name is fixed.
+    ///
+    /// ```
+    /// let a = rung_ros::RosArgs::parse(&["-r", "/odom:=/robot/odom", "-p", "use_sim_time:=true"]).unwrap();
+    /// assert_eq!(a.remaps, [("/odom".to_string(), "/robot/odom".to_string())]);
+    /// assert!(a.use_sim_time);
+    /// ```
+    pub fn parse<S: AsRef<str>>(args: &[S]) -> Result<Self, NodeError> {
+        let bad = |what: &str, message: String| Err(NodeError::Config { what: what.into(), message });
+        let mut out = RosArgs::default();
+        let mut it = args.iter().map(|s| s.as_ref());
+        while let Some(arg) = it.next() {
+            match arg {
+                "--ros-args" | "--" => {}
+                "-r" | "--remap" | "-p" | "--param" => {
+                    let Some(value) = it.next() else { return bad(arg, "needs a name:=value after it".into()) };
+                    let Some((name, v)) = value.split_once(":=") else {
+                        return bad(value, "write it as name:=value".into());
+                    };
+                    if arg.starts_with("-r") || arg == "--remap" {
+                        out.add_remap(name, v)?;
+                    } else if name == "use_sim_time" {
+                        out.use_sim_time = match v {
+                            "true" | "True" => true,
+                            "false" | "False" => false,
+                            _ => return bad(value, "use_sim_time takes true or false".into()),
+                        };
+                    } else {
+                        return bad(
+                            value,
+                            "the node's only ROS parameter is use_sim_time; other settings live in config/node.toml"
+                                .into(),
+                        );
+                    }
+                }
+                other => match other.split_once(":=") {
+                    Some((from, to)) => out.add_remap(from, to)?,
+                    None => return bad(other, "not a ROS argument (-r from:=to, -p use_sim_time:=true)".into()),
+                },
+            }
+        }
+        Ok(out)
+    }
+
+    fn add_remap(&mut self, from: &str, to: &str) -> Result<(), NodeError> {
+        if from.starts_with("__") {
+            return Err(NodeError::Config {
+                what: format!("{from}:={to}"),
+                message: "node name and namespace remaps are not supported".into(),
+            });
+        }
+        self.remaps.push((from.to_string(), to.to_string()));
+        Ok(())
+    }
+}

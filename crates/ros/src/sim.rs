@@ -1,0 +1,327 @@
+//! `rung node --mode sim`: the simulated robot of the trials speaking the robot's topics. It
+//! renders the mast camera (rgb8 colour, 16UC1 depth, camera_info) at the rate the renderer
+//! reaches (at most `sim.frame_rate_hz`), publishes `/odom` (what the wheel encoders believe)
+//! and `/joint_states` (what the servo encoders read), drives the base by `/cmd_vel` with the
+//! trials' wheel slip (the true pose drifts from odometry), and executes each
+//! `JointTrajectory` with the trials' servo lag.
+//!
+//! The judge needs to know which phase of a hook each arm motion is: the sim labels the first
+//! trajectory it receives `move to pre-insert`, the second `insertion` and the third (and any
+//! later one) `lift`, and base motion `base path`. When the lift has settled it judges the
+//! whole motion against the true world and publishes the verdict as JSON on `topics.verdict`
+//! (`std_msgs/String`), again every second.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use nalgebra::DVector;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rung_msgs::builtin_interfaces::Time;
+use rung_msgs::geometry_msgs::Twist;
+use rung_msgs::nav_msgs::Odometry;
+use rung_msgs::sensor_msgs::{CameraInfo, Image, JointState};
+use rung_msgs::std_msgs::StringMsg;
+use rung_msgs::trajectory_msgs::JointTrajectory;
+use rung_robot::{Odometry as WheelOdometry, Pose2};
+use rung_sim::{trace, Frame, MotionSample, RobotState, Trace, TrialRunner, TrialWorld};
+use serde::Serialize;
+
+use crate::bus::{drain, send, Bus, TopicKind};
+use crate::config::{NodeConfig, RosArgs};
+use crate::convert;
+use crate::NodeError;
+
+/// The arm phases in the order the sim labels the trajectories it receives.
+const ARM_PHASES: [&str; 3] = ["move to pre-insert", "insertion", "lift"];
+
+/// The verdict the sim publishes.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimVerdict {
+    /// The world's seed.
+    pub seed: u64,
+    pub success: bool,
+    pub failure: Option<rung_sim::Failure>,
+    pub figures: Option<rung_sim::HookFigures>,
+    /// Odometry's error at the end (m).
+    pub odometry_error_m: f64,
+}
+
+/// An arm trajectory being executed.
+struct ArmMotion {
+    trajectory: rung_plan::JointTrajectory,
+    started_s: f64,
+    phase: &'static str,
+}
+
+/// The simulated robot between control steps.
+struct Robot<'a> {
+    stack: &'a TrialRunner,
+    state: RobotState,
+    rng: ChaCha8Rng,
+    clock_s: f64,
+    log: Vec<MotionSample>,
+    twist: (f64, f64),
+    twist_at_s: f64,
+    arm: Option<ArmMotion>,
+    trajectories: usize,
+    lifted: bool,
+}
+
+impl Robot<'_> {
+    /// One control period: the base by the last twist (unless stale), the servos toward the
+    /// trajectory.
+    fn step(&mut self, dt: f64, cmd_vel_timeout_s: f64) {
+        let motion = &self.stack.config.motion;
+        self.clock_s += dt;
+        let (v, omega) = if self.clock_s - self.twist_at_s <= cmd_vel_timeout_s { self.twist } else { (0.0, 0.0) };
+        let mut phase = None;
+        if v != 0.0 || omega != 0.0 {
+            let w = &self.stack.wheels;
+            let half = 0.5 * w.tread_m * omega * dt;
+            let (left, right) = (v * dt - half, v * dt + half);
+            let noise = Normal::new(0.0, 1.0).expect("unit normal");
+            let rng = &mut self.rng;
+            let mut walk = |d: f64| motion.wheel_slip_noise_std_per_sqrt_m * d.abs().sqrt() * noise.sample(rng);
+            let left_true = left * (1.0 + self.state.slip.0) + walk(left);
+            let right_true = right * (1.0 + self.state.slip.1) + walk(right);
+            let mut truth = WheelOdometry::new(w.clone(), self.state.base_true);
+            truth.update(left_true / w.wheel_radius_m, right_true / w.wheel_radius_m);
+            self.state.base_true = truth.pose;
+            let mut believed = WheelOdometry::new(w.clone(), self.state.base_odom);
+            believed.update(left / w.wheel_radius_m, right / w.wheel_radius_m);
+            self.state.base_odom = believed.pose;
+            self.state.travelled_m += 0.5 * (left.abs() + right.abs());
+            phase = Some("base path");
+        }
+        if let Some(arm) = &self.arm {
+            let alpha =
+                if motion.servo_time_constant_s > 0.0 { 1.0 - (-dt / motion.servo_time_constant_s).exp() } else { 1.0 };
+            let t = self.clock_s - arm.started_s;
+            let duration = arm.trajectory.duration_s();
+            let target = arm.trajectory.positions_at(t.min(duration));
+            for (q, r) in self.state.arm_encoders.iter_mut().zip(&target) {
+                *q += alpha * (r - *q);
+            }
+            phase = Some(arm.phase);
+            let end = arm.trajectory.positions_at(duration);
+            let error = DVector::from_row_slice(&self.state.arm_encoders) - DVector::from_row_slice(&end);
+            let timed_out = t > duration + 100.0 * motion.servo_time_constant_s.max(dt);
+            if t >= duration && (error.amax() <= motion.settle_tolerance_rad || timed_out) {
+                if arm.phase == "lift" {
+                    self.lifted = true;
+                }
+                tracing::info!("sim: {} done after {:.2} s", arm.phase, t);
+                self.arm = None;
+            }
+        }
+        if let Some(phase) = phase {
+            self.log.push(MotionSample {
+                t_s: self.clock_s,
+                phase,
+                base_true: self.state.base_true,
+                base_odom: self.state.base_odom,
+                arm_true: self.state.arm_true(),
+            });
+        }
+    }
+
+    /// Starts a received trajectory (replacing one under way); the robot starts from where
+    /// its encoders are when the first point lies in the future.
+    fn accept(&mut self, msg: &JointTrajectory, names: &[String]) {
+        let mut trajectory = match convert::trajectory_from_msg(msg, names) {
+            Ok(t) => t,
+            Err(e) => {
+                tracing::warn!("sim: rejected a JointTrajectory: {e}");
+                return;
+            }
+        };
+        if trajectory.points[0].time_from_start_s > 0.0 {
+            let here = rung_plan::TrajectoryPoint {
+                positions: self.state.arm_encoders.clone(),
+                velocities: vec![0.0; names.len()],
+                accelerations: vec![0.0; names.len()],
+                time_from_start_s: 0.0,
+            };
+            trajectory.points.insert(0, here);
+        }
+        let phase = ARM_PHASES[self.trajectories.min(ARM_PHASES.len() - 1)];
+        self.trajectories += 1;
+        tracing::info!(
+            "sim: executing a {}-point trajectory as {phase} ({:.2} s)",
+            trajectory.points.len(),
+            trajectory.duration_s()
+        );
+        self.arm = Some(ArmMotion { trajectory, started_s: self.clock_s, phase });
+    }
+}
+
+/// A rendered frame and the moment its pose was taken.
+struct Rendered {
+    stamp: Time,
+    frame: Frame,
+}
+
+/// Renders the camera at the true base pose in `pose`, as fast as `rate_hz` allows; a trace is
+/// kept while the base stands still, so frames at rest only add sensor noise.
+fn render_loop(
+    world: &TrialWorld,
+    stack: &TrialRunner,
+    seed: u64,
+    rate_hz: f64,
+    pose: &Mutex<Pose2>,
+    stop: &AtomicBool,
+    out: mpsc::SyncSender<Rendered>,
+) {
+    let mut cached: Option<(Pose2, Trace)> = None;
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let mut index = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let started = Instant::now();
+        let base = *pose.lock().unwrap_or_else(|e| e.into_inner());
+        let stamp = convert::now();
+        let fresh = cached.as_ref().is_none_or(|(p, _)| p != &base);
+        if fresh {
+            let mut scene = world.ladder.scene.clone();
+            scene.camera_pose = base.isometry() * stack.camera_in_base;
+            match trace(&scene, &stack.sensor) {
+                Ok(t) => cached = Some((base, t)),
+                Err(e) => {
+                    tracing::warn!("sim: rendering failed: {e}");
+                    thread::sleep(period);
+                    continue;
+                }
+            }
+        }
+        let Some((_, traced)) = &cached else { continue };
+        let frame = traced.sense(seed, index);
+        index += 1;
+        if out.send(Rendered { stamp, frame }).is_err() {
+            return;
+        }
+        if let Some(rest) = period.checked_sub(started.elapsed()) {
+            thread::sleep(rest);
+        }
+    }
+}
+
+/// Runs the simulated robot of trial world `seed` until `stop` is set.
+pub fn run(
+    config: &NodeConfig,
+    args: &RosArgs,
+    stack: &TrialRunner,
+    seed: u64,
+    stop: &AtomicBool,
+) -> Result<(), NodeError> {
+    let world = TrialWorld::generate(&stack.config.ladder_protocol(), &stack.camera_in_base, seed, 0)
+        .map_err(|e| NodeError::Stack(format!("trial world of seed {seed}: {e}")))?;
+    let mut bus = Bus::new("rung_sim", &config.qos, args)?;
+    let t = &config.topics;
+    let color_pub = bus.publisher::<Image>(&t.color_image, TopicKind::Sensor)?;
+    let depth_pub = bus.publisher::<Image>(&t.depth_image, TopicKind::Sensor)?;
+    let info_pub = bus.publisher::<CameraInfo>(&t.camera_info, TopicKind::Sensor)?;
+    let odom_pub = bus.publisher::<Odometry>(&t.odom, TopicKind::Command)?;
+    let joints_pub = bus.publisher::<JointState>(&t.joint_states, TopicKind::Command)?;
+    let verdict_pub = bus.publisher::<StringMsg>(&t.verdict, TopicKind::Command)?;
+    let cmd_sub = bus.subscription::<Twist>(&t.cmd_vel, TopicKind::Command)?;
+    let traj_sub = bus.subscription::<JointTrajectory>(&t.joint_trajectory, TopicKind::Command)?;
+    let names: Vec<String> = stack.planner.chain().joints().iter().map(|j| j.name.clone()).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_7a1a);
+    let state = RobotState::new(world.start, stack.config.start.arm_rad.clone(), &stack.config.motion, &mut rng);
+    let mut robot = Robot {
+        stack,
+        state,
+        rng,
+        clock_s: 0.0,
+        log: Vec::new(),
+        twist: (0.0, 0.0),
+        twist_at_s: f64::NEG_INFINITY,
+        arm: None,
+        trajectories: 0,
+        lifted: false,
+    };
+    let camera = stack.sensor.camera_model();
+    let frames = &config.frames;
+    let pose = Arc::new(Mutex::new(world.start));
+    let render_stop = Arc::new(AtomicBool::new(false));
+    let (tx, rx) = mpsc::sync_channel::<Rendered>(1);
+    let dt = stack.config.motion.control_period_s;
+    let state_period = 1.0 / config.sim.state_rate_hz;
+    let mut verdict: Option<(String, f64)> = None;
+    tracing::info!("sim: trial world of seed {seed}, {} rungs; robot at {:?}", world.rungs.len(), world.start);
+    thread::scope(|scope| {
+        let (pose_r, stop_r, world_r) = (pose.clone(), render_stop.clone(), &world);
+        scope.spawn(move || render_loop(world_r, stack, seed, config.sim.frame_rate_hz, &pose_r, &stop_r, tx));
+        let started = Instant::now();
+        let mut next_state_s = 0.0;
+        while !stop.load(Ordering::Relaxed) {
+            let now_s = started.elapsed().as_secs_f64();
+            for twist in drain(&cmd_sub, &t.cmd_vel) {
+                robot.twist = (twist.linear.x, twist.angular.z);
+                robot.twist_at_s = robot.clock_s;
+            }
+            for msg in drain(&traj_sub, &t.joint_trajectory) {
+                robot.accept(&msg, &names);
+            }
+            while robot.clock_s + dt <= now_s {
+                robot.step(dt, config.sim.cmd_vel_timeout_s);
+            }
+            *pose.lock().unwrap_or_else(|e| e.into_inner()) = robot.state.base_true;
+            if now_s >= next_state_s {
+                next_state_s = now_s + state_period;
+                let stamp = convert::now();
+                let (v, omega) = if robot.clock_s - robot.twist_at_s <= config.sim.cmd_vel_timeout_s {
+                    robot.twist
+                } else {
+                    (0.0, 0.0)
+                };
+                let odom = convert::odometry_msg(
+                    &robot.state.base_odom,
+                    v,
+                    omega,
+                    convert::header(stamp, &frames.odom),
+                    &frames.base,
+                );
+                send(&odom_pub, &t.odom, odom);
+                let joints =
+                    convert::joint_state_msg(&names, &robot.state.arm_encoders, convert::header(stamp, &frames.base));
+                send(&joints_pub, &t.joint_states, joints);
+            }
+            if let Ok(r) = rx.try_recv() {
+                let header = convert::header(r.stamp, &frames.camera_optical);
+                send(&color_pub, &t.color_image, convert::color_msg(&r.frame.color, header.clone()));
+                send(&depth_pub, &t.depth_image, convert::depth_msg(&r.frame.depth, header.clone()));
+                send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, header));
+            }
+            if robot.lifted && verdict.is_none() {
+                let v = stack.judge.judge(&robot.log, &world);
+                let s = &robot.state;
+                let out = SimVerdict {
+                    seed,
+                    success: v.failure.is_none(),
+                    failure: v.failure,
+                    figures: v.figures,
+                    odometry_error_m: (s.base_odom.x - s.base_true.x).hypot(s.base_odom.y - s.base_true.y),
+                };
+                let json = serde_json::to_string(&out).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"));
+                tracing::info!("sim: verdict {json}");
+                verdict = Some((json, f64::NEG_INFINITY));
+            }
+            if let Some((json, sent_s)) = &mut verdict {
+                if now_s - *sent_s >= 1.0 {
+                    *sent_s = now_s;
+                    send(&verdict_pub, &t.verdict, StringMsg { data: json.clone() });
+                }
+            }
+            thread::sleep(Duration::from_millis(1));
+        }
+        render_stop.store(true, Ordering::Relaxed);
+        // Unblock the renderer if it waits to hand over a frame.
+        drop(rx);
+    });
+    Ok(())
+}
