@@ -10,11 +10,16 @@
 //! Every participant checks first that it runs without a default route
 //! ([`ensure_private_network`]): DDS discovery is multicast.
 
+pub mod assist;
+pub mod auto;
 mod bus;
 pub mod config;
 pub mod convert;
 mod error;
+pub mod exec;
 mod guard;
+pub mod measure;
+pub mod perceive;
 pub mod sim;
 
 pub use bus::{drain, latest, send, Bus, TopicKind};
