@@ -21,6 +21,7 @@ mod guard;
 pub mod measure;
 pub mod perceive;
 pub mod sim;
+pub mod stack;
 
 pub use bus::{drain, latest, send, Bus, TopicKind};
 pub use config::{NodeConfig, RosArgs};
