@@ -27,6 +27,9 @@ enum Command {
     Detect(commands::detect::DetectArgs),
     /// Estimate the diameter at each frame's representative pixel of a dataset folder.
     Estimate(commands::estimate::EstimateArgs),
+    /// A ROS 2 node: teleop assist, the autonomous hook, or the simulated robot (DDS; refuses
+    /// to start on a network with a default route unless --allow-network).
+    Node(commands::node::NodeArgs),
     /// The robot's kinematics: info, fk, ik, ik-bench.
     Robot {
         #[command(subcommand)]
@@ -51,6 +54,7 @@ fn main() -> ExitCode {
         Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Detect(args) => commands::detect::run(args),
         Command::Estimate(args) => commands::estimate::run(args),
+        Command::Node(args) => commands::node::run(args),
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Robot { command } => commands::robot::run(command),
         Command::Trials(args) => commands::trials::run(args),

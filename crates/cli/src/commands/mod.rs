@@ -4,6 +4,7 @@ pub mod calibrate;
 pub mod detect;
 pub mod estimate;
 pub mod input;
+pub mod node;
 pub mod robot;
 pub mod simulate;
 pub mod trials;
