@@ -41,8 +41,12 @@ pub fn run(config: &NodeConfig, args: &RosArgs, stack: &TrialRunner, stop: &Atom
     let markers_pub = bus.publisher::<MarkerArray>(&t.markers, TopicKind::Command)?;
     let cmd_pub = bus.publisher::<Twist>(&t.cmd_vel, TopicKind::Command)?;
     let traj_pub = bus.publisher::<JointTrajectory>(&t.joint_trajectory, TopicKind::Command)?;
-    let outputs =
-        Outputs { cmd_vel: &cmd_pub, cmd_vel_topic: &t.cmd_vel, trajectory: &traj_pub, trajectory_topic: &t.joint_trajectory };
+    let outputs = Outputs {
+        cmd_vel: &cmd_pub,
+        cmd_vel_topic: &t.cmd_vel,
+        trajectory: &traj_pub,
+        trajectory_topic: &t.joint_trajectory,
+    };
     let names: Vec<String> = stack.planner.chain().joints().iter().map(|j| j.name.clone()).collect();
     let mut camera = CameraInput::new(stack.sensor.camera_model(), config.window.clone());
     let mut robot = RobotInput::default();
@@ -121,7 +125,10 @@ fn answer(
     let model = camera.camera().clone();
     let frames = camera.fresh();
     if frames.is_empty() {
-        tracing::warn!("assist: no camera frames in the last {:.1} s; is the camera publishing?", config.window.max_age_s);
+        tracing::warn!(
+            "assist: no camera frames in the last {:.1} s; is the camera publishing?",
+            config.window.max_age_s
+        );
         return None;
     }
     let mut used = Vec::new();
@@ -148,8 +155,11 @@ fn answer(
     let newest = used.last().copied();
     let plan = match (robot.odom, &robot.arm, newest) {
         (Some(base), Some(arm), Some(frame)) => {
-            let candidates =
-                stack.perception.sight(&frame_seen(frame), Some(&m.estimate.centre)).map(|(d, _)| d.candidates).unwrap_or_default();
+            let candidates = stack
+                .perception
+                .sight(&frame_seen(frame), Some(&m.estimate.centre))
+                .map(|(d, _)| d.candidates)
+                .unwrap_or_default();
             let request = PlanRequest {
                 estimate: m.estimate.clone(),
                 base,

@@ -35,7 +35,12 @@ pub enum AutoOutcome {
 }
 
 /// Runs the autonomous hook once; returns when it is executed, has failed, or `stop` is set.
-pub fn run(config: &NodeConfig, args: &RosArgs, stack: &TrialRunner, stop: &AtomicBool) -> Result<AutoOutcome, NodeError> {
+pub fn run(
+    config: &NodeConfig,
+    args: &RosArgs,
+    stack: &TrialRunner,
+    stop: &AtomicBool,
+) -> Result<AutoOutcome, NodeError> {
     let mut bus = Bus::new("rung_auto", &config.qos, args)?;
     let t = &config.topics;
     let color_sub = bus.subscription::<Image>(&t.color_image, TopicKind::Sensor)?;
@@ -47,8 +52,12 @@ pub fn run(config: &NodeConfig, args: &RosArgs, stack: &TrialRunner, stop: &Atom
     let markers_pub = bus.publisher::<MarkerArray>(&t.markers, TopicKind::Command)?;
     let cmd_pub = bus.publisher::<Twist>(&t.cmd_vel, TopicKind::Command)?;
     let traj_pub = bus.publisher::<JointTrajectory>(&t.joint_trajectory, TopicKind::Command)?;
-    let outputs =
-        Outputs { cmd_vel: &cmd_pub, cmd_vel_topic: &t.cmd_vel, trajectory: &traj_pub, trajectory_topic: &t.joint_trajectory };
+    let outputs = Outputs {
+        cmd_vel: &cmd_pub,
+        cmd_vel_topic: &t.cmd_vel,
+        trajectory: &traj_pub,
+        trajectory_topic: &t.joint_trajectory,
+    };
     let names: Vec<String> = stack.planner.chain().joints().iter().map(|j| j.name.clone()).collect();
     let mut camera = CameraInput::new(stack.sensor.camera_model(), config.window.clone());
     let mut robot = RobotInput::default();
@@ -88,7 +97,11 @@ pub fn run(config: &NodeConfig, args: &RosArgs, stack: &TrialRunner, stop: &Atom
             if last_frame.elapsed().as_secs_f64() > config.control.frame_timeout_s
                 && warned_at.elapsed().as_secs_f64() > config.control.frame_timeout_s
             {
-                tracing::warn!("auto: no depth frame for {:.1} s; waiting for {}", last_frame.elapsed().as_secs_f64(), t.depth_image);
+                tracing::warn!(
+                    "auto: no depth frame for {:.1} s; waiting for {}",
+                    last_frame.elapsed().as_secs_f64(),
+                    t.depth_image
+                );
                 warned_at = Instant::now();
             }
             let ready = robot.odom.is_some() && robot.arm.is_some();
@@ -104,8 +117,16 @@ pub fn run(config: &NodeConfig, args: &RosArgs, stack: &TrialRunner, stop: &Atom
                     }
                 };
                 let header = convert::header(m.stamp, &config.frames.camera_optical);
-                send(&estimate_pub, &t.estimate, estimate_msg(&m.estimate, &m.fusion, &m.camera_odom, header, m.frames));
-                tracing::info!("auto: rung of {:.1} mm at {:.3?}", m.estimate.diameter_m * 1e3, m.estimate.centre.coords.as_slice());
+                send(
+                    &estimate_pub,
+                    &t.estimate,
+                    estimate_msg(&m.estimate, &m.fusion, &m.camera_odom, header, m.frames),
+                );
+                tracing::info!(
+                    "auto: rung of {:.1} mm at {:.3?}",
+                    m.estimate.diameter_m * 1e3,
+                    m.estimate.centre.coords.as_slice()
+                );
                 let newest = refs.last().expect("frames");
                 let request = PlanRequest {
                     estimate: m.estimate.clone(),
@@ -117,7 +138,11 @@ pub fn run(config: &NodeConfig, args: &RosArgs, stack: &TrialRunner, stop: &Atom
                     Ok(p) => p,
                     Err(e) => return Ok(AutoOutcome::Failed(format!("no hook plan: {e}"))),
                 };
-                send(&markers_pub, &t.markers, measure::markers(&m, Some(&plan), &convert::header(m.stamp, &config.frames.odom)));
+                send(
+                    &markers_pub,
+                    &t.markers,
+                    measure::markers(&m, Some(&plan), &convert::header(m.stamp, &config.frames.odom)),
+                );
                 tracing::info!("auto: plan of {:.1} s; executing", plan.timings.total_s);
                 execution = Some(Execution::of(&plan));
             }

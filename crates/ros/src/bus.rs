@@ -38,7 +38,7 @@ fn dds(what: impl Into<String>) -> impl FnOnce(ros2_client::CreateError) -> Node
 fn type_name<M: RosMessage>() -> MessageTypeName {
     let mut parts = M::ROS_TYPE.split('/');
     let package = parts.next().unwrap_or_default();
-    let name = parts.last().unwrap_or_default();
+    let name = parts.next_back().unwrap_or_default();
     MessageTypeName::new(package, name)
 }
 

@@ -141,13 +141,18 @@ impl Execution {
                 let (r, v_r, w_r) = reference(path, t0 + elapsed);
                 let e = odom.relative(&r);
                 let v = v_r * e.theta.cos() + control.k_along_per_s * e.x;
-                let w = w_r + v_r * (control.k_cross_per_m2 * e.y + control.k_heading_per_m * e.theta.sin())
+                let w = w_r
+                    + v_r * (control.k_cross_per_m2 * e.y + control.k_heading_per_m * e.theta.sin())
                     + if v_r == 0.0 { control.k_heading_per_m * e.theta } else { 0.0 };
                 let at_rest = t0 + elapsed >= end_s;
                 let close = e.x.hypot(e.y) < 0.002 && e.theta.abs() < 0.005;
                 if at_rest && (close || t0 + elapsed > end_s + 3.0) {
                     send(out.cmd_vel, out.cmd_vel_topic, twist(0.0, 0.0));
-                    tracing::info!("base path done; odometry {:.1} mm, {:.2} deg off its end", e.x.hypot(e.y) * 1e3, e.theta.to_degrees());
+                    tracing::info!(
+                        "base path done; odometry {:.1} mm, {:.2} deg off its end",
+                        e.x.hypot(e.y) * 1e3,
+                        e.theta.to_degrees()
+                    );
                     self.current = None;
                 } else {
                     send(out.cmd_vel, out.cmd_vel_topic, twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0)));

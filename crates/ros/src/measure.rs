@@ -81,7 +81,8 @@ pub fn at_pixels(stack: &TrialRunner, frames: &[&RgbdFrame], pixels: &[(f64, f64
         .unwrap_or_default();
     let p = &stack.perception.config;
     let spread = |s: &Option<rung_cylinder::MethodStats>| s.as_ref().map(|m| m.std_m / (m.frames as f64).sqrt());
-    let diameter_std = spread(&fusion.point).into_iter().chain(spread(&fusion.edge)).fold(0.0, f64::max).max(p.diameter_std_floor_m);
+    let diameter_std =
+        spread(&fusion.point).into_iter().chain(spread(&fusion.edge)).fold(0.0, f64::max).max(p.diameter_std_floor_m);
     Ok(Measurement {
         estimate: RungEstimate {
             centre: to_odom * centre_cam,
@@ -131,7 +132,12 @@ pub fn detected(
     let measured = p.estimate(&pairs).ok_or("the diameter could not be measured in any frame")?;
     let window: Vec<WindowFrame> = pairs
         .iter()
-        .map(|(f, s)| WindowFrame { depth: f.depth, color: Some(f.color), u: s.candidate.pixel.0, v: s.candidate.pixel.1 })
+        .map(|(f, s)| WindowFrame {
+            depth: f.depth,
+            color: Some(f.color),
+            u: s.candidate.pixel.0,
+            v: s.candidate.pixel.1,
+        })
         .collect();
     let fusion = p.estimator.estimate_window(&window).fusion.map_err(|e| e.to_string())?;
     let (k_last, _) = sightings.last().expect("not empty");
@@ -204,7 +210,8 @@ pub fn markers(m: &Measurement, plan: Option<&HookPlan>, header: &Header) -> Mar
     let mut axis = marker(header, "axis", 0, Marker::LINE_STRIP, [1.0, 0.0, 0.0, 1.0]);
     axis.pose = pose_msg(&Isometry3::identity());
     axis.scale.x = 0.003;
-    axis.points = vec![point_msg(&(e.centre - e.axis.into_inner() * 0.25)), point_msg(&(e.centre + e.axis.into_inner() * 0.25))];
+    axis.points =
+        vec![point_msg(&(e.centre - e.axis.into_inner() * 0.25)), point_msg(&(e.centre + e.axis.into_inner() * 0.25))];
     out.push(axis);
     if !m.edges.is_empty() {
         let mut edges = marker(header, "edges", 0, Marker::LINE_LIST, [0.0, 1.0, 0.3, 1.0]);

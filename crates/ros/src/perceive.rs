@@ -38,7 +38,10 @@ pub struct CameraInput {
 }
 
 fn describe(image: &Image) -> String {
-    format!("{}x{} {:?} stamped {}.{:09}", image.width, image.height, image.encoding, image.header.stamp.sec, image.header.stamp.nanosec)
+    format!(
+        "{}x{} {:?} stamped {}.{:09}",
+        image.width, image.height, image.encoding, image.header.stamp.sec, image.header.stamp.nanosec
+    )
 }
 
 impl CameraInput {
@@ -58,15 +61,14 @@ impl CameraInput {
             Err(e) => tracing::warn!("rejected camera_info: {e}"),
             Ok(c) => {
                 let c0 = &self.camera;
-                let off = (c.fx - c0.fx).abs().max((c.fy - c0.fy).abs()).max((c.cx - c0.cx).abs()).max((c.cy - c0.cy).abs());
-                if (c.width, c.height) != (c0.width, c0.height) || off > 0.5 {
-                    if !self.warned_intrinsics {
-                        tracing::warn!(
+                let off =
+                    (c.fx - c0.fx).abs().max((c.fy - c0.fy).abs()).max((c.cx - c0.cx).abs()).max((c.cy - c0.cy).abs());
+                if ((c.width, c.height) != (c0.width, c0.height) || off > 0.5) && !self.warned_intrinsics {
+                    tracing::warn!(
                             "camera_info ({}x{}, fx {:.1}) differs from config/sensor.toml ({}x{}, fx {:.1}); the estimator uses the config's camera: set config/sensor.toml to the driver's intrinsics",
                             c.width, c.height, c.fx, c0.width, c0.height, c0.fx
                         );
-                        self.warned_intrinsics = true;
-                    }
+                    self.warned_intrinsics = true;
                 }
             }
         }
@@ -133,7 +135,9 @@ impl CameraInput {
     pub fn pair_late_colors(&mut self) {
         let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
         for f in self.window.iter_mut().filter(|f| f.color.is_none()) {
-            if let Some((_, c)) = self.colors.iter().find(|(s, _)| (s.as_nanos() - f.stamp.as_nanos()).abs() <= tolerance) {
+            if let Some((_, c)) =
+                self.colors.iter().find(|(s, _)| (s.as_nanos() - f.stamp.as_nanos()).abs() <= tolerance)
+            {
                 f.color = Some(c.clone());
             }
         }
@@ -196,9 +200,9 @@ impl Pointing {
                         frames.odom, frames.base, frames.camera_optical
                     ));
                 };
-                camera
-                    .project(&local)
-                    .ok_or_else(|| format!("the point {:.3} {:.3} {:.3} m lies behind the camera", local.x, local.y, local.z))?
+                camera.project(&local).ok_or_else(|| {
+                    format!("the point {:.3} {:.3} {:.3} m lies behind the camera", local.x, local.y, local.z)
+                })?
             }
         };
         if !camera.contains(u, v) {
@@ -234,7 +238,8 @@ pub fn estimate_msg(
     let axis = camera_odom.inverse_transform_vector(&estimate.axis);
     let rotation = UnitQuaternion::rotation_between(&Vector3::x(), &axis).unwrap_or_else(UnitQuaternion::identity);
     let pose = Isometry3::from_parts(centre.coords.into(), rotation);
-    let stats = |m: &Option<rung_cylinder::MethodStats>| m.as_ref().map_or((f64::NAN, f64::NAN), |m| (m.mean_m, m.std_m));
+    let stats =
+        |m: &Option<rung_cylinder::MethodStats>| m.as_ref().map_or((f64::NAN, f64::NAN), |m| (m.mean_m, m.std_m));
     let (point_mean_m, point_std_m) = stats(&fusion.point);
     let (edge_mean_m, edge_std_m) = stats(&fusion.edge);
     rung_msgs::RungEstimate {

@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use rung_cylinder::{DiameterEstimator, DiameterModel, EdgeEstimator, EstimatorConfig, IntrinsicsModel, Method, PointCounter};
+use rung_cylinder::{
+    DiameterEstimator, DiameterModel, EdgeEstimator, EstimatorConfig, IntrinsicsModel, Method, PointCounter,
+};
 use rung_detect::{DetectionConfig, Detector};
 use rung_plan::PlannerConfig;
 use rung_robot::{RobotConfig, RobotModel};
@@ -39,7 +41,7 @@ pub fn default_runner(urdf: &Path, robot_config: &Path) -> Result<TrialRunner, N
             method: Method::Fused,
         },
         mounting: detection.mounting,
-        config: config.perception.clone(),
+        config: config.perception,
     };
     let robot_model = RobotModel::from_urdf_file(urdf).map_err(|e| stack(format!("{}: {e}", urdf.display())))?;
     let robot = RobotConfig::from_file(robot_config).map_err(|e| stack(format!("{}: {e}", robot_config.display())))?;

@@ -31,7 +31,8 @@ fn a_click_on_the_sim_rung_gives_its_diameter_within_a_millimetre() {
     let mut bus = Bus::new("rung_test_click", &c.qos, &RosArgs::default()).unwrap();
     let click_pub = bus.publisher::<PointStamped>(&c.topics.clicked_point, TopicKind::Command).unwrap();
     let estimate_sub = bus.subscription::<RungEstimate>(&c.topics.estimate, TopicKind::Command).unwrap();
-    let click = PointStamped { header: convert::header(convert::now(), &c.frames.odom), point: convert::point_msg(&surface) };
+    let click =
+        PointStamped { header: convert::header(convert::now(), &c.frames.odom), point: convert::point_msg(&surface) };
     // Wait for the window to fill, then click (again every few seconds until answered).
     std::thread::sleep(Duration::from_secs(3));
     let mut clicked_at = Instant::now() - Duration::from_secs(10);
@@ -178,11 +179,26 @@ fn a_depth_stream_that_stops_does_not_hang_the_node() {
         let h = convert::header(Time { sec: 200 + k, nanosec: 0 }, &c.frames.camera_optical);
         send(&color_pub, &t.color_image, convert::color_msg(&good.color, h.clone()));
         send(&depth_pub, &t.depth_image, convert::depth_msg(&good.depth, h));
-        send(&odom_pub, &t.odom, convert::odometry_msg(&rung_robot::Pose2::new(0.0, 0.0, 0.0), 0.0, 0.0, convert::header(convert::now(), "odom"), "base_link"));
-        send(&joints_pub, &t.joint_states, convert::joint_state_msg(&names, &[0.0; 6], convert::header(convert::now(), "base_link")));
+        send(
+            &odom_pub,
+            &t.odom,
+            convert::odometry_msg(
+                &rung_robot::Pose2::new(0.0, 0.0, 0.0),
+                0.0,
+                0.0,
+                convert::header(convert::now(), "odom"),
+                "base_link",
+            ),
+        );
+        send(
+            &joints_pub,
+            &t.joint_states,
+            convert::joint_state_msg(&names, &[0.0; 6], convert::header(convert::now(), "base_link")),
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
-    let warned = wait_for(Duration::from_secs(10), || logged()[before..].contains("auto: no depth frame for").then_some(()));
+    let warned =
+        wait_for(Duration::from_secs(10), || logged()[before..].contains("auto: no depth frame for").then_some(()));
     assert!(warned.is_some(), "the node did not report the stopped stream");
     assert!(outcome.lock().unwrap().is_none(), "auto mode gave up or acted on a stopped stream");
     // It still runs its loop: asked to stop, it returns promptly.

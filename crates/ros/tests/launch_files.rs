@@ -22,8 +22,7 @@ fn launch_files_name_known_modes_and_topics() {
             let words: Vec<&str> = cmd.split_whitespace().collect();
             let node = words.iter().position(|w| *w == "node").unwrap_or_else(|| panic!("{cmd}: no `node`"));
             assert_eq!(&words[node..node + 3], ["node", "--mode", mode], "{cmd}");
-            let remaps: Vec<&str> =
-                words.windows(2).filter(|w| w[0] == "--remap").map(|w| w[1]).collect();
+            let remaps: Vec<&str> = words.windows(2).filter(|w| w[0] == "--remap").map(|w| w[1]).collect();
             let args = RosArgs::parse(&remaps.iter().flat_map(|r| ["-r", r]).collect::<Vec<_>>()).unwrap();
             let mut config = NodeConfig::default();
             config.remap(&args.remaps).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -33,7 +32,8 @@ fn launch_files_name_known_modes_and_topics() {
         assert_eq!(remapped[0].topics, d.topics, "RealSense names are the defaults");
         let o = &remapped[1].topics;
         assert_eq!([o.color_image.as_str(), o.depth_image.as_str(), o.camera_info.as_str()], OPENNI2);
-        let camera_arg = doc.descendants().find(|n| n.has_tag_name("arg") && n.attribute("name") == Some("camera")).unwrap();
+        let camera_arg =
+            doc.descendants().find(|n| n.has_tag_name("arg") && n.attribute("name") == Some("camera")).unwrap();
         assert_eq!(camera_arg.attribute("default"), Some("realsense"));
     }
 }

@@ -50,7 +50,9 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     }
     let mut config = match &args.node_config {
         Some(p) => NodeConfig::from_file(p)?,
-        None if std::path::Path::new("config/node.toml").exists() => NodeConfig::from_file("config/node.toml".as_ref())?,
+        None if std::path::Path::new("config/node.toml").exists() => {
+            NodeConfig::from_file("config/node.toml".as_ref())?
+        }
         None => NodeConfig::default(),
     };
     let mut ros = RosArgs::parse(&args.ros_args)?;

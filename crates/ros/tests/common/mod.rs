@@ -26,7 +26,8 @@ pub fn stack() -> &'static TrialRunner {
     static STACK: OnceLock<TrialRunner> = OnceLock::new();
     STACK.get_or_init(|| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        rung_ros::stack::default_runner(&root.join("urdf/rung_robot.urdf"), &root.join("config/robot.toml")).expect("the stack builds")
+        rung_ros::stack::default_runner(&root.join("urdf/rung_robot.urdf"), &root.join("config/robot.toml"))
+            .expect("the stack builds")
     })
 }
 
