@@ -42,7 +42,7 @@ fn benches(c: &mut Criterion) {
     let request = PlanRequest {
         estimate: RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002),
         base: Pose2::new(0.0, 0.1, 0.0),
-        arm: vec![0.0, -1.05, 0.15, 0.0, -1.5, 0.0], // stowed: config/trials.toml
+        arm: vec![0.0, -1.05, 1.05, 0.0, -1.5, 0.0], // stowed: config/trials.toml
         obstacles: ladder(1.0, &[0.3, 0.6, 0.9, 1.2, 1.5], 0.032),
     };
     planner.plan(&request).expect("the benchmark's hook plans");

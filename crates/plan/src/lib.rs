@@ -14,7 +14,7 @@
 //! let request = PlanRequest {
 //!     estimate: RungEstimate::horizontal_across([1.0, 0.1, 0.6], 0.032, 0.0005, 0.002),
 //!     base: rung_robot::Pose2::new(0.0, 0.0, 0.0),
-//!     arm: vec![0.0, -1.05, 0.15, 0.0, -1.5, 0.0], // stowed: config/trials.toml
+//!     arm: vec![0.0, -1.05, 1.05, 0.0, -1.5, 0.0], // stowed: config/trials.toml
 //!     obstacles: vec![],
 //! };
 //! let plan = planner.plan(&request).unwrap();

@@ -13,7 +13,7 @@ use rung_sim::{
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 /// The travel pose of config/trials.toml.
-const STOWED: [f64; 6] = [0.0, -1.05, 0.15, 0.0, -1.5, 0.0];
+const STOWED: [f64; 6] = [0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
 
 struct Setup {
     planner: HookPlanner,
@@ -237,4 +237,30 @@ fn no_insertion_is_not_a_hook() {
     let s = setup();
     let verdict = s.judge.judge(&[], &world(Point3::new(1.0, 0.0, 0.6), 0.032, None));
     assert_eq!(verdict.failure.unwrap().reason, FailureReason::NotDeep);
+}
+
+#[test]
+fn the_travel_pose_stays_clear_of_the_robot_under_joint_errors() {
+    let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
+    let chain = model.chain("base_link", "claw_tcp").unwrap();
+    let collisions = rung_robot::CollisionModel::new(&model);
+    let stowed = rung_sim::TrialConfig::default().start.arm_rad;
+    assert_eq!(stowed, STOWED);
+    let free = |q6: &[f64]| {
+        let mut q = vec![0.0; model.dof()];
+        for ((&j, v), joint) in chain.model_joints().iter().zip(q6).zip(chain.joints()) {
+            q[model.slot_of(j).unwrap()] = v.clamp(joint.limits.lower, joint.limits.upper);
+        }
+        !collisions.in_self_collision(&model.link_poses(&q).unwrap()).unwrap()
+    };
+    assert!(free(&stowed));
+    // 0.08 rad on any joint (160 times the joint offsets' std; a joint at its limit stops there)
+    // still touches nothing.
+    for j in 0..6 {
+        for d in [-0.08, 0.08] {
+            let mut q = stowed.clone();
+            q[j] += d;
+            assert!(free(&q), "joint {} {d:+} rad", j + 1);
+        }
+    }
 }
