@@ -130,23 +130,13 @@ pub fn detected(
     }
     let pairs: Vec<(&SeenFrame, &Sighting)> = sightings.iter().map(|(k, s)| (&seen[*k], s)).collect();
     let measured = p.estimate(&pairs).ok_or("the diameter could not be measured in any frame")?;
-    let window: Vec<WindowFrame> = pairs
-        .iter()
-        .map(|(f, s)| WindowFrame {
-            depth: f.depth,
-            color: Some(f.color),
-            u: s.candidate.pixel.0,
-            v: s.candidate.pixel.1,
-        })
-        .collect();
-    let fusion = p.estimator.estimate_window(&window).fusion.map_err(|e| e.to_string())?;
     let (k_last, _) = sightings.last().expect("not empty");
     let last = &seen[*k_last];
     Ok((
         Measurement {
             estimate: measured.estimate,
             frames: pairs.len(),
-            fusion,
+            fusion: measured.fusion,
             camera_odom: last.camera_odom,
             stamp: with_color[*k_last].stamp,
             sphere: None,

@@ -94,6 +94,8 @@ pub struct Perception {
 pub struct Measured {
     pub estimate: RungEstimate,
     pub sightings: usize,
+    /// The estimator's fusion of the frames (each method's mean and std, eq. 3's weights).
+    pub fusion: rung_cylinder::Fusion,
 }
 
 impl Perception {
@@ -163,7 +165,8 @@ impl Perception {
 
     /// Fuses sightings (with their frames) into one estimate in odom. The diameter is the
     /// estimator's window over the frames at each sighting's representative pixel; the centre
-    /// the mean of the fitted axes, its std their spread over the root of their number, floored.
+    /// the mean of the sightings' centres, its std their spread over the root of their number,
+    /// floored.
     pub fn estimate(&self, seen: &[(&SeenFrame, &Sighting)]) -> Option<Measured> {
         if seen.is_empty() {
             return None;
@@ -216,6 +219,7 @@ impl Perception {
                 centre_std_m: centre_std,
             },
             sightings: seen.len(),
+            fusion,
         })
     }
 
