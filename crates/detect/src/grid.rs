@@ -127,15 +127,19 @@ pub(crate) fn analyse_cells(
     for v0 in (0..h).step_by(grid.cell_height_px as usize) {
         for u0 in (0..w).step_by(grid.cell_width_px as usize) {
             let (u1, v1) = ((u0 + grid.cell_width_px).min(w) - 1, (v0 + grid.cell_height_px).min(h) - 1);
-            let mut nearest = f32::INFINITY;
+            // The nearest reading: positive finite f32 order as their bit patterns do, so the
+            // minimum is an integer minimum (which vectorises); 0, negative values, infinity and
+            // NaN map to or above the infinity's pattern and mean no reading.
+            let mut nearest_bits = u32::MAX;
             for v in v0..=v1 {
                 let row = &depth.data[(v * w) as usize..][u0 as usize..=u1 as usize];
-                for &z in row {
-                    if z > 0.0 && z < nearest {
-                        nearest = z;
-                    }
-                }
+                nearest_bits = row.iter().fold(nearest_bits, |m, &z| {
+                    let b = z.to_bits();
+                    m.min(if b == 0 { u32::MAX } else { b })
+                });
             }
+            let nearest =
+                if nearest_bits < f32::INFINITY.to_bits() { f32::from_bits(nearest_bits) } else { f32::INFINITY };
             let mut cell = Cell {
                 u0,
                 u1,
