@@ -5,7 +5,6 @@
 use nalgebra::{Isometry3, Point3};
 use rung_robot::{BaseTrajectory, DiffDrive, Pose2};
 
-use crate::collision_check::base_isometry;
 use crate::config::{ApproachConfig, BasePathKind};
 use crate::error::Result;
 
@@ -33,7 +32,7 @@ pub(crate) fn sight(
     centre: &Point3<f64>,
     config: &ApproachConfig,
 ) -> Option<f64> {
-    let camera = base_isometry(base) * camera_in_base;
+    let camera = base.isometry() * camera_in_base;
     let p = camera.inverse_transform_point(centre);
     let in_range = p.z >= config.camera_min_range_m && p.z <= config.camera_max_range_m;
     let in_view = (p.x / p.z).abs() <= (0.5 * config.camera_horizontal_fov_rad).tan()

@@ -7,7 +7,7 @@ use rung_robot::{CollisionModel, Obstacle, Pose2, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::claw::ClawGeometry;
-use crate::collision_check::{base_isometry, Checker, Scene, Segment};
+use crate::collision_check::{Checker, Scene, Segment};
 use crate::error::{PlanError, Result};
 use crate::plan::{arm_slots, base_links, HookPlan};
 
@@ -125,7 +125,7 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         joint_resolution_rad: s.collision_joint_resolution_rad,
         tcp_resolution_m: s.collision_tcp_resolution_m,
     };
-    let goal = base_isometry(&plan.base_goal.into());
+    let goal = Pose2::from(plan.base_goal).isometry();
     for (segment, base) in [(Segment::ToPreInsert, &goal), (Segment::Insertion, &goal), (Segment::Lift, &goal)] {
         let Some(phase) = plan.phase(segment.name()) else {
             return Err(violation(format!("the plan has no `{}` phase", segment.name())));

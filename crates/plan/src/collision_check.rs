@@ -143,11 +143,6 @@ pub(crate) struct Checker<'a> {
     pub(crate) tcp_resolution_m: f64,
 }
 
-/// The planar base pose as a 3-D isometry (base_link on the floor).
-pub(crate) fn base_isometry(p: &Pose2) -> Isometry3<f64> {
-    p.isometry()
-}
-
 impl Checker<'_> {
     /// Link poses in the odom frame for arm joints `q` with the base at `base`.
     pub(crate) fn poses(&self, q: &[f64], base: &Isometry3<f64>, out: &mut Vec<Isometry3<f64>>) -> Result<()> {
@@ -282,7 +277,7 @@ impl Checker<'_> {
                 continue;
             }
             last = Some(*p);
-            if let Some((link, other)) = self.contact(q, &base_isometry(p), scene, Segment::Base, &mut poses)? {
+            if let Some((link, other)) = self.contact(q, &p.isometry(), scene, Segment::Base, &mut poses)? {
                 return Err(PlanError::Collision {
                     segment: Segment::Base.name().into(),
                     percent: 100.0 * i as f64 / n,

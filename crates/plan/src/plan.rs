@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::approach;
 use crate::arm_path::{cartesian_line, joint_line};
 use crate::claw::ClawGeometry;
-use crate::collision_check::{base_isometry, Checker, Scene, Segment, TargetRules};
+use crate::collision_check::{Checker, Scene, Segment, TargetRules};
 use crate::config::{ClawConfig, PlannerConfig};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
@@ -529,13 +529,8 @@ impl HookPlanner {
                     };
                     let slot = &mut clearance[i * c.goal.lateral_candidates_m.len() + k];
                     if slot.is_none() {
-                        *slot = Some(checker.min_distance(
-                            &cand.q[0],
-                            &base_isometry(&goal),
-                            &scene,
-                            &self.base_links,
-                            true,
-                        )?);
+                        *slot =
+                            Some(checker.min_distance(&cand.q[0], &goal.isometry(), &scene, &self.base_links, true)?);
                     }
                     let (d, name) = slot.clone().unwrap_or((f64::INFINITY, String::new()));
                     if d < c.goal.base_clearance_m {
@@ -579,7 +574,7 @@ impl HookPlanner {
     ) -> Result<HookPlan> {
         let c = &self.config;
         let checker = self.checker();
-        let goal_iso = base_isometry(&cand.goal);
+        let goal_iso = cand.goal.isometry();
         let q_pre = &cand.q[0];
         let mut checked = 0;
         // The base path with the arm held as it is (stowed for travel), then the arm to

@@ -164,7 +164,7 @@ fn answer(
                 estimate: m.estimate.clone(),
                 base,
                 arm: arm.clone(),
-                obstacles: measure::obstacles(stack, frame, &candidates, &m.estimate.centre),
+                obstacles: stack.planner_obstacles(&frame.depth, &frame.camera_odom, &candidates, &m.estimate.centre),
             };
             stack.planner.plan(&request).map_err(|e| tracing::warn!("assist: no hook plan: {e}")).ok()
         }

@@ -132,7 +132,12 @@ pub fn run(
                     estimate: m.estimate.clone(),
                     base: robot.odom.expect("ready"),
                     arm: robot.arm.clone().expect("ready"),
-                    obstacles: measure::obstacles(stack, newest, &candidates, &m.estimate.centre),
+                    obstacles: stack.planner_obstacles(
+                        &newest.depth,
+                        &newest.camera_odom,
+                        &candidates,
+                        &m.estimate.centre,
+                    ),
                 };
                 let plan = match stack.planner.plan(&request) {
                     Ok(p) => p,

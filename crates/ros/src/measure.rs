@@ -9,7 +9,6 @@ use rung_msgs::geometry_msgs::Vector3 as V3;
 use rung_msgs::std_msgs::{ColorRGBA, Header};
 use rung_msgs::visualization_msgs::{Marker, MarkerArray};
 use rung_plan::{HookPlan, RungEstimate};
-use rung_robot::Obstacle;
 use rung_sim::{SeenFrame, Sighting, TrialRunner};
 
 use crate::convert::{point_msg, pose_msg};
@@ -144,26 +143,6 @@ pub fn detected(
         },
         candidates,
     ))
-}
-
-/// What the planner should avoid, seen in `frame`: the other detected rungs as cylinders, the
-/// rest of the readings as occupied cubes (as in the trials).
-pub fn obstacles(
-    stack: &TrialRunner,
-    frame: &RgbdFrame,
-    candidates: &[rung_detect::Candidate],
-    target: &Point3<f64>,
-) -> Vec<Obstacle> {
-    let mut out = rung_sim::candidate_obstacles(candidates, &frame.camera_odom, Some(target));
-    let all = rung_sim::candidate_obstacles(candidates, &frame.camera_odom, None);
-    out.extend(rung_sim::occupancy_obstacles(
-        &frame.depth,
-        &stack.perception.detector.camera,
-        &frame.camera_odom,
-        &all,
-        &stack.config.occupancy,
-    ));
-    out
 }
 
 fn marker(header: &Header, ns: &str, id: i32, type_: i32, color: [f32; 4]) -> Marker {

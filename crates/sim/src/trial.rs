@@ -271,11 +271,33 @@ impl TrialRunner {
         Ok(outcome)
     }
 
-    fn render(&self, world: &TrialWorld, camera: Isometry3<f64>, seed: u64, frame: u64) -> Result<Frame, Failure> {
+    /// What the planner knows of the world from one frame seen from `camera_odom`: the
+    /// `candidates` other than the one at `target` as cylinders, the rest of the readings as
+    /// occupied cubes (those near any candidate left to its cylinder).
+    pub fn planner_obstacles(
+        &self,
+        depth: &rung_rgbd::DepthImage,
+        camera_odom: &Isometry3<f64>,
+        candidates: &[rung_detect::Candidate],
+        target: &Point3<f64>,
+    ) -> Vec<rung_robot::Obstacle> {
+        let mut out = candidate_obstacles(candidates, camera_odom, Some(target));
+        let all = candidate_obstacles(candidates, camera_odom, None);
+        out.extend(occupancy_obstacles(
+            depth,
+            &self.perception.detector.camera,
+            camera_odom,
+            &all,
+            &self.config.occupancy,
+        ));
+        out
+    }
+
+    /// The world traced from `camera` (the optical frame in the world).
+    fn trace_at(&self, world: &TrialWorld, camera: Isometry3<f64>) -> Result<crate::Trace, Failure> {
         let mut scene = world.ladder.scene.clone();
         scene.camera_pose = camera;
         trace(&scene, &self.sensor)
-            .map(|t| t.sense(seed, frame))
             .map_err(|e| Failure { reason: FailureReason::NoRungDetected, detail: format!("render: {e}") })
     }
 
@@ -293,18 +315,9 @@ impl TrialRunner {
         // At the start: the robot at rest measures the rung in a few frames.
         let camera_true = world.start.isometry() * self.camera_in_base;
         let camera_odom = camera_in_odom(&state.base_odom, &self.camera_in_base);
-        let mut frames = Vec::new();
-        record.time(
-            |t| &mut t.render_ms,
-            || -> Result<(), Failure> {
-                let mut scene = world.ladder.scene.clone();
-                scene.camera_pose = camera_true;
-                let traced = trace(&scene, &self.sensor)
-                    .map_err(|e| Failure { reason: FailureReason::NoRungDetected, detail: format!("render: {e}") })?;
-                frames = (0..cfg.frames_at_start as u64).map(|k| traced.sense(seed, k)).collect();
-                Ok(())
-            },
-        )?;
+        let traced = record.time(|t| &mut t.render_ms, || self.trace_at(world, camera_true))?;
+        let frames: Vec<Frame> = record
+            .time(|t| &mut t.render_ms, || (0..cfg.frames_at_start as u64).map(|k| traced.sense(seed, k)).collect());
         evidence.color = frames[0].color.clone();
         let mut sightings: Vec<(usize, Sighting)> = Vec::new();
         let mut first_detection = None;
@@ -360,18 +373,8 @@ impl TrialRunner {
                 ),
             });
         }
-        // What the planner knows of the world: the other rungs seen, and the rest of the first
-        // frame's readings as occupied cubes.
         let seen_candidates = first_detection.as_ref().map_or(&[][..], |d| &d.candidates[..]);
-        let mut obstacles = candidate_obstacles(seen_candidates, &camera_odom, Some(&first_seen));
-        let all_rungs = candidate_obstacles(seen_candidates, &camera_odom, None);
-        obstacles.extend(occupancy_obstacles(
-            &frames[0].depth,
-            &p.detector.camera,
-            &camera_odom,
-            &all_rungs,
-            &self.config.occupancy,
-        ));
+        let obstacles = self.planner_obstacles(&frames[0].depth, &camera_odom, seen_candidates, &first_seen);
         // The first plan, executed up to the base goal while the camera re-measures.
         let plan_for = |estimate: &RungEstimate, state: &RobotState, record: &mut Record| {
             record.time(
@@ -399,7 +402,7 @@ impl TrialRunner {
                 let camera_odom = camera_in_odom(&s.base_odom, &self.camera_in_base);
                 let frame_index = (cfg.frames_at_start + approach_frames.len()) as u64;
                 let t = Instant::now();
-                let rendered = self.render(world, camera_true, seed, frame_index);
+                let rendered = self.trace_at(world, camera_true).map(|t| t.sense(seed, frame_index));
                 render_ms += t.elapsed().as_secs_f64() * 1e3;
                 match rendered {
                     Ok(f) => approach_frames.push((f, camera_odom, s.travelled_m)),

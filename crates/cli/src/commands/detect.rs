@@ -52,12 +52,7 @@ pub struct DetectArgs {
 }
 
 pub(crate) fn detection_config(path: Option<&Path>) -> anyhow::Result<DetectionConfig> {
-    let default = PathBuf::from("config/detection.toml");
-    match path {
-        Some(p) => Ok(DetectionConfig::load(p)?),
-        None if default.exists() => Ok(DetectionConfig::load(&default)?),
-        None => Ok(DetectionConfig::default()),
-    }
+    super::config_or_default(path, "config/detection.toml", |p| Ok(DetectionConfig::load(p)?), DetectionConfig::default)
 }
 
 pub fn run(args: DetectArgs) -> anyhow::Result<()> {

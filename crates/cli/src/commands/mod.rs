@@ -11,7 +11,7 @@ pub mod simulate;
 pub mod trials;
 mod trials_report;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -19,15 +19,45 @@ use rayon::prelude::*;
 use rung_cylinder::{Calibration, DiameterModel, EstimatorConfig, PointCountMeasurement, PointCounter};
 use rung_rgbd::Dataset;
 
-/// The estimator settings: `path` when given, else `config/estimator.toml` when it exists,
-/// else the built-in defaults (the same values).
-pub fn estimator_config(path: Option<&Path>) -> anyhow::Result<EstimatorConfig> {
-    let default = PathBuf::from("config/estimator.toml");
+/// Settings: `load(path)` when a path is given, else `load(default)` when that file exists
+/// (`config/...` of the repository, run from its root), else the built-in defaults (the same
+/// values).
+pub fn config_or_default<T>(
+    path: Option<&Path>,
+    default: &str,
+    load: impl Fn(&Path) -> anyhow::Result<T>,
+    builtin: impl Fn() -> T,
+) -> anyhow::Result<T> {
     match path {
-        Some(p) => Ok(EstimatorConfig::load(p)?),
-        None if default.exists() => Ok(EstimatorConfig::load(&default)?),
-        None => Ok(EstimatorConfig::default()),
+        Some(p) => load(p),
+        None if Path::new(default).exists() => load(Path::new(default)),
+        None => Ok(builtin()),
     }
+}
+
+/// The estimator settings (`config/estimator.toml`).
+pub fn estimator_config(path: Option<&Path>) -> anyhow::Result<EstimatorConfig> {
+    config_or_default(path, "config/estimator.toml", |p| Ok(EstimatorConfig::load(p)?), EstimatorConfig::default)
+}
+
+/// The planner settings (`config/planner.toml`).
+pub fn planner_config(path: Option<&Path>) -> anyhow::Result<rung_plan::PlannerConfig> {
+    config_or_default(
+        path,
+        "config/planner.toml",
+        |p| Ok(rung_plan::PlannerConfig::from_file(p)?),
+        rung_plan::PlannerConfig::default,
+    )
+}
+
+/// The trial settings (`config/trials.toml`).
+pub fn trials_config(path: Option<&Path>) -> anyhow::Result<rung_sim::TrialConfig> {
+    config_or_default(
+        path,
+        "config/trials.toml",
+        |p| rung_sim::TrialConfig::from_file(p).map_err(anyhow::Error::msg),
+        rung_sim::TrialConfig::default,
+    )
 }
 
 /// The count-to-diameter model: the calibration at `path` (whose sphere and inclination setting

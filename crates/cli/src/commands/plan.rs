@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use nalgebra::{Point3, Unit, Vector3};
 use rung_detect::{frame_mounting, Detector};
-use rung_plan::{check_plan, read_scene, HookPlan, HookPlanner, PlanRequest, PlannerConfig, RungEstimate};
+use rung_plan::{check_plan, read_scene, HookPlan, HookPlanner, PlanRequest, RungEstimate};
 use rung_rgbd::Dataset;
 use rung_robot::{Pose2, RobotConfig, RobotModel};
 
@@ -91,15 +91,6 @@ pub struct CheckArgs {
     pub urdf: PathBuf,
 }
 
-fn planner_config(path: Option<&Path>) -> anyhow::Result<PlannerConfig> {
-    let default = Path::new("config/planner.toml");
-    match path {
-        Some(p) => Ok(PlannerConfig::from_file(p)?),
-        None if default.exists() => Ok(PlannerConfig::from_file(default)?),
-        None => Ok(PlannerConfig::default()),
-    }
-}
-
 /// The rung detected in one dataset frame, in base_link of a robot at the odom origin.
 fn rung_from_dataset(
     args: &PlanArgs,
@@ -154,14 +145,15 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
         }
         _ => anyhow::bail!("give --rung X,Y,Z with --diameter-mm D, or --dataset DIR"),
     };
-    let trials = rung_sim::TrialConfig::from_file(Path::new("config/trials.toml"))
-        .unwrap_or_else(|_| rung_sim::TrialConfig::default());
-    let arm = args.arm.clone().unwrap_or(trials.start.arm_rad);
+    let arm = match &args.arm {
+        Some(arm) => arm.clone(),
+        None => super::trials_config(None)?.start.arm_rad,
+    };
     let obstacles = match &args.scene {
         Some(p) => read_scene(p)?,
         None => Vec::new(),
     };
-    let planner = HookPlanner::new(&model, &robot, planner_config(args.planner_config.as_deref())?)?;
+    let planner = HookPlanner::new(&model, &robot, super::planner_config(args.planner_config.as_deref())?)?;
     let request = PlanRequest { estimate, base: Pose2::new(args.base[0], args.base[1], args.base[2]), arm, obstacles };
     let plan = planner.plan(&request)?;
     std::fs::create_dir_all(&args.output).with_context(|| format!("creating {}", args.output.display()))?;

@@ -158,12 +158,7 @@ fn print_noise_report(sensor: &SensorConfig, args: &SimulateArgs) -> anyhow::Res
 /// The sensor settings: `path` when given, else `config/sensor.toml` when it exists, else the
 /// built-in defaults (the same values).
 pub(crate) fn sensor_config(path: Option<&Path>) -> anyhow::Result<SensorConfig> {
-    let default = PathBuf::from("config/sensor.toml");
-    match path {
-        Some(p) => Ok(SensorConfig::load(p)?),
-        None if default.exists() => Ok(SensorConfig::load(&default)?),
-        None => Ok(SensorConfig::default()),
-    }
+    super::config_or_default(path, "config/sensor.toml", |p| Ok(SensorConfig::load(p)?), SensorConfig::default)
 }
 
 /// A `--preset` value: one of the paper's protocols, or the ladder scenes of issue 5.

@@ -1,15 +1,14 @@
 //! `rung trials`: autonomous ladder hooking trials in simulation (the main job): detect,
 //! estimate, plan, execute, judge, many times in parallel; a summary and a report folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_plan::PlannerConfig;
 use rung_robot::{RobotConfig, RobotModel};
-use rung_sim::{Perception, TrialConfig, TrialOutcome, TrialRunner, TrialSummary};
+use rung_sim::{Perception, TrialOutcome, TrialRunner, TrialSummary};
 
 use super::robot::RobotFiles;
 
@@ -50,37 +49,14 @@ pub struct TrialsArgs {
     pub robot: RobotFiles,
 }
 
-fn or_default<T>(
-    path: Option<&Path>,
-    default: &str,
-    load: impl Fn(&Path) -> anyhow::Result<T>,
-    builtin: impl Fn() -> T,
-) -> anyhow::Result<T> {
-    match path {
-        Some(p) => load(p),
-        None if Path::new(default).exists() => load(Path::new(default)),
-        None => Ok(builtin()),
-    }
-}
-
 /// The trial runner the arguments describe.
 pub fn runner(args: &TrialsArgs) -> anyhow::Result<TrialRunner> {
     if !args.diameter_bias_mm.is_finite() || args.diameter_bias_mm.abs() >= 50.0 {
         anyhow::bail!("--diameter-bias-mm {}: give a bias under 50 mm", args.diameter_bias_mm);
     }
-    let mut config = or_default(
-        args.trials_config.as_deref(),
-        "config/trials.toml",
-        |p| TrialConfig::from_file(p).map_err(anyhow::Error::msg),
-        TrialConfig::default,
-    )?;
+    let mut config = super::trials_config(args.trials_config.as_deref())?;
     config.perception.diameter_bias_m = args.diameter_bias_mm * 1e-3;
-    let planner = or_default(
-        args.planner_config.as_deref(),
-        "config/planner.toml",
-        |p| Ok(PlannerConfig::from_file(p)?),
-        PlannerConfig::default,
-    )?;
+    let planner = super::planner_config(args.planner_config.as_deref())?;
     let sensor = super::simulate::sensor_config(args.sensor_config.as_deref())?;
     let mut estimator = super::estimator_config(args.estimator_config.as_deref())?;
     let model = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
