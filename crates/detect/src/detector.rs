@@ -250,22 +250,8 @@ impl Detector {
         if fit.count < 3 {
             return Err("too few pixels near its axis".into());
         }
-        let (axes, _) = fit.principal_axes();
         let shift = (fit.mean() - centroid).dot(&axis);
-        let (centroid, axis) = (fit.mean(), axes[0]);
-        let tilt = axis.dot(down).abs().clamp(0.0, 1.0).asin();
-        if tilt > c.horizontality.max_tilt_deg.to_radians() {
-            return Err(format!("refitted axis {:.1} deg from horizontal", tilt.to_degrees()));
-        }
-        // Rungs are level (the paper's premise): the axis is the fitted one laid level, so the
-        // depth noise along the viewing rays tilts it no more.
-        let axis = if c.horizontality.level_axis {
-            let level = axis.into_inner() - down.as_ref() * axis.dot(down);
-            let level = if level.x < 0.0 { -level } else { level };
-            Unit::try_new(level, 1e-9).unwrap_or(axis)
-        } else {
-            axis
-        };
+        let (centroid, (axis, _)) = (fit.mean(), self.fitted_axis(&fit, down)?);
         let second = self.scan(depth, &centroid, &axis, (lo - shift, hi - shift)).ok_or("its axis leaves the view")?;
         let (lo, hi) = second.extent();
         let extent = hi - lo;
@@ -279,6 +265,10 @@ impl Detector {
             ));
         }
         let surface = centroid + axis.as_ref() * (0.5 * (lo + hi));
+        // The cells' axis can be off by several degrees (one short cell sees little of the
+        // rung's yaw), so the first scan's tube misses the rung's ends; the second scan, along
+        // the refitted axis, holds the whole rung: the axis is fitted once more to its pixels.
+        let (axis, tilt) = self.fitted_axis(&second.moments_within(lo, hi), down)?;
         // Rungs are seen from the approach, across the line of sight; an edge receding from the
         // camera (a box's top, a table's side) is not one.
         let inclination = axis.dot(&surface.coords.normalize()).abs().clamp(0.0, 1.0).asin();
@@ -327,6 +317,25 @@ impl Detector {
             height_m: mounting.camera_height_m - along_down,
             horizontal_distance_m: (center.coords - down.as_ref() * along_down).norm(),
         })
+    }
+
+    /// The principal axis of a line scan's inliers, laid level when so configured (rungs are
+    /// level, the paper's premise: the depth noise along the viewing rays then tilts it no
+    /// more), with the fitted axis' angle from the horizontal plane; or why it is not a rung's.
+    fn fitted_axis(&self, fit: &Moments, down: &Unit<Vector3<f64>>) -> Result<(Unit<Vector3<f64>>, f64), String> {
+        let h = &self.config.horizontality;
+        let (axes, _) = fit.principal_axes();
+        let axis = axes[0];
+        let tilt = axis.dot(down).abs().clamp(0.0, 1.0).asin();
+        if tilt > h.max_tilt_deg.to_radians() {
+            return Err(format!("refitted axis {:.1} deg from horizontal", tilt.to_degrees()));
+        }
+        if !h.level_axis {
+            return Ok((axis, tilt));
+        }
+        let level = axis.into_inner() - down.as_ref() * axis.dot(down);
+        let level = if level.x < 0.0 { -level } else { level };
+        Ok((Unit::try_new(level, 1e-9).unwrap_or(axis), tilt))
     }
 
     /// The pixels near the line `centroid + t axis` for `t` within `span` widened by 0.15 m:
