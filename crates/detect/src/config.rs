@@ -32,6 +32,11 @@ pub struct GridConfig {
     /// it at most `max_gap_fraction` of the foreground's.
     pub gap_m: f64,
     pub max_gap_fraction: f64,
+    /// A surface, not a rung: a cell whose readings are at least this fraction foreground, with
+    /// the cell above or below as full at its depth, so that the foreground is taller than
+    /// `rung.max_diameter_mm` (two cells: 64 px, 9 cm at 0.8 m). A frontal wall's or box's cell
+    /// is as elongated as the 48 x 32 cell itself and would otherwise pass for a rung seed.
+    pub surface_fill_fraction: f64,
 }
 
 impl Default for GridConfig {
@@ -46,6 +51,7 @@ impl Default for GridConfig {
             row_step_px: 2,
             gap_m: 0.06,
             max_gap_fraction: 0.3,
+            surface_fill_fraction: 0.8,
         }
     }
 }
@@ -251,11 +257,12 @@ impl DetectionConfig {
         if !(h.max_tilt_deg > 0.0 && h.max_tilt_deg < 45.0 && h.min_elongation >= 1.0) {
             return Err("[horizontality] max_tilt_deg must lie within (0, 45) and min_elongation be >= 1".into());
         }
-        if !(0.0..=1.0).contains(&g.max_gap_fraction) || g.band_noise_sigmas < 0.0 || g.depth_noise_at_1m_m < 0.0 {
-            return Err(
-                "[grid] max_gap_fraction must lie within [0, 1], band_noise_sigmas and depth_noise_at_1m_m be >= 0"
-                    .into(),
-            );
+        if !(0.0..=1.0).contains(&g.max_gap_fraction)
+            || !(g.surface_fill_fraction > 0.0 && g.surface_fill_fraction <= 1.0)
+            || g.band_noise_sigmas < 0.0
+            || g.depth_noise_at_1m_m < 0.0
+        {
+            return Err("[grid] max_gap_fraction must lie within [0, 1], surface_fill_fraction within (0, 1], band_noise_sigmas and depth_noise_at_1m_m be >= 0".into());
         }
         if self.cluster.sample_step_px == 0 || self.cluster.min_cells == 0 {
             return Err("[cluster] sample_step_px and min_cells must be at least 1".into());

@@ -129,7 +129,16 @@ impl Detector {
         }
         let c = &self.config;
         let down = mounting.down();
-        let cells = analyse_cells(depth, &self.rays, &c.grid, &c.horizontality, c.cluster.sample_step_px, &down);
+        let max_diameter_m = 1e-3 * c.rung.max_diameter_mm;
+        let cells = analyse_cells(
+            depth,
+            &self.rays,
+            &c.grid,
+            &c.horizontality,
+            c.cluster.sample_step_px,
+            max_diameter_m,
+            &down,
+        );
 
         // Cluster the kept cells' samples; a cell joins the cluster most of its samples are in.
         let mut samples = Vec::new();

@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix3, Point3, Unit, Vector3};
 use rung_rgbd::{DepthImage, PixelRays};
+use wide::f32x4;
 
 use crate::{GridConfig, HorizontalityConfig};
 
@@ -19,6 +20,9 @@ pub enum CellVerdict {
     Tilted,
     /// The foreground is wider across its axis than a rung.
     Thick,
+    /// The foreground fills the cell and continues, as full and at its depth, over the cell
+    /// above or below: a surface taller than any rung (a wall, a box's face).
+    Surface,
     /// A horizontal, elongated, free-standing foreground: a rung seed.
     Kept,
 }
@@ -93,6 +97,8 @@ pub struct Cell {
     pub v1: u32,
     /// The cell's nearest reading (m; 0 when the cell has none).
     pub nearest_m: f64,
+    /// Valid readings on the rows read.
+    pub readings: usize,
     /// The foreground: readings within the band of the nearest.
     pub moments: Moments,
     /// Readings in the gap just behind the band.
@@ -111,12 +117,14 @@ pub struct Cell {
 }
 
 /// Cuts `depth` into cells and judges each; `down` is gravity in the optical frame.
+/// `max_rung_diameter_m` bounds a rung's height, above which a full foreground is a surface.
 pub(crate) fn analyse_cells(
     depth: &DepthImage,
     rays: &PixelRays,
     grid: &GridConfig,
     shape: &HorizontalityConfig,
     sample_step_px: u32,
+    max_rung_diameter_m: f64,
     down: &Unit<Vector3<f64>>,
 ) -> Vec<Cell> {
     let (w, h) = (depth.width, depth.height);
@@ -127,25 +135,28 @@ pub(crate) fn analyse_cells(
     for v0 in (0..h).step_by(grid.cell_height_px as usize) {
         for u0 in (0..w).step_by(grid.cell_width_px as usize) {
             let (u1, v1) = ((u0 + grid.cell_width_px).min(w) - 1, (v0 + grid.cell_height_px).min(h) - 1);
-            // The nearest reading: positive finite f32 order as their bit patterns do, so the
-            // minimum is an integer minimum (which vectorises); 0, negative values, infinity and
-            // NaN map to or above the infinity's pattern and mean no reading.
-            let mut nearest_bits = u32::MAX;
+            // The nearest reading (0, negative values and NaN are no reading), four at a time.
+            let mut nearest4 = f32x4::splat(f32::INFINITY);
+            let mut nearest = f32::INFINITY;
             for v in v0..=v1 {
                 let row = &depth.data[(v * w) as usize..][u0 as usize..=u1 as usize];
-                nearest_bits = row.iter().fold(nearest_bits, |m, &z| {
-                    let b = z.to_bits();
-                    m.min(if b == 0 { u32::MAX } else { b })
-                });
+                let chunks = row.chunks_exact(4);
+                for &z in chunks.remainder() {
+                    nearest = if z > 0.0 { nearest.min(z) } else { nearest };
+                }
+                for chunk in chunks {
+                    let z = f32x4::from(<[f32; 4]>::try_from(chunk).expect("chunks of 4"));
+                    nearest4 = nearest4.min(z.simd_gt(f32x4::ZERO).select(z, f32x4::splat(f32::INFINITY)));
+                }
             }
-            let nearest =
-                if nearest_bits < f32::INFINITY.to_bits() { f32::from_bits(nearest_bits) } else { f32::INFINITY };
+            let nearest = nearest4.to_array().into_iter().fold(nearest, f32::min);
             let mut cell = Cell {
                 u0,
                 u1,
                 v0,
                 v1,
                 nearest_m: 0.0,
+                readings: 0,
                 moments: Moments::default(),
                 gap_points: 0,
                 axis: Vector3::x_axis(),
@@ -160,47 +171,30 @@ pub(crate) fn analyse_cells(
                 let band = (nearest as f64 + grid.band_m(nearest as f64)) as f32;
                 let gap = band + grid.gap_m as f32;
                 samples.clear();
-                // Per row in f32 (at most a cell's width of terms), per cell in f64.
-                let mut s = [0f64; 9];
-                let mut n = 0usize;
+                let mut stats = RowStats::default();
                 let row_step = grid.row_step_px.max(1);
                 for v in (v0..=v1).step_by(row_step as usize) {
-                    // Sampled rows: every `step` pixel rows (at least every row read), and the last.
-                    let sample_row = (v - v0) % step.max(row_step) == 0 || v + row_step > v1;
                     let row = &depth.data[(v * w + u0) as usize..=(v * w + u1) as usize];
-                    let mut column_countdown = 0;
-                    let mut r = [0f32; 9];
-                    for (i, &z) in row.iter().enumerate() {
-                        let sample_column = column_countdown == 0 || i as u32 == u1 - u0;
-                        column_countdown = if column_countdown == 0 { step - 1 } else { column_countdown - 1 };
-                        if z <= 0.0 {
-                            continue;
-                        }
-                        if z <= band {
-                            let u = u0 + i as u32;
-                            let (x, y) = rays.get(u, v);
-                            let (px, py) = (x * z, y * z);
-                            n += 1;
-                            r[0] += px;
-                            r[1] += py;
-                            r[2] += z;
-                            r[3] += px * px;
-                            r[4] += px * py;
-                            r[5] += px * z;
-                            r[6] += py * py;
-                            r[7] += py * z;
-                            r[8] += z * z;
-                            // Samples on a grid that includes the cell's last row and column, so
-                            // that neighbouring cells' samples are a pixel or two apart.
-                            if sample_row && sample_column {
-                                samples.push([px, py, z]);
+                    let (xs, ys) = rays.row(v, u0, u1);
+                    stats.add_row(row, xs, ys, band, gap);
+                    // Samples on a grid that includes the cell's last row and column, so that
+                    // neighbouring cells' samples are a pixel or two apart: every `step` pixel
+                    // rows (at least every row read), and the last.
+                    if (v - v0) % step.max(row_step) == 0 || v + row_step > v1 {
+                        let last = row.len() - 1;
+                        for i in
+                            (0..row.len()).step_by(step as usize).chain((last % step as usize != 0).then_some(last))
+                        {
+                            let z = row[i];
+                            if z > 0.0 && z <= band {
+                                samples.push([xs[i] * z, ys[i] * z, z]);
                             }
-                        } else if z <= gap {
-                            cell.gap_points += 1;
                         }
                     }
-                    s.iter_mut().zip(r).for_each(|(s, r)| *s += r as f64);
                 }
+                let (s, n, readings) = (stats.sums, stats.foreground as usize, stats.readings as usize);
+                cell.gap_points = stats.gap as usize;
+                cell.readings = readings;
                 cell.moments = Moments {
                     count: n,
                     sum: Vector3::new(s[0], s[1], s[2]),
@@ -214,7 +208,92 @@ pub(crate) fn analyse_cells(
             cells.push(cell);
         }
     }
+    mark_surfaces(&mut cells, w.div_ceil(grid.cell_width_px) as usize, rays, grid, max_rung_diameter_m);
     cells
+}
+
+/// Kept cells that are part of a surface taller than a rung become [`CellVerdict::Surface`]: a
+/// full cell whose full neighbours above and below at its depth (itself included) make a
+/// foreground taller than `max_rung_diameter_m`.
+fn mark_surfaces(cells: &mut [Cell], columns: usize, rays: &PixelRays, grid: &GridConfig, max_rung_diameter_m: f64) {
+    let fill = grid.surface_fill_fraction;
+    let full = |cell: &Cell| cell.moments.count as f64 >= fill * cell.readings.max(1) as f64;
+    let surfaces: Vec<usize> = (0..cells.len())
+        .filter(|&i| {
+            let cell = &cells[i];
+            if cell.verdict != CellVerdict::Kept || !full(cell) {
+                return false;
+            }
+            let band = grid.band_m(cell.nearest_m);
+            let continues = |other: Option<&Cell>| {
+                other.is_some_and(|o| o.nearest_m > 0.0 && (o.nearest_m - cell.nearest_m).abs() <= band && full(o))
+            };
+            let above = i.checked_sub(columns).map(|k| &cells[k]);
+            let run = 1 + usize::from(continues(above)) + usize::from(continues(cells.get(i + columns)));
+            // The cell's height seen at its depth, of which at least `fill` is foreground.
+            let cell_height = (rays.get(cell.u0, cell.v1).1 - rays.get(cell.u0, cell.v0).1) as f64
+                * (cell.v1 - cell.v0 + 1) as f64
+                / (cell.v1 - cell.v0).max(1) as f64
+                * cell.nearest_m;
+            run as f64 * fill * cell_height > max_rung_diameter_m
+        })
+        .collect();
+    for i in surfaces {
+        cells[i].verdict = CellVerdict::Surface;
+        cells[i].samples = Vec::new();
+    }
+}
+
+/// A cell's foreground sums (x, y, z, xx, xy, xz, yy, yz, zz; in f64 across rows) and counts.
+#[derive(Default)]
+struct RowStats {
+    sums: [f64; 9],
+    foreground: u32,
+    readings: u32,
+    gap: u32,
+}
+
+impl RowStats {
+    /// Adds a row's readings `z` (with their rays `x`, `y`): foreground within `band` (of the
+    /// readings above 0), gap within `gap`. Four pixels at a time: strict floating-point order
+    /// keeps the compiler from vectorising a single accumulator.
+    fn add_row(&mut self, z: &[f32], x: &[f32], y: &[f32], band: f32, gap: f32) {
+        let zero = f32x4::ZERO;
+        let (band4, gap4) = (f32x4::splat(band), f32x4::splat(gap));
+        let mut acc = [zero; 9];
+        let mut counts = [zero; 3];
+        let mut add = |z: f32x4, x: f32x4, y: f32x4| {
+            let valid = z.simd_gt(zero);
+            let near = valid & z.simd_le(band4);
+            let behind = z.simd_gt(band4) & z.simd_le(gap4);
+            let zf = near.select(z, zero);
+            let (px, py) = (x * zf, y * zf);
+            let terms = [px, py, zf, px * px, px * py, px * zf, py * py, py * zf, zf * zf];
+            for (a, t) in acc.iter_mut().zip(terms) {
+                *a += t;
+            }
+            let one = f32x4::ONE;
+            counts[0] += near.select(one, zero);
+            counts[1] += valid.select(one, zero);
+            counts[2] += behind.select(one, zero);
+        };
+        let lanes = |s: &[f32]| f32x4::from(<[f32; 4]>::try_from(s).expect("chunks of 4"));
+        let tail = z.len() - z.len() % 4;
+        for ((z, x), y) in z.chunks_exact(4).zip(x.chunks_exact(4)).zip(y.chunks_exact(4)) {
+            add(lanes(z), lanes(x), lanes(y));
+        }
+        for i in tail..z.len() {
+            let lane0 = |v: f32| f32x4::new([v, 0.0, 0.0, 0.0]);
+            add(lane0(z[i]), lane0(x[i]), lane0(y[i]));
+        }
+        for (s, a) in self.sums.iter_mut().zip(acc) {
+            *s += a.reduce_add() as f64;
+        }
+        // Counts of at most a cell's width per lane: exact in f32.
+        self.foreground += counts[0].reduce_add() as u32;
+        self.readings += counts[1].reduce_add() as u32;
+        self.gap += counts[2].reduce_add() as u32;
+    }
 }
 
 fn judge(cell: &mut Cell, grid: &GridConfig, shape: &HorizontalityConfig, max_tilt: f64, down: &Unit<Vector3<f64>>) {
@@ -239,4 +318,41 @@ fn judge(cell: &mut Cell, grid: &GridConfig, shape: &HorizontalityConfig, max_ti
     } else {
         CellVerdict::Kept
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The four-lane row sums equal plain sums in f64, and the counts are exact, for rows
+        /// of any length with missing (0), negative and NaN readings.
+        #[test]
+        fn row_stats_equal_plain_sums(
+            row in proptest::collection::vec((prop_oneof![Just(0.0f32), Just(-1.0), Just(f32::NAN), 0.5f32..3.0], -0.6f32..0.6, -0.5f32..0.5), 1..60),
+            band in 0.8f32..2.0,
+        ) {
+            let (z, (x, y)): (Vec<f32>, (Vec<f32>, Vec<f32>)) = row.iter().map(|&(z, x, y)| (z, (x, y))).unzip();
+            let gap = band + 0.06;
+            let mut stats = RowStats::default();
+            stats.add_row(&z, &x, &y, band, gap);
+            let mut expected = [0f64; 9];
+            let (mut near, mut valid, mut behind) = (0, 0, 0);
+            for i in 0..z.len() {
+                valid += u32::from(z[i] > 0.0);
+                behind += u32::from(z[i] > band && z[i] <= gap);
+                if z[i] > 0.0 && z[i] <= band {
+                    near += 1;
+                    let p = [(x[i] * z[i]) as f64, (y[i] * z[i]) as f64, z[i] as f64];
+                    let terms = [p[0], p[1], p[2], p[0] * p[0], p[0] * p[1], p[0] * p[2], p[1] * p[1], p[1] * p[2], p[2] * p[2]];
+                    expected.iter_mut().zip(terms).for_each(|(e, t)| *e += t);
+                }
+            }
+            prop_assert_eq!((stats.foreground, stats.readings, stats.gap), (near, valid, behind));
+            for (s, e) in stats.sums.iter().zip(expected) {
+                prop_assert!((s - e).abs() <= 1e-5 * (1.0 + e.abs()), "{} vs {}", s, e);
+            }
+        }
+    }
 }

@@ -73,6 +73,35 @@ fn an_empty_scene_has_no_candidate_and_no_error() {
 }
 
 #[test]
+fn a_near_wall_is_a_surface_while_a_thick_rung_filling_its_cells_is_kept() {
+    let camera = camera();
+    // A wall 0.9 m ahead: its 48 x 32 px cells are as elongated as the cell (1.5) and only
+    // 5 cm tall, so shape alone would keep them as rung seeds.
+    let mut depth = DepthImage::new(640, 480);
+    with_wall_and_floor(&camera, &mut depth, 0.9);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    let surfaces = found.cells.iter().filter(|c| c.verdict == CellVerdict::Surface).count();
+    assert!(surfaces >= 100, "{surfaces} surface cells");
+    assert!(found.cells.iter().all(|c| c.verdict != CellVerdict::Kept));
+    assert!(found.candidates.is_empty(), "{:#?}", found.candidates);
+
+    // A 48 mm rung 0.85 m ahead is 32 px tall and fills the cells of rows 192-223, but the
+    // cells above and below see the wall 0.3 m behind it, not more of it: it stays a rung.
+    let mut depth = DepthImage::new(640, 480);
+    let rung = Point3::new(0.0, -0.0477, 0.85);
+    paint_pipe(&camera, &mut depth, &rung, &Vector3::x(), 0.048, 0.45);
+    with_wall_and_floor(&camera, &mut depth, 1.15);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    let full_rung_cell = found.cells.iter().find(|c| (c.u0, c.v0) == (288, 192)).unwrap();
+    assert!(full_rung_cell.moments.count == full_rung_cell.readings, "{full_rung_cell:?}");
+    assert_eq!(full_rung_cell.verdict, CellVerdict::Kept, "{full_rung_cell:?}");
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.candidates);
+    let c = &found.candidates[0];
+    assert!((c.center_m - rung).norm() < 0.01, "centre {:?}", c.center_m);
+    assert!((c.diameter_m - 0.048).abs() < 0.002, "diameter {} mm", c.diameter_m * 1e3);
+}
+
+#[test]
 fn an_all_invalid_depth_image_is_a_clear_error() {
     let detector = ideal_detector(DetectionConfig::default());
     let e = detector.detect(&DepthImage::new(640, 480), &LEVEL).unwrap_err();

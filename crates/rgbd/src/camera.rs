@@ -173,26 +173,44 @@ pub(crate) fn check_distortion_model(model: &str) -> Result<(), String> {
 #[derive(Debug, Clone)]
 pub struct PixelRays {
     width: u32,
-    xy: Vec<(f32, f32)>,
+    x: Vec<f32>,
+    y: Vec<f32>,
 }
 
 impl PixelRays {
     /// Tabulates `camera.normalized` at every pixel centre.
     pub fn new(camera: &CameraModel) -> Self {
-        let mut xy = Vec::with_capacity((camera.width * camera.height) as usize);
+        let n = (camera.width * camera.height) as usize;
+        let (mut xs, mut ys) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for v in 0..camera.height {
             for u in 0..camera.width {
                 let (x, y) = camera.normalized(u as f64, v as f64);
-                xy.push((x as f32, y as f32));
+                xs.push(x as f32);
+                ys.push(y as f32);
             }
         }
-        PixelRays { width: camera.width, xy }
+        PixelRays { width: camera.width, x: xs, y: ys }
     }
 
     /// Normalised coordinates of pixel `(u, v)`. Panics outside the image.
     #[inline]
     pub fn get(&self, u: u32, v: u32) -> (f32, f32) {
-        self.xy[(v * self.width + u) as usize]
+        let i = (v * self.width + u) as usize;
+        (self.x[i], self.y[i])
+    }
+
+    /// Normalised x and y coordinates of the pixels `u0..=u1` of row `v`. Panics outside the
+    /// image.
+    ///
+    /// ```
+    /// let c = rung_rgbd::CameraModel::pinhole(8, 6, 4.0, 4.0, 0.0, 0.0);
+    /// let rays = rung_rgbd::PixelRays::new(&c);
+    /// assert_eq!(rays.row(2, 3, 4), (&[0.75, 1.0][..], &[0.5, 0.5][..]));
+    /// ```
+    #[inline]
+    pub fn row(&self, v: u32, u0: u32, u1: u32) -> (&[f32], &[f32]) {
+        let range = (v * self.width + u0) as usize..=(v * self.width + u1) as usize;
+        (&self.x[range.clone()], &self.y[range])
     }
 }
 
