@@ -387,34 +387,66 @@ impl Detector {
             shell: vec![0; bins],
             max_gap_bins: (c.max_gap_m / BIN_M).round() as usize,
         };
-        let (inlier2, inner2, outer2) = (c.axis_inlier_m.powi(2), inner * inner, outer * outer);
-        let slope = if (along.1 - along.0).abs() > 1e-9 { (across.1 - across.0) / (along.1 - along.0) } else { 0.0 };
-        // Every second pixel of every second line: a rung 6 px tall still gives a few per bin.
-        for i in (s0 as u32..=(s1.max(s0)) as u32).step_by(SCAN_STEP) {
-            let centre = across.0 + slope * (i as f64 - along.0);
-            let (j0, j1) = ((centre - margin).max(0.0).floor(), (centre + margin).min(across_max).ceil());
-            if j0 > j1 {
-                continue;
+        // Per pixel in f32, relative to the centroid (distances of centimetres, to well under
+        // a millimetre); the inliers' moments in f64.
+        let (inlier2, inner2, outer2) =
+            ((c.axis_inlier_m * c.axis_inlier_m) as f32, (inner * inner) as f32, (outer * outer) as f32);
+        let (cx, cy, cz) = (centroid.x as f32, centroid.y as f32, centroid.z as f32);
+        let (ax, ay, az) = (axis.x as f32, axis.y as f32, axis.z as f32);
+        let (offset32, per_bin, bins32) = (offset as f32, (1.0 / BIN_M) as f32, bins as f32);
+        let mut visit = |u: u32, v: u32| {
+            let z = depth.data[(v * depth.width + u) as usize];
+            if !(z > 0.0) {
+                return;
             }
-            for j in (j0 as u32..=j1 as u32).step_by(SCAN_STEP) {
-                let (u, v) = if mostly_across { (i, j) } else { (j, i) };
-                let z = depth.data[(v * depth.width + u) as usize];
-                if z <= 0.0 {
+            let (x, y) = self.rays.get(u, v);
+            let (wx, wy, wz) = (x * z - cx, y * z - cy, z - cz);
+            let t = wx * ax + wy * ay + wz * az;
+            let k = (t - offset32) * per_bin;
+            if !(k >= 0.0 && k < bins32) {
+                return;
+            }
+            let d2 = wx * wx + wy * wy + wz * wz - t * t;
+            if d2 <= inlier2 {
+                scan.inliers[k as usize].add(&Vector3::new((x * z) as f64, (y * z) as f64, z as f64));
+            } else if d2 > inner2 && d2 <= outer2 {
+                scan.shell[k as usize] += 1;
+            }
+        };
+        let slope = if (along.1 - along.0).abs() > 1e-9 { (across.1 - across.0) / (along.1 - along.0) } else { 0.0 };
+        // Every second pixel of every second row (a rung 6 px tall still gives a few per bin),
+        // row by row: within `margin` of the line's image across its longer image direction.
+        if mostly_across {
+            // Each column `u` of the lattice reads every second row from `j0(u)` to `j1(u)`;
+            // visited row by row (the image's memory order), the same pixels.
+            let rows = |u: f64| {
+                let centre = across.0 + slope * (u - along.0);
+                ((centre - margin).max(0.0).floor(), (centre + margin).min(across_max).ceil())
+            };
+            let ((a0, a1), (b0, b1)) = (rows(s0), rows(s1.max(s0)));
+            let columns: Vec<(u32, u32, u32)> = (s0 as u32..=(s1.max(s0)) as u32)
+                .step_by(SCAN_STEP)
+                .filter_map(|u| {
+                    let (j0, j1) = rows(u as f64);
+                    (j0 <= j1).then_some((u, j0 as u32, j1 as u32))
+                })
+                .collect();
+            for v in (a0.min(b0) as u32)..=(a1.max(b1) as u32) {
+                for &(u, j0, j1) in &columns {
+                    if v >= j0 && v <= j1 && (v - j0) % SCAN_STEP as u32 == 0 {
+                        visit(u, v);
+                    }
+                }
+            }
+        } else {
+            for v in (s0 as u32..=(s1.max(s0)) as u32).step_by(SCAN_STEP) {
+                let centre = across.0 + slope * (v as f64 - along.0);
+                let (j0, j1) = ((centre - margin).max(0.0).floor(), (centre + margin).min(across_max).ceil());
+                if j0 > j1 {
                     continue;
                 }
-                let (x, y) = self.rays.get(u, v);
-                let p = Vector3::new((x * z) as f64, (y * z) as f64, z as f64);
-                let w = p - centroid.coords;
-                let t = w.dot(axis);
-                let k = (t - offset) / BIN_M;
-                if !(k >= 0.0 && (k as usize) < bins) {
-                    continue;
-                }
-                let d2 = w.norm_squared() - t * t;
-                if d2 <= inlier2 {
-                    scan.inliers[k as usize].add(&p);
-                } else if d2 > inner2 && d2 <= outer2 {
-                    scan.shell[k as usize] += 1;
+                for u in (j0 as u32..=j1 as u32).step_by(SCAN_STEP) {
+                    visit(u, v);
                 }
             }
         }
