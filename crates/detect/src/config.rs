@@ -74,7 +74,9 @@ impl GridConfig {
 pub struct HorizontalityConfig {
     pub max_tilt_deg: f64,
     /// Report a candidate's axis laid level (its fitted direction without the component along
-    /// gravity): rungs are level, and the fit's tilt is mostly depth noise.
+    /// gravity): rungs are level, and the fit's tilt is mostly depth noise. Its yaw then also comes
+    /// from the rung's image line (a level line in the plane through it and the camera centre),
+    /// weighted against the 3-D points' yaw by their standard errors.
     pub level_axis: bool,
     pub min_elongation: f64,
     pub max_thickness_m: f64,

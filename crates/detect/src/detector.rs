@@ -278,6 +278,7 @@ impl Detector {
         // rung's yaw), so the first scan's tube misses the rung's ends; the second scan, along
         // the refitted axis, holds the whole rung: the axis is fitted once more to its pixels.
         let (axis, tilt) = self.fitted_axis(&second.moments_within(lo, hi), down)?;
+        let axis = if c.horizontality.level_axis { fused_level_axis(&second, lo, hi, &axis, down) } else { axis };
         // Rungs are seen from the approach, across the line of sight; an edge receding from the
         // camera (a box's top, a table's side) is not one.
         let inclination = axis.dot(&surface.coords.normalize()).abs().clamp(0.0, 1.0).asin();
@@ -384,6 +385,7 @@ impl Detector {
         let mut scan = LineScan {
             offset,
             inliers: vec![Moments::default(); bins],
+            image: vec![Moments::default(); bins],
             shell: vec![0; bins],
             max_gap_bins: (c.max_gap_m / BIN_M).round() as usize,
         };
@@ -409,6 +411,7 @@ impl Detector {
             let d2 = wx * wx + wy * wy + wz * wz - t * t;
             if d2 <= inlier2 {
                 scan.inliers[k as usize].add(&Vector3::new((x * z) as f64, (y * z) as f64, z as f64));
+                scan.image[k as usize].add(&Vector3::new(x as f64, y as f64, 0.0));
             } else if d2 > inner2 && d2 <= outer2 {
                 scan.shell[k as usize] += 1;
             }
@@ -487,6 +490,96 @@ impl Detector {
     }
 }
 
+/// A slope and its standard error, by least squares of `h` on `t` weighted by `w` (a bin's
+/// point count: its centroid's variance goes as one over it).
+fn weighted_slope(samples: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+    if samples.len() < 4 {
+        return None;
+    }
+    let sw: f64 = samples.iter().map(|s| s.2).sum();
+    let (tm, hm) = samples.iter().fold((0.0, 0.0), |(a, b), &(t, h, w)| (a + w * t, b + w * h));
+    let (tm, hm) = (tm / sw, hm / sw);
+    let stt: f64 = samples.iter().map(|&(t, _, w)| w * (t - tm) * (t - tm)).sum();
+    if stt <= 0.0 {
+        return None;
+    }
+    let slope = samples.iter().map(|&(t, h, w)| w * (t - tm) * (h - hm)).sum::<f64>() / stt;
+    let residual: f64 = samples.iter().map(|&(t, h, w)| w * (h - hm - slope * (t - tm)).powi(2)).sum();
+    // Residual variance of a unit weight over the degrees of freedom, as the slope's variance.
+    let unit_variance = residual / (sw * (samples.len() - 2) as f64 / samples.len() as f64);
+    Some((slope, (unit_variance / stt).sqrt()))
+}
+
+/// The rung's level axis from two independent views of its yaw, weighted by their standard
+/// errors: the depth (the bins' 3-D centroids across the axis, against depth noise), and the
+/// image (the bins' pixel centroids give the axis' image line; a level line is the plane
+/// through it and the camera centre cut by the horizontal, which depth noise does not touch,
+/// undetermined as that plane nears the horizontal). `axis` is the level depth fit; it is
+/// returned as is when either view has too few bins.
+fn fused_level_axis(
+    scan: &LineScan,
+    lo: f64,
+    hi: f64,
+    axis: &Unit<Vector3<f64>>,
+    down: &Unit<Vector3<f64>>,
+) -> Unit<Vector3<f64>> {
+    let bins = scan.bin(lo)..=scan.bin(hi - 1e-9);
+    let across = Unit::new_normalize(axis.cross(down));
+    let fit = scan.moments_within(lo, hi);
+    let centre = fit.mean();
+    let depth: Vec<(f64, f64, f64)> = bins
+        .clone()
+        .filter(|&k| scan.inliers[k].count >= 3)
+        .map(|k| {
+            let d = scan.inliers[k].mean() - centre;
+            (d.dot(axis), d.dot(&across), scan.inliers[k].count as f64)
+        })
+        .collect();
+    let Some((depth_slope, depth_error)) = weighted_slope(&depth) else {
+        return *axis;
+    };
+    let depth_axis = Unit::new_normalize(axis.as_ref() + across.as_ref() * depth_slope);
+    let image = scan.image_moments_within(lo, hi);
+    if image.count < 3 {
+        return depth_axis;
+    }
+    let (image_axes, _) = image.principal_axes();
+    let (e, m) = (image_axes[0].into_inner(), image.mean());
+    let e_across = Vector3::new(-e.y, e.x, 0.0);
+    let pixels: Vec<(f64, f64, f64)> = bins
+        .filter(|&k| scan.image[k].count >= 3)
+        .map(|k| {
+            let d = scan.image[k].mean() - m;
+            (d.dot(&e), d.dot(&e_across), scan.image[k].count as f64)
+        })
+        .collect();
+    let Some((image_slope, image_error)) = weighted_slope(&pixels) else {
+        return depth_axis;
+    };
+    // The level line imaged along direction `dir` through the pixels' centroid.
+    let level_line = |dir: Vector3<f64>| {
+        let normal = Vector3::new(m.x, m.y, 1.0).cross(&dir);
+        let d = normal.cross(down);
+        Unit::try_new(if d.dot(&depth_axis) < 0.0 { -d } else { d }, 1e-12)
+    };
+    let yaw_of = |d: &Unit<Vector3<f64>>| d.dot(&depth_axis.cross(down)).atan2(d.dot(&depth_axis));
+    let (Some(image_axis), Some(perturbed)) =
+        (level_line(e + e_across * image_slope), level_line(e + e_across * (image_slope + image_error)))
+    else {
+        return depth_axis;
+    };
+    let (image_yaw, image_yaw_error) = (yaw_of(&image_axis), (yaw_of(&perturbed) - yaw_of(&image_axis)).abs());
+    let (wd, wi) = (1.0 / depth_error.atan().powi(2).max(1e-12), 1.0 / image_yaw_error.powi(2).max(1e-12));
+    let yaw = image_yaw * wi / (wi + wd);
+    let turned = depth_axis.as_ref() * yaw.cos() + depth_axis.cross(down) * yaw.sin();
+    let turned = Unit::new_normalize(turned);
+    if turned.x < 0.0 {
+        -turned
+    } else {
+        turned
+    }
+}
+
 /// True when `b`'s centre lies on `a` (within 30 mm of its axis, inside its extent) and their
 /// axes are within 10 deg.
 fn same_rung(a: &Candidate, b: &Candidate) -> bool {
@@ -522,6 +615,8 @@ struct LineScan {
     /// `t` of the first bin's start.
     offset: f64,
     inliers: Vec<Moments>,
+    /// The inliers' normalised image coordinates `(x, y, 0)`, per bin.
+    image: Vec<Moments>,
     shell: Vec<usize>,
     max_gap_bins: usize,
 }
@@ -567,6 +662,12 @@ impl LineScan {
         m
     }
 
+    fn image_moments_within(&self, lo: f64, hi: f64) -> Moments {
+        let mut m = Moments::default();
+        (self.bin(lo)..=self.bin(hi - 1e-9)).for_each(|k| m.merge(&self.image[k]));
+        m
+    }
+
     /// Inlier and shell counts of the bins within `[lo, hi]`.
     fn counts_within(&self, lo: f64, hi: f64) -> (usize, usize) {
         if hi <= lo {
@@ -582,6 +683,20 @@ mod tests {
     use super::*;
     use nalgebra::{Matrix3, Rotation3};
     use proptest::prelude::*;
+
+    #[test]
+    fn weighted_slope_is_exact_on_a_line_and_its_error_grows_with_the_scatter() {
+        let line: Vec<(f64, f64, f64)> = (0..10).map(|i| (i as f64, 0.5 + 0.1 * i as f64, 1.0 + i as f64)).collect();
+        let (slope, error) = weighted_slope(&line).unwrap();
+        assert!((slope - 0.1).abs() < 1e-12 && error < 1e-9, "{slope} {error}");
+        // +-1 alternating about the line: the slope's error is the scatter over the spread of t.
+        let scattered: Vec<(f64, f64, f64)> =
+            (0..10).map(|i| (i as f64, 0.1 * i as f64 + if i % 2 == 0 { 1.0 } else { -1.0 }, 1.0)).collect();
+        let (_, error) = weighted_slope(&scattered).unwrap();
+        let stt: f64 = (0..10).map(|i| (i as f64 - 4.5).powi(2)).sum();
+        assert!(error > 0.5 / stt.sqrt() && error < 2.0 / stt.sqrt(), "{error}");
+        assert!(weighted_slope(&line[..3]).is_none());
+    }
 
     proptest! {
         /// Gravity from the mounting formula equals the one from composing the rotations

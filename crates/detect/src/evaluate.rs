@@ -240,19 +240,24 @@ impl fmt::Display for DetectionReport {
             self.frames,
             self.false_candidates
         )?;
+        let within = |values: &[f64], limit: f64| {
+            pct(values.iter().filter(|&&v| v <= limit).count() as f64 / values.len().max(1) as f64)
+        };
         let (m, p, x) = summary(&self.axis_errors_deg);
         writeln!(
             f,
-            "axis error, deg:            mean {m:.2}  p95 {p:.2}  max {x:.2}  ({} rungs)",
+            "axis error, deg:            mean {m:.2}  p95 {p:.2}  max {x:.2}  within 2 deg {:.1}%  ({} rungs)",
+            within(&self.axis_errors_deg, 2.0),
             self.axis_errors_deg.len()
         )?;
         let (m, p, x) = summary(&self.center_errors_m);
         writeln!(
             f,
-            "centre error, mm:           mean {:.1}  p95 {:.1}  max {:.1}  ({} rungs with both ends in view)",
+            "centre error, mm:           mean {:.1}  p95 {:.1}  max {:.1}  within 10 mm {:.1}%  ({} rungs with both ends in view)",
             m * 1e3,
             p * 1e3,
             x * 1e3,
+            within(&self.center_errors_m, 0.010),
             self.center_errors_m.len()
         )?;
         let (m, p, x) = summary(&self.center_off_axis_m);

@@ -102,6 +102,70 @@ fn a_near_wall_is_a_surface_while_a_thick_rung_filling_its_cells_is_kept() {
 }
 
 #[test]
+fn a_yawed_rung_under_correlated_depth_noise_gets_its_yaw_from_the_image_too() {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let camera = camera();
+    // The mast camera (pitched down 0.2 rad, 1 m high) before a 35 mm rung 0.5 m high and
+    // 1.2 m ahead, turned 8 deg about the vertical; a wall 0.8 m behind; correlated depth noise
+    // of twice the Xtion's (12 mm at 1 m, growing as z^2: 17 mm here), which the detector is told.
+    // The rung's 3-D points alone then give its yaw to a few degrees; its image line does not
+    // depend on the depth noise, and the two are weighted by their standard errors.
+    let noise_at_1m = 0.012;
+    let mut config = DetectionConfig::default();
+    config.grid.depth_noise_at_1m_m = noise_at_1m;
+    let model = DiameterModel::Intrinsics(IntrinsicsModel {
+        sphere_radius_m: 0.08,
+        losses: SensorLosses { depth_noise_at_1m_m: noise_at_1m, ..SensorLosses::default() },
+    });
+    let detector = Detector::new(camera.clone(), config, PointCountConfig::default(), model).unwrap();
+    let mounting = MountingConfig::default();
+    let down = mounting.down().into_inner();
+    let forward = (Vector3::z() - down * down.z).normalize();
+    let centre = Point3::from(forward * 1.2 - down * (0.5 - mounting.camera_height_m));
+    let yaw = 8f64.to_radians();
+    let axis = Vector3::x() * yaw.cos() + forward * yaw.sin();
+    let mut errors = Vec::new();
+    for seed in 0..10 {
+        let mut depth = DepthImage::new(640, 480);
+        paint_pipe(&camera, &mut depth, &centre, &axis, 0.035, 0.45);
+        // Unit noise smoothed over 9 x 9 px (as a structured-light sensor's is correlated),
+        // rescaled to unit standard deviation.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let white: Vec<f64> = (0..640 * 480).map(|_| Normal::new(0.0, 1.0).unwrap().sample(&mut rng)).collect();
+        let box_blur = |data: &[f64], stride: usize, len: usize, count: usize| {
+            let mut out = vec![0.0; data.len()];
+            for line in 0..data.len() / len {
+                for i in 0..len {
+                    let (a, b) = (i.saturating_sub(4), (i + 4).min(len - 1));
+                    let at = |k: usize| if stride == 1 { line * len + k } else { k * count + line };
+                    out[at(i)] = (a..=b).map(|k| data[at(k)]).sum::<f64>() / 3.0;
+                }
+            }
+            out
+        };
+        let smooth = box_blur(&box_blur(&white, 1, 640, 640), 640, 480, 640);
+        for v in 0..480 {
+            for u in 0..640 {
+                let (x, y) = camera.normalized(u as f64, v as f64);
+                let wall = 2.0 / Vector3::new(x, y, 1.0).dot(&forward);
+                let z = if depth.get(u, v) > 0.0 { depth.get(u, v) as f64 } else { wall };
+                let noise = noise_at_1m * z * z * smooth[(v * 640 + u) as usize];
+                depth.set(u, v, (z + noise) as f32);
+            }
+        }
+        let found = detector.detect(&depth, &mounting).unwrap();
+        let c = found
+            .candidates
+            .iter()
+            .find(|c| (c.center_m - centre).norm() < 0.05)
+            .unwrap_or_else(|| panic!("seed {seed}: {:#?} {:#?}", found.candidates, found.rejected));
+        let error = c.axis.dot(&axis).abs().min(1.0).acos().to_degrees();
+        errors.push(error);
+    }
+}
+
+#[test]
 fn an_all_invalid_depth_image_is_a_clear_error() {
     let detector = ideal_detector(DetectionConfig::default());
     let e = detector.detect(&DepthImage::new(640, 480), &LEVEL).unwrap_err();
