@@ -71,19 +71,44 @@ fn trials_write_a_report_and_replay_one_by_one() {
 }
 
 #[test]
+fn a_too_uncertain_estimate_is_measured_again_at_rest_before_refusing() {
+    // Seed 9300467: the first estimate's diameter is too uncertain for the claw (5.8 mm against
+    // 5 mm); ten more frames at rest bring it within, and the hook succeeds.
+    let dir = scratch("remeasure");
+    let report = dir.join("report");
+    let (ok, stdout, stderr) = trials(&["--count", "1", "--seed", "9300467", "--report", report.to_str().unwrap()]);
+    assert!(ok && stdout.contains("success: 1/1"), "{stdout}\n{stderr}");
+    assert!(stdout.contains("measured again at rest after a too-uncertain refusal: 1 trials, 1 of them then hooked"));
+    assert_eq!(json(&report.join("trials.json"))[0]["remeasured_at_rest"], 1);
+    // Without the second look, the planner refuses.
+    let text = std::fs::read_to_string(format!("{ROOT}/config/trials.toml")).unwrap();
+    let no_second_look = dir.join("trials.toml");
+    std::fs::write(&no_second_look, text.replace("frames_on_refusal = 10", "frames_on_refusal = 0")).unwrap();
+    let mut args = vec!["trials", "--count", "1", "--seed", "9300467"];
+    let files = robot_files();
+    args.extend(files.iter().map(|s| s.as_str()).take(4));
+    args.extend(["--trials-config", no_second_look.to_str().unwrap()]);
+    let (ok, stdout, _) = rung(&args);
+    assert!(ok && stdout.contains("success: 0/1") && stdout.contains("estimate too uncertain"), "{stdout}");
+}
+
+#[test]
 fn a_5_mm_bias_fails_on_a_48_mm_rung_and_the_report_says_why() {
-    // Seed 1085: a 47.9 mm rung, hooked without the bias.
+    // Seed 9400233: a 47.9 mm rung, hooked without the bias. With it the claw's clearance for
+    // a 52.9 mm rung is below the uncertainty even after measuring again at rest.
     let dir = scratch("bias");
-    let (ok, stdout, _) = trials(&["--count", "1", "--seed", "1085"]);
+    let (ok, stdout, _) = trials(&["--count", "1", "--seed", "9400233"]);
     assert!(ok && stdout.contains("success: 1/1"), "{stdout}");
     let report = dir.join("report");
     let (ok, stdout, stderr) =
-        trials(&["--count", "1", "--seed", "1085", "--diameter-bias-mm", "5", "--report", report.to_str().unwrap()]);
+        trials(&["--count", "1", "--seed", "9400233", "--diameter-bias-mm", "5", "--report", report.to_str().unwrap()]);
     assert!(ok, "{stdout}\n{stderr}");
     assert!(stdout.contains("success: 0/1"), "{stdout}");
-    let failure = std::fs::read_to_string(report.join("failures/1085/failure.txt")).unwrap();
-    assert!(failure.contains("--seed 1085 --count 1 --diameter-bias-mm 5"), "{failure}");
-    assert!(report.join("failures/1085/overlay.png").is_file() && report.join("failures/1085/scene.toml").is_file());
+    let failure = std::fs::read_to_string(report.join("failures/9400233/failure.txt")).unwrap();
+    assert!(failure.contains("--seed 9400233 --count 1 --diameter-bias-mm 5"), "{failure}");
+    assert!(
+        report.join("failures/9400233/overlay.png").is_file() && report.join("failures/9400233/scene.toml").is_file()
+    );
     let summary = json(&report.join("summary.json"));
     let bins = summary["summary"]["by_diameter"].as_array().unwrap();
     let last = bins.last().unwrap();

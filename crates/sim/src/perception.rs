@@ -16,6 +16,10 @@ use serde::{Deserialize, Serialize};
 pub struct PerceptionConfig {
     /// Frames measured at rest before planning (the paper fuses 5).
     pub frames_at_start: usize,
+    /// When the planner finds an estimate too uncertain, the robot measures the rung again at
+    /// rest in this many frames, fuses them in and plans once more (0: it refuses at once).
+    #[serde(default = "default_frames_on_refusal")]
+    pub frames_on_refusal: usize,
     /// The rung to hook: the reachable one whose axis is nearest this height above the floor
     /// (m; the detector's `nearest-height` rule).
     pub target_height_m: f64,
@@ -36,11 +40,18 @@ pub struct PerceptionConfig {
     pub diameter_bias_m: f64,
 }
 
+fn default_frames_on_refusal() -> usize {
+    10
+}
+
 impl PerceptionConfig {
     /// Checks every value; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
         if !(1..=100).contains(&self.frames_at_start) {
             return Err(format!("`perception.frames_at_start` = {}: give 1 to 100", self.frames_at_start));
+        }
+        if self.frames_on_refusal > 100 {
+            return Err(format!("`perception.frames_on_refusal` = {}: give 0 to 100", self.frames_on_refusal));
         }
         if !(self.target_height_m.is_finite() && (0.0..3.0).contains(&self.target_height_m)) {
             return Err(format!("`perception.target_height_m` = {}: give 0 to 3 m", self.target_height_m));

@@ -80,7 +80,13 @@ impl TrialConfig {
         Self::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
-    /// Checks every value.
+    /// Checks every value; the error names the field.
+    ///
+    /// ```
+    /// let mut config = rung_sim::TrialConfig::default();
+    /// config.perception.frames_on_refusal = 500;
+    /// assert!(config.validate().unwrap_err().contains("perception.frames_on_refusal"));
+    /// ```
     pub fn validate(&self) -> Result<(), String> {
         let s = &self.start;
         if !(s.distance_m.is_finite() && (0.5..=5.0).contains(&s.distance_m)) {
@@ -163,6 +169,8 @@ pub struct TrialOutcome {
     /// Frames in which the rung was seen: at the start and during the approach.
     pub sightings_at_start: usize,
     pub sightings_on_approach: usize,
+    /// Times the planner found the estimate too uncertain and the robot measured again at rest.
+    pub remeasured_at_rest: usize,
     /// Where the rung sat in the claw at the end of insertion.
     pub figures: Option<HookFigures>,
     /// Odometry's error at the end (m): believed minus true position.
@@ -201,6 +209,9 @@ pub struct TrialRunner {
 struct Record {
     outcome: TrialOutcome,
 }
+
+/// The first frame number of the frames measured at rest after a refusal.
+const REST_FRAME_BASE: u64 = 1_000_000;
 
 impl Record {
     fn time<T>(&mut self, stage: fn(&mut StageTimes) -> &mut f64, f: impl FnOnce() -> T) -> T {
@@ -247,6 +258,7 @@ impl TrialRunner {
                 centre_error_mm: None,
                 sightings_at_start: 0,
                 sightings_on_approach: 0,
+                remeasured_at_rest: 0,
                 figures: None,
                 odometry_error_m: 0.0,
                 base_true: Vec::new(),
@@ -390,7 +402,48 @@ impl TrialRunner {
             )
         };
         let refused = |e: rung_plan::PlanError| Failure { reason: FailureReason::PlanRefused, detail: e.to_string() };
-        let approach_plan = plan_for(&initial.estimate, state, record).map_err(refused)?;
+        // A plan refused as too uncertain: the robot, at rest where it stands, measures the rung
+        // in more frames, fuses them into `estimate` (never below the floors) and plans once more.
+        let plan_or_remeasure = |estimate: &mut RungEstimate, state: &RobotState, record: &mut Record| {
+            let refusal = match plan_for(estimate, state, record) {
+                Err(e @ rung_plan::PlanError::TooUncertain { .. }) if cfg.frames_on_refusal > 0 => e,
+                other => return other,
+            };
+            let camera_true = state.base_true.isometry() * self.camera_in_base;
+            let camera_odom = camera_in_odom(&state.base_odom, &self.camera_in_base);
+            let Ok(traced) = record.time(|t| &mut t.render_ms, || self.trace_at(world, camera_true)) else {
+                return Err(refusal);
+            };
+            // Frame numbers of their own (the start's count up from 0, the approach's follow).
+            let first = REST_FRAME_BASE + (record.outcome.remeasured_at_rest * cfg.frames_on_refusal) as u64;
+            let frames: Vec<Frame> = record.time(
+                |t| &mut t.render_ms,
+                || (0..cfg.frames_on_refusal as u64).map(|k| traced.sense(seed, first + k)).collect(),
+            );
+            record.outcome.remeasured_at_rest += 1;
+            let seen: Vec<SeenFrame> =
+                frames.iter().map(|f| SeenFrame { depth: &f.depth, color: &f.color, camera_odom }).collect();
+            let known = estimate.centre;
+            let sightings: Vec<(usize, Sighting)> = (0..seen.len())
+                .filter_map(|k| match record.time(|t| &mut t.detect_ms, || p.sight(&seen[k], Some(&known))) {
+                    Ok((_, Some(s))) => Some((k, s)),
+                    _ => None,
+                })
+                .collect();
+            let pairs: Vec<(&SeenFrame, &Sighting)> = sightings.iter().map(|(k, s)| (&seen[*k], s)).collect();
+            let Some(fresh) = record.time(|t| &mut t.estimate_ms, || p.estimate(&pairs)) else {
+                return Err(refusal);
+            };
+            // The floors are accuracies that looking again does not average away (the detector's
+            // centre error shared by frames of one pose, the estimator's measured accuracy).
+            let mut fused = RungEstimate::fuse(&[estimate.clone(), fresh.estimate])?;
+            fused.centre_std_m = fused.centre_std_m.max(cfg.centre_std_floor_m);
+            fused.diameter_std_m = fused.diameter_std_m.max(cfg.diameter_std_floor_m);
+            *estimate = fused;
+            plan_for(estimate, state, record)
+        };
+        let mut start_estimate = initial.estimate.clone();
+        let approach_plan = plan_or_remeasure(&mut start_estimate, state, record).map_err(refused)?;
         evidence.plan = Some(approach_plan.clone());
         let mut approach_frames: Vec<(Frame, Isometry3<f64>, f64)> = Vec::new();
         let mut render_error = None;
@@ -419,14 +472,14 @@ impl TrialRunner {
         let mut approach_sightings = Vec::new();
         for (k, (frame, camera_odom, travelled)) in approach_frames.iter().enumerate() {
             let seen = SeenFrame { depth: &frame.depth, color: &frame.color, camera_odom: *camera_odom };
-            let known = initial.estimate.centre;
+            let known = start_estimate.centre;
             if let Ok((_, Some(s))) = record.time(|t| &mut t.detect_ms, || p.sight(&seen, Some(&known))) {
                 approach_sightings.push((k, s, *travelled));
             }
         }
         record.outcome.sightings_on_approach = approach_sightings.len();
-        let carried = p.carried(&initial.estimate, state.travelled_m);
-        let final_estimate = if approach_sightings.is_empty() {
+        let carried = p.carried(&start_estimate, state.travelled_m);
+        let mut final_estimate = if approach_sightings.is_empty() {
             carried
         } else {
             let seen: Vec<SeenFrame> = approach_frames
@@ -444,6 +497,8 @@ impl TrialRunner {
                 None => carried,
             }
         };
+        // The hook, planned from where odometry says the robot stands.
+        let hook_plan = plan_or_remeasure(&mut final_estimate, state, record);
         record.outcome.estimate = Some(final_estimate.clone());
         record.outcome.diameter_error_mm = Some((final_estimate.diameter_m - rung.diameter_m) * 1e3);
         // The estimate as the robot sees it against the truth as its true pose sees it.
@@ -452,8 +507,7 @@ impl TrialRunner {
         let axis = state.base_true.isometry().inverse_transform_vector(&rung.axis);
         let d = believed - actual;
         record.outcome.centre_error_mm = Some((d - axis * axis.dot(&d)).norm() * 1e3);
-        // The hook, planned from where odometry says the robot stands.
-        let hook_plan = plan_for(&final_estimate, state, record).map_err(refused)?;
+        let hook_plan = hook_plan.map_err(refused)?;
         evidence.plan = Some(hook_plan.clone());
         let t_exec = Instant::now();
         let offset = log.last().map_or(0.0, |s| s.t_s);

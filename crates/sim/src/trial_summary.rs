@@ -78,6 +78,10 @@ pub struct TrialSummary {
     pub failures: BTreeMap<String, Vec<u64>>,
     /// Trials in which a link touched something it must not (collision, self-collision, tine).
     pub collisions: usize,
+    /// Trials whose plan was refused as too uncertain, so that the robot measured again at
+    /// rest, and how many of them then hooked.
+    pub remeasured: usize,
+    pub remeasured_successes: usize,
     /// Final diameter estimate minus truth (mm).
     pub diameter_error_mm: ErrorStats,
     /// The start estimate's centre error across the axis, perception alone (mm).
@@ -114,6 +118,8 @@ impl TrialSummary {
                 })
             })
             .count();
+        let remeasured = outcomes.iter().filter(|o| o.remeasured_at_rest > 0).count();
+        let remeasured_successes = outcomes.iter().filter(|o| o.remeasured_at_rest > 0 && o.success).count();
         let values = |f: fn(&TrialOutcome) -> Option<f64>| outcomes.iter().filter_map(f).collect::<Vec<f64>>();
         let mut by_diameter: Vec<DiameterBin> = (0..5)
             .map(|k| DiameterBin {
@@ -158,6 +164,8 @@ impl TrialSummary {
             success_interval_95: wilson_interval(successes, trials),
             failures,
             collisions,
+            remeasured,
+            remeasured_successes,
             diameter_error_mm: ErrorStats::of(&values(|o| o.diameter_error_mm)),
             start_centre_error_mm: ErrorStats::of(&values(|o| o.start_centre_error_mm)),
             centre_error_mm: ErrorStats::of(&values(|o| o.centre_error_mm)),
@@ -181,6 +189,11 @@ impl std::fmt::Display for TrialSummary {
             100.0 * hi
         )?;
         writeln!(f, "collisions in executed plans: {}", self.collisions)?;
+        writeln!(
+            f,
+            "measured again at rest after a too-uncertain refusal: {} trials, {} of them then hooked",
+            self.remeasured, self.remeasured_successes
+        )?;
         for reason in FailureReason::ALL {
             if let Some(seeds) = self.failures.get(reason.name()) {
                 let shown: Vec<String> = seeds.iter().take(8).map(|s| s.to_string()).collect();
