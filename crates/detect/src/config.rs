@@ -259,11 +259,10 @@ impl DetectionConfig {
         if !(h.max_tilt_deg > 0.0 && h.max_tilt_deg < 45.0 && h.min_elongation >= 1.0) {
             return Err("[horizontality] max_tilt_deg must lie within (0, 45) and min_elongation be >= 1".into());
         }
-        if !(0.0..=1.0).contains(&g.max_gap_fraction)
-            || !(g.surface_fill_fraction > 0.0 && g.surface_fill_fraction <= 1.0)
-            || g.band_noise_sigmas < 0.0
-            || g.depth_noise_at_1m_m < 0.0
-        {
+        let fractions = (0.0..=1.0).contains(&g.max_gap_fraction)
+            && g.surface_fill_fraction > 0.0
+            && g.surface_fill_fraction <= 1.0;
+        if !fractions || g.band_noise_sigmas < 0.0 || g.depth_noise_at_1m_m < 0.0 {
             return Err("[grid] max_gap_fraction must lie within [0, 1], surface_fill_fraction within (0, 1], band_noise_sigmas and depth_noise_at_1m_m be >= 0".into());
         }
         if self.cluster.sample_step_px == 0 || self.cluster.min_cells == 0 {

@@ -398,7 +398,8 @@ impl Detector {
         let (offset32, per_bin, bins32) = (offset as f32, (1.0 / BIN_M) as f32, bins as f32);
         let mut visit = |u: u32, v: u32| {
             let z = depth.data[(v * depth.width + u) as usize];
-            if !(z > 0.0) {
+            // 0 (no reading), negative and NaN readings are skipped.
+            if z.is_nan() || z <= 0.0 {
                 return;
             }
             let (x, y) = self.rays.get(u, v);

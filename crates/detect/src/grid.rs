@@ -182,8 +182,9 @@ pub(crate) fn analyse_cells(
                     // rows (at least every row read), and the last.
                     if (v - v0) % step.max(row_step) == 0 || v + row_step > v1 {
                         let last = row.len() - 1;
-                        for i in
-                            (0..row.len()).step_by(step as usize).chain((last % step as usize != 0).then_some(last))
+                        for i in (0..row.len())
+                            .step_by(step as usize)
+                            .chain((!last.is_multiple_of(step as usize)).then_some(last))
                         {
                             let z = row[i];
                             if z > 0.0 && z <= band {
