@@ -255,7 +255,7 @@ impl Detector {
         }
         let first = self.scan(depth, &centroid, &axis, (s_lo, s_hi)).ok_or("its axis leaves the view")?;
         let (lo, hi) = first.extent();
-        let fit = first.moments_within(lo, hi);
+        let fit = first.sum_within(&first.inliers, lo, hi);
         if fit.count < 3 {
             return Err("too few pixels near its axis".into());
         }
@@ -277,8 +277,10 @@ impl Detector {
         // The cells' axis can be off by several degrees (one short cell sees little of the
         // rung's yaw), so the first scan's tube misses the rung's ends; the second scan, along
         // the refitted axis, holds the whole rung: the axis is fitted once more to its pixels.
-        let (axis, tilt) = self.fitted_axis(&second.moments_within(lo, hi), down)?;
-        let axis = if c.horizontality.level_axis { fused_level_axis(&second, lo, hi, &axis, down) } else { axis };
+        let refit = second.sum_within(&second.inliers, lo, hi);
+        let (axis, tilt) = self.fitted_axis(&refit, down)?;
+        let axis =
+            if c.horizontality.level_axis { fused_level_axis(&second, &refit, lo, hi, &axis, down) } else { axis };
         // Rungs are seen from the approach, across the line of sight; an edge receding from the
         // camera (a box's top, a table's side) is not one.
         let inclination = axis.dot(&surface.coords.normalize()).abs().clamp(0.0, 1.0).asin();
@@ -515,18 +517,18 @@ fn weighted_slope(samples: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
 /// errors: the depth (the bins' 3-D centroids across the axis, against depth noise), and the
 /// image (the bins' pixel centroids give the axis' image line; a level line is the plane
 /// through it and the camera centre cut by the horizontal, which depth noise does not touch,
-/// undetermined as that plane nears the horizontal). `axis` is the level depth fit; it is
-/// returned as is when either view has too few bins.
+/// undetermined as that plane nears the horizontal). `axis` is the level depth fit of `fit`
+/// (the inliers within `[lo, hi]`); it is returned as is when either view has too few bins.
 fn fused_level_axis(
     scan: &LineScan,
+    fit: &Moments,
     lo: f64,
     hi: f64,
     axis: &Unit<Vector3<f64>>,
     down: &Unit<Vector3<f64>>,
 ) -> Unit<Vector3<f64>> {
-    let bins = scan.bin(lo)..=scan.bin(hi - 1e-9);
+    let bins = scan.bins_within(lo, hi);
     let across = Unit::new_normalize(axis.cross(down));
-    let fit = scan.moments_within(lo, hi);
     let centre = fit.mean();
     let depth: Vec<(f64, f64, f64)> = bins
         .clone()
@@ -540,7 +542,7 @@ fn fused_level_axis(
         return *axis;
     };
     let depth_axis = Unit::new_normalize(axis.as_ref() + across.as_ref() * depth_slope);
-    let image = scan.image_moments_within(lo, hi);
+    let image = scan.sum_within(&scan.image, lo, hi);
     if image.count < 3 {
         return depth_axis;
     }
@@ -657,15 +659,15 @@ impl LineScan {
         (self.offset + lo as f64 * BIN_M, self.offset + (hi + 1) as f64 * BIN_M)
     }
 
-    fn moments_within(&self, lo: f64, hi: f64) -> Moments {
-        let mut m = Moments::default();
-        (self.bin(lo)..=self.bin(hi - 1e-9)).for_each(|k| m.merge(&self.inliers[k]));
-        m
+    /// The bins within `[lo, hi]`.
+    fn bins_within(&self, lo: f64, hi: f64) -> std::ops::RangeInclusive<usize> {
+        self.bin(lo)..=self.bin(hi - 1e-9)
     }
 
-    fn image_moments_within(&self, lo: f64, hi: f64) -> Moments {
+    /// The moments of `per_bin` (the inliers' or their image's) summed over `[lo, hi]`.
+    fn sum_within(&self, per_bin: &[Moments], lo: f64, hi: f64) -> Moments {
         let mut m = Moments::default();
-        (self.bin(lo)..=self.bin(hi - 1e-9)).for_each(|k| m.merge(&self.image[k]));
+        self.bins_within(lo, hi).for_each(|k| m.merge(&per_bin[k]));
         m
     }
 
@@ -674,7 +676,7 @@ impl LineScan {
         if hi <= lo {
             return (0, 0);
         }
-        let range = self.bin(lo)..=self.bin(hi - 1e-9);
+        let range = self.bins_within(lo, hi);
         (range.clone().map(|k| self.inliers[k].count).sum(), range.map(|k| self.shell[k]).sum())
     }
 }

@@ -4,11 +4,8 @@
 
 use std::path::Path;
 
-use rung_cylinder::EstimatorConfig;
-use rung_detect::DetectionConfig;
-use rung_plan::PlannerConfig;
 use rung_robot::{RobotConfig, RobotModel};
-use rung_sim::{Perception, SensorConfig, TrialConfig, TrialRunner};
+use rung_sim::TrialRunner;
 
 use crate::NodeError;
 
@@ -16,18 +13,7 @@ use crate::NodeError;
 /// `robot_config` (config/robot.toml).
 pub fn default_runner(urdf: &Path, robot_config: &Path) -> Result<TrialRunner, NodeError> {
     let stack = |e: String| NodeError::Stack(e);
-    let config = TrialConfig::default();
-    let sensor = SensorConfig::default();
-    let estimator = EstimatorConfig::default();
-    let perception = Perception::new(
-        &sensor.camera_model(),
-        DetectionConfig::default(),
-        &estimator,
-        estimator.intrinsics_model(),
-        config.perception,
-    )
-    .map_err(|e| stack(e.to_string()))?;
     let robot_model = RobotModel::from_urdf_file(urdf).map_err(|e| stack(format!("{}: {e}", urdf.display())))?;
     let robot = RobotConfig::from_file(robot_config).map_err(|e| stack(format!("{}: {e}", robot_config.display())))?;
-    TrialRunner::new(config, sensor, perception, &robot_model, &robot, PlannerConfig::default()).map_err(stack)
+    TrialRunner::with_defaults(&robot_model, &robot).map_err(stack)
 }

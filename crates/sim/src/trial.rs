@@ -242,6 +242,24 @@ impl TrialRunner {
         Ok(TrialRunner { config, sensor, perception, planner, judge, wheels, camera_in_base })
     }
 
+    /// A runner with every setting at the repository config files' built-in defaults (trials,
+    /// sensor, estimator with the camera model alone, detection, planner) for the robot `model`
+    /// configured as `robot`.
+    pub fn with_defaults(model: &RobotModel, robot: &RobotConfig) -> Result<Self, String> {
+        let config = TrialConfig::default();
+        let sensor = SensorConfig::default();
+        let estimator = rung_cylinder::EstimatorConfig::default();
+        let perception = Perception::new(
+            &sensor.camera_model(),
+            rung_detect::DetectionConfig::default(),
+            &estimator,
+            estimator.intrinsics_model(),
+            config.perception,
+        )
+        .map_err(|e| e.to_string())?;
+        TrialRunner::new(config, sensor, perception, model, robot, PlannerConfig::default())
+    }
+
     /// Runs the trial of `seed`; `keep_evidence` keeps the start frame and plan of a failure.
     pub fn run(&self, seed: u64, keep_evidence: bool) -> Result<TrialOutcome, String> {
         let world = TrialWorld::generate(&self.config.ladder_protocol(), &self.camera_in_base, seed, 0)
