@@ -7,29 +7,36 @@ SEED_CALIBRATION ?= 1
 SEED_EVALUATION ?= 2
 TRIALS ?= 200
 SEED_TRIALS ?= 1
+# The binary is built first by `build` (cargo's progress shows on the first, slow build), then run
+# quietly so that the main job's output is its own.
 RUNG = $(CARGO) run --release --quiet -p rung-cli --
 
-.PHONY: deps run trials test bench paper accuracy clean
+.PHONY: deps build run trials test bench paper accuracy clean
 
 deps:
 	@scripts/ensure-deps.sh
 
+build: deps
+	@echo "building rung (release); the first build takes about 10 minutes on 2 cores"
+	$(CARGO) build --release -p rung-cli
+
 ## The main job: autonomous ladder hooking trials in simulation (detect, estimate, plan,
 ## execute, judge), with the report under $(OUT)/trials (open index.html).
-run: deps trials
+run: trials
 
-trials:
+trials: build
 	$(RUNG) trials --count $(TRIALS) --seed $(SEED_TRIALS) --report $(OUT)/trials
 
 ## The paper's experiment in simulation: calibrate on one seed, evaluate on another, print the
 ## accuracy table.
-paper: deps
+paper: build
 	$(RUNG) simulate --preset paper-calibration --seed $(SEED_CALIBRATION) -o $(OUT)/paper-calibration
 	$(RUNG) simulate --preset paper-evaluation --seed $(SEED_EVALUATION) -o $(OUT)/paper-evaluation
 	$(RUNG) calibrate $(OUT)/paper-calibration -o $(OUT)/calibration.toml --plots $(OUT)
 	$(RUNG) estimate $(OUT)/paper-evaluation --calibration $(OUT)/calibration.toml -o $(OUT)/paper-evaluation-results.csv
 
 test: deps
+	scripts/check-self-contained.sh
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc

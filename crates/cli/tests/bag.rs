@@ -4,19 +4,9 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-/// `shared/data/sample_bag`: under `$RUNG_SHARED_DATA` when set, else beside the repository.
+/// The sample bag kept in the repository (`tests/data/sample_bag`, see `tests/data/README.md`).
 fn sample_bag() -> PathBuf {
-    let root = match std::env::var_os("RUNG_SHARED_DATA") {
-        Some(root) => PathBuf::from(root),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
-    };
-    let bag = root.join("sample_bag");
-    assert!(
-        bag.join("metadata.yaml").is_file(),
-        "sample bag not found at {}; set RUNG_SHARED_DATA to the shared/data folder",
-        bag.display()
-    );
-    bag
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/sample_bag"))
 }
 
 fn rung(args: &[&str]) -> (bool, String, String) {

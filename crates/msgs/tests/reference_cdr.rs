@@ -1,5 +1,5 @@
 //! Byte-for-byte checks against the reference CDR files written by the `rosbags` library (an
-//! independent ROS 2 serializer) in `shared/data/cdr`, round trips, and malformed input.
+//! independent ROS 2 serializer) in `tests/data/cdr`, round trips, and malformed input.
 
 use std::path::PathBuf;
 
@@ -15,18 +15,9 @@ use rung_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use rung_msgs::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 use rung_msgs::{from_cdr, to_cdr, MsgError, RosMessage, RungEstimate};
 
-/// `shared/data/cdr`: `$RUNG_SHARED_DATA/cdr` when set, else beside the repository.
+/// The reference encodings kept in the repository (`tests/data/cdr`, see its README).
 fn cdr_dir() -> PathBuf {
-    let dir = match std::env::var_os("RUNG_SHARED_DATA") {
-        Some(root) => PathBuf::from(root).join("cdr"),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/cdr")),
-    };
-    assert!(
-        dir.join("index.json").is_file(),
-        "reference CDR data not found at {} (no index.json); set RUNG_SHARED_DATA to the shared/data folder",
-        dir.display()
-    );
-    dir
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/cdr"))
 }
 
 fn header() -> Header {

@@ -11,23 +11,14 @@ use rung_msgs::std_msgs::Header;
 use rung_msgs::{to_cdr, RosMessage};
 use rung_rgbd::{Bag, FrameTopics, REALSENSE_CAMERA_INFO_TOPIC, REALSENSE_COLOR_TOPIC, REALSENSE_DEPTH_TOPIC};
 
-/// `shared/data`: `$RUNG_SHARED_DATA` when set, else beside the repository.
-fn shared_data() -> PathBuf {
-    let dir = match std::env::var_os("RUNG_SHARED_DATA") {
-        Some(root) => PathBuf::from(root),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
-    };
-    assert!(
-        dir.join("sample_bag/metadata.yaml").is_file(),
-        "sample bag not found at {}/sample_bag; set RUNG_SHARED_DATA to the shared/data folder",
-        dir.display()
-    );
-    dir
+/// The sample bag kept in the repository (`tests/data/sample_bag`, see `tests/data/README.md`).
+fn sample_bag() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/sample_bag"))
 }
 
 #[test]
 fn sample_bag_lists_its_topics_and_gives_five_frames() {
-    let root = shared_data().join("sample_bag");
+    let root = sample_bag();
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("truth.json")).unwrap()).unwrap();
     for path in [root.clone(), root.join("sample_bag.mcap")] {

@@ -1,4 +1,4 @@
-//! The judge of "a successful hook" (../shared/FACTS.md), against the true geometry only:
+//! The judge of "a successful hook" (docs/robot.md), against the true geometry only:
 //!
 //! 1. the claw enters with the rung inside its throat and touches no tine, rail or other rung;
 //! 2. at the end of insertion the rung axis lies inside the throat more than one radius past the
