@@ -20,7 +20,129 @@ use crate::SimError;
 pub struct SensorConfig {
     pub camera: CameraConfig,
     pub depth: DepthConfig,
+    /// The structured-light sensor built from its principle (`depth.model = "speckle"`).
+    pub speckle: SpeckleConfig,
     pub color: ColorConfig,
+}
+
+/// How depth is made from the traced scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DepthModel {
+    /// The sensor's effects drawn from parameters (`[depth]`): shadows from the projector's
+    /// visibility test, disparity noise, edge and grazing dropouts by their probabilities.
+    #[default]
+    Parametric,
+    /// The sensor's principle (`[speckle]`): the projector's dot pattern cast onto the scene,
+    /// the infrared image rendered with its falloff, reflectance and noise, and the disparity
+    /// found by block correlation against the reference pattern; every effect arises from that.
+    Speckle,
+}
+
+impl DepthModel {
+    /// The name used in configs and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DepthModel::Parametric => "parametric",
+            DepthModel::Speckle => "speckle",
+        }
+    }
+}
+
+impl std::fmt::Display for DepthModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for DepthModel {
+    type Err = SimError;
+
+    /// ```
+    /// use rung_sim::DepthModel;
+    /// assert_eq!("speckle".parse::<DepthModel>().unwrap(), DepthModel::Speckle);
+    /// assert!("kinect".parse::<DepthModel>().unwrap_err().to_string().contains("parametric or speckle"));
+    /// ```
+    fn from_str(s: &str) -> Result<Self, SimError> {
+        match s {
+            "parametric" => Ok(DepthModel::Parametric),
+            "speckle" => Ok(DepthModel::Speckle),
+            _ => Err(SimError::UnknownDepthModel { name: s.to_string() }),
+        }
+    }
+}
+
+/// The structured-light sensor from its principle: the projector's pseudo-random dot pattern,
+/// the infrared camera's exposure and noise, and the correlation matcher with its checks
+/// (see `config/sensor.toml`, `[speckle]`, for the sources of the values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpeckleConfig {
+    /// Dots of the projected pattern per projector pixel (at the camera's resolution).
+    pub dots_per_px2: f64,
+    /// Standard deviation of a dot's image (projector optics and camera lens), pixels; the
+    /// camera's pixel integrates it over its own square footprint on top.
+    pub dot_sigma_px: f64,
+    /// Dots' brightness is uniform in `[1 - spread, 1]` (the diffractive element's unevenness).
+    pub dot_brightness_spread: f64,
+    /// Seed of the pattern: one fixed pattern per sensor, as the projector's optics are fixed.
+    pub pattern_seed: u64,
+    /// Electrons the camera collects from one full-brightness dot (over all the pixels its
+    /// image covers) on a white Lambertian surface facing the projector 1 m away; it falls off
+    /// as `cos(incidence) / r^2`.
+    pub dot_electrons_at_1m: f64,
+    /// Electrons from ambient infrared (through the band-pass filter) on a white surface.
+    pub ambient_electrons: f64,
+    /// Read noise of a pixel, electrons (standard deviation).
+    pub read_noise_electrons: f64,
+    /// Relative standard deviation of the laser speckle on the received light, fresh each frame.
+    pub speckle_contrast: f64,
+    /// A pixel saturates at this many electrons.
+    pub full_well_electrons: f64,
+    /// The analogue-to-digital converter's bits over the full well.
+    pub adc_bits: u32,
+    /// Side of the square correlation window, pixels (odd).
+    pub window_px: u32,
+    /// Side of the square window of the local contrast normalisation that precedes the
+    /// correlation (odd): each pixel less its window's mean, over its window's contrast.
+    pub normalization_window_px: u32,
+    /// The best zero-mean normalised cross-correlation must reach this, else no reading.
+    pub min_correlation: f64,
+    /// The best correlation away from the peak (more than a pixel from it) must stay below
+    /// this fraction of the peak's, else the match is ambiguous and there is no reading.
+    pub uniqueness_ratio: f64,
+    /// Matching the reference back to the image (right to left) must land within this many
+    /// pixels of the disparity found, else no reading (occlusions, mixed windows).
+    pub max_left_right_px: f64,
+    /// The window's signal (its variance above the expected noise) must exceed the noise by this
+    /// ratio of standard deviations, else there is no pattern to match (shadow, dark surface).
+    pub min_snr: f64,
+    /// Sub-rays per axis over a pixel where primitives meet, for its infrared value.
+    pub edge_samples_per_axis: u32,
+}
+
+impl Default for SpeckleConfig {
+    fn default() -> Self {
+        SpeckleConfig {
+            dots_per_px2: 0.11,
+            dot_sigma_px: 0.6,
+            dot_brightness_spread: 0.5,
+            pattern_seed: 1,
+            dot_electrons_at_1m: 20000.0,
+            ambient_electrons: 30.0,
+            read_noise_electrons: 8.0,
+            speckle_contrast: 0.2,
+            full_well_electrons: 20000.0,
+            adc_bits: 10,
+            window_px: 9,
+            normalization_window_px: 5,
+            min_correlation: 0.5,
+            uniqueness_ratio: 0.9,
+            max_left_right_px: 1.0,
+            min_snr: 1.0,
+            edge_samples_per_axis: 4,
+        }
+    }
 }
 
 /// The pinhole camera shared by depth and colour (depth is registered to colour).
@@ -59,6 +181,8 @@ impl ProjectorSide {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DepthConfig {
+    /// Which depth model turns the traced scene into depth: `parametric` or `speckle`.
+    pub model: DepthModel,
     /// Projector-camera baseline; disparity = fx * baseline / z.
     pub baseline_m: f64,
     pub projector_side: ProjectorSide,
@@ -124,6 +248,7 @@ impl Default for CameraConfig {
 impl Default for DepthConfig {
     fn default() -> Self {
         DepthConfig {
+            model: DepthModel::Parametric,
             baseline_m: 0.075,
             projector_side: ProjectorSide::Right,
             disparity_step_px: 0.125,
@@ -274,12 +399,57 @@ impl SensorConfig {
         if !(d.edge_window_px > 0.0 && d.edge_window_px <= 2.0) {
             return fail("depth.edge_window_px", d.edge_window_px.to_string(), "give a window in (0, 2] pixels");
         }
+        self.speckle.validate(source_name)?;
         for (field, value) in [
             ("depth.edge_samples_per_axis", d.edge_samples_per_axis),
+            ("speckle.edge_samples_per_axis", self.speckle.edge_samples_per_axis),
             ("color.samples_per_axis", self.color.samples_per_axis),
         ] {
             if !(1..=8).contains(&value) {
                 return fail(field, value.to_string(), "give between 1 and 8 samples per axis");
+            }
+        }
+        Ok(())
+    }
+}
+
+impl SpeckleConfig {
+    /// Checks every value's range; `source_name` names the input in errors.
+    fn validate(&self, source_name: &str) -> Result<(), SimError> {
+        let fail = |field: &str, value: String, expected: &str| {
+            Err(SimError::ConfigValue {
+                source_name: source_name.to_string(),
+                field: format!("speckle.{field}"),
+                value,
+                expected: expected.to_string(),
+            })
+        };
+        let ranges = [
+            ("dots_per_px2", self.dots_per_px2, 0.01, 0.5),
+            ("dot_sigma_px", self.dot_sigma_px, 0.2, 3.0),
+            ("dot_brightness_spread", self.dot_brightness_spread, 0.0, 1.0),
+            ("dot_electrons_at_1m", self.dot_electrons_at_1m, 1.0, 1e8),
+            ("ambient_electrons", self.ambient_electrons, 0.0, 1e7),
+            ("read_noise_electrons", self.read_noise_electrons, 0.0, 1e4),
+            ("speckle_contrast", self.speckle_contrast, 0.0, 1.0),
+            ("full_well_electrons", self.full_well_electrons, 10.0, 1e8),
+            ("min_correlation", self.min_correlation, 0.0, 1.0),
+            ("uniqueness_ratio", self.uniqueness_ratio, 0.0, 1.0),
+            ("max_left_right_px", self.max_left_right_px, 0.0, 10.0),
+            ("min_snr", self.min_snr, 0.0, 100.0),
+        ];
+        for (field, value, lo, hi) in ranges {
+            if !(value.is_finite() && (lo..=hi).contains(&value)) {
+                return fail(field, value.to_string(), &format!("give a number between {lo} and {hi}"));
+            }
+        }
+        if !(1..=16).contains(&self.adc_bits) {
+            return fail("adc_bits", self.adc_bits.to_string(), "give between 1 and 16 bits");
+        }
+        for (field, value) in [("window_px", self.window_px), ("normalization_window_px", self.normalization_window_px)]
+        {
+            if !(3..=21).contains(&value) || value % 2 == 0 {
+                return fail(field, value.to_string(), "give an odd window between 3 and 21 pixels");
             }
         }
         Ok(())
@@ -314,6 +484,16 @@ mod tests {
         assert!(e.contains("s.toml") && e.contains("up"), "{e}");
         let e = SensorConfig::load(Path::new("/nonexistent/sensor.toml")).unwrap_err().to_string();
         assert!(e.contains("/nonexistent/sensor.toml"), "{e}");
+        let e = SensorConfig::from_toml_str("[depth]\nmodel = \"tof\"\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("tof") && !e.contains('\n'), "{e}");
+        let e = SensorConfig::from_toml_str("[speckle]\nwindow_px = 8\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("speckle.window_px is 8") && e.contains("odd"), "{e}");
+        let e = SensorConfig::from_toml_str("[speckle]\nmin_correlation = 1.5\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("speckle.min_correlation is 1.5"), "{e}");
+        let e = SensorConfig::from_toml_str("[speckle]\nwindow = 9\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("window"), "{e}");
+        let c = SensorConfig::from_toml_str("[depth]\nmodel = \"speckle\"\n", "s.toml").unwrap();
+        assert_eq!(c.depth.model, DepthModel::Speckle);
     }
 
     #[test]

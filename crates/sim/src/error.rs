@@ -16,6 +16,8 @@ pub enum SimError {
     UnknownPreset { name: String },
     #[error("unknown lighting `{name}`; use room, bright, dim or side")]
     UnknownLighting { name: String },
+    #[error("unknown depth model `{name}`; use parametric or speckle")]
+    UnknownDepthModel { name: String },
     #[error("unknown orientation `{name}`; use horizontal or vertical")]
     UnknownOrientation { name: String },
     #[error("{what} is {value}; {expected}")]

@@ -34,11 +34,12 @@ mod render;
 mod scene;
 mod seed;
 mod shading;
+mod speckle;
 mod trial;
 mod trial_summary;
 mod world;
 
-pub use config::{CameraConfig, ColorConfig, DepthConfig, ProjectorSide, SensorConfig};
+pub use config::{CameraConfig, ColorConfig, DepthConfig, DepthModel, ProjectorSide, SensorConfig, SpeckleConfig};
 pub use depth_model::grazing_dropout_probability;
 pub use error::SimError;
 pub use execute::{execute, MotionConfig, MotionSample, RobotState, Through};

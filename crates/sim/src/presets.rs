@@ -553,7 +553,7 @@ pub struct DatasetSummary {
     pub cells: usize,
 }
 
-const COLUMNS: [&str; 25] = [
+const COLUMNS: [&str; 26] = [
     "diameter_mm",
     "sequence",
     "true_distance_m",
@@ -579,6 +579,7 @@ const COLUMNS: [&str; 25] = [
     "clutter",
     "second_pipe_gap_m",
     "corner_u",
+    "depth_model",
 ];
 
 /// Renders the protocol and writes it as a dataset folder at `root` (`camera.yaml`,
@@ -643,7 +644,9 @@ pub fn write_dataset(
                     f
                 );
                 let (color, depth) = dataset.write_frame_images(&stem, &frame.color, &frame.depth)?;
-                rows.push(row(p, f, seed, depth_failed, color, depth));
+                let mut row = row(p, f, seed, depth_failed, color, depth);
+                row.push(("depth_model", sensor.depth.model.name().to_string()));
+                rows.push(row);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
             Ok(rows)

@@ -10,10 +10,13 @@ use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 
-use crate::config::SensorConfig;
+use std::sync::Arc;
+
+use crate::config::{DepthModel, SensorConfig};
 use crate::depth_model::sense_depth;
 use crate::primitive::CylinderFrom;
 use crate::shading::{sense_color, Light, Lighting, Material};
+use crate::speckle::{self, InfraredTrace, Projector};
 use crate::{Ray, Scene, Shape, SimError};
 
 pub(crate) const NO_PRIMITIVE: u32 = u32::MAX;
@@ -76,6 +79,8 @@ pub struct Trace {
     pub(crate) pixels: Vec<PixelGeometry>,
     pub(crate) edges: Vec<EdgePixel>,
     pub(crate) radiance: Vec<[f32; 3]>,
+    /// The infrared light of the speckle depth model (`None` for the parametric model).
+    pub(crate) infrared: Option<InfraredTrace>,
 }
 
 /// A trace's per-pixel geometry and radiance buffers.
@@ -126,12 +131,30 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
     pixels.resize(width * height, empty);
     radiance.clear();
     radiance.resize(width * height, [0f32; 3]);
-    pixels.par_chunks_mut(width).zip(radiance.par_chunks_mut(width)).enumerate().for_each(|(v, (geometry, color))| {
-        let masks = prepared.shadow_masks(v);
-        for (u, (g, c)) in geometry.iter_mut().zip(color.iter_mut()).enumerate() {
-            (*g, *c) = prepared.centre_sample(u, v, &masks);
-        }
-    });
+    // The speckle model's infrared light, pattern and ambient (empty for the parametric model).
+    let infrared_len = if prepared.infrared.is_some() { width * height } else { 0 };
+    let mut infrared = vec![[0f32; 2]; infrared_len];
+    let mut infrared_rows: Vec<&mut [[f32; 2]]> = if infrared_len > 0 {
+        infrared.chunks_mut(width).collect()
+    } else {
+        (0..height).map(|_| &mut [][..]).collect()
+    };
+    pixels
+        .par_chunks_mut(width)
+        .zip(radiance.par_chunks_mut(width))
+        .zip(infrared_rows.par_iter_mut())
+        .enumerate()
+        .for_each(|(v, ((geometry, color), light))| {
+            let masks = prepared.shadow_masks(v);
+            for (u, (g, c)) in geometry.iter_mut().zip(color.iter_mut()).enumerate() {
+                let ir;
+                (*g, *c, ir) = prepared.centre_sample(u, v, &masks);
+                if let Some(slot) = light.get_mut(u) {
+                    *slot = ir;
+                }
+            }
+        });
+    drop(infrared_rows);
 
     // Pixels where primitives meet (8-neighbourhood) get sub-rays.
     // Pixels where primitives meet (8-neighbourhood) get sub-rays for colour, and for depth
@@ -162,7 +185,7 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
         (0..height).into_par_iter().flat_map_iter(|v| (0..width).filter_map(move |u| classify(u, v))).collect();
     // Grouped by row, so that each row's shadow masks are built once.
     let prepared = &prepared;
-    let refined: Vec<(Option<EdgePixel>, [f32; 3])> = mixed
+    let refined: Vec<(Option<EdgePixel>, [f32; 3], Option<[f32; 2]>)> = mixed
         .par_chunk_by(|a, b| a.0 / width == b.0 / width)
         .flat_map_iter(|row| {
             let masks = prepared.shadow_masks(row[0].0 / width);
@@ -170,14 +193,22 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
         })
         .collect();
     let mut edges = Vec::new();
-    for (&(i, _), (edge, color)) in mixed.iter().zip(refined) {
+    for (&(i, _), (edge, color, ir)) in mixed.iter().zip(refined) {
         radiance[i] = color;
+        if let Some(ir) = ir {
+            infrared[i] = ir;
+        }
         if let Some(edge) = edge {
             pixels[i].edge = edges.len() as u32;
             edges.push(edge);
         }
     }
-    Ok(Trace { camera, sensor: sensor.clone(), width, height, pixels, edges, radiance })
+    let infrared = prepared.infrared.as_ref().map(|setup| InfraredTrace {
+        projector: setup.projector.clone(),
+        projected: infrared.iter().map(|l| l[0]).collect(),
+        ambient: infrared.iter().map(|l| l[1]).collect(),
+    });
+    Ok(Trace { camera, sensor: sensor.clone(), width, height, pixels, edges, radiance, infrared })
 }
 
 impl Trace {
@@ -187,14 +218,29 @@ impl Trace {
         Frame { color: self.sense_color(seed, frame), depth: self.sense_depth(seed, frame) }
     }
 
-    /// The depth image of frame `frame` under `seed` (as in [`Trace::sense`]).
+    /// The depth image of frame `frame` under `seed` (as in [`Trace::sense`]), by the sensor's
+    /// depth model.
     pub fn sense_depth(&self, seed: u64, frame: u64) -> DepthImage {
-        sense_depth(self, seed, frame, false)
+        self.depth_of(seed, frame, false)
+    }
+
+    fn depth_of(&self, seed: u64, frame: u64, failed: bool) -> DepthImage {
+        match &self.infrared {
+            Some(ir) => speckle::sense_depth(ir, &self.sensor, seed, frame, failed),
+            None => sense_depth(self, seed, frame, failed),
+        }
+    }
+
+    /// The speckle model's infrared image of frame `frame` under `seed` (electrons per pixel,
+    /// row-major), `None` for the parametric model.
+    pub fn sense_infrared(&self, seed: u64, frame: u64) -> Option<Vec<f32>> {
+        self.infrared.as_ref().map(|ir| speckle::sense_infrared(ir, &self.sensor, seed, frame, false))
     }
 
     /// Frame `frame` with failed depth, as a structured-light sensor has now and then (the
     /// paper's Fig. 9): the projector's pattern is not decoded, so only the config's
-    /// `failed_frame_survival_fraction` of the pixels (stray speckle) read; colour is normal.
+    /// `failed_frame_survival_fraction` of the pixels (stray speckle) read (parametric model),
+    /// or the pattern is absent from the infrared image (speckle model); colour is normal.
     ///
     /// ```
     /// use nalgebra::{Point3, Vector3};
@@ -207,7 +253,7 @@ impl Trace {
     /// assert_eq!(failed.color, traced.sense(1, 0).color);
     /// ```
     pub fn sense_failed_depth(&self, seed: u64, frame: u64) -> Frame {
-        Frame { color: self.sense_color(seed, frame), depth: sense_depth(self, seed, frame, true) }
+        Frame { color: self.sense_color(seed, frame), depth: self.depth_of(seed, frame, true) }
     }
 
     /// The colour image of frame `frame` under `seed` (as in [`Trace::sense`]).
@@ -465,6 +511,21 @@ struct Prepared<'a> {
     cylinders: Vec<Option<CylinderFrom>>,
     /// Pixel to normalised coordinates without lens distortion: `(1/fx, 1/fy)`.
     pinhole: Option<(f64, f64)>,
+    /// The speckle model's projector light.
+    infrared: Option<InfraredSetup>,
+}
+
+/// The projector as a light: its pattern, position and brightness, for the infrared image.
+struct InfraredSetup {
+    projector: Arc<Projector>,
+    /// A point light of intensity 1 at the projector (irradiance `cos / r^2`).
+    light: Lighting,
+    /// The projector's x in the optical frame.
+    projector_x: f64,
+    dot_electrons: f64,
+    ambient_electrons: f64,
+    /// Sub-rays per axis over a pixel where primitives meet.
+    samples_per_axis: usize,
 }
 
 impl<'a> Prepared<'a> {
@@ -540,6 +601,18 @@ impl<'a> Prepared<'a> {
             inv_far,
             planes,
             pinhole: (!camera.is_distorted()).then(|| (1.0 / camera.fx, 1.0 / camera.fy)),
+            infrared: (sensor.depth.model == DepthModel::Speckle).then(|| InfraredSetup {
+                projector: Projector::of(sensor),
+                light: Lighting {
+                    ambient: 0.0,
+                    lights: vec![Light::Point { position: projector, intensity: 1.0 }],
+                    cast_shadows: false,
+                },
+                projector_x: projector.x,
+                dot_electrons: sensor.speckle.dot_electrons_at_1m,
+                ambient_electrons: sensor.speckle.ambient_electrons,
+                samples_per_axis: sensor.speckle.edge_samples_per_axis as usize,
+            }),
         })
     }
 
@@ -692,7 +765,26 @@ impl<'a> Prepared<'a> {
         })
     }
 
-    fn centre_sample(&self, u: usize, v: usize, masks: &ShadowMasks) -> (PixelGeometry, [f32; 3]) {
+    /// The infrared light, `[pattern, ambient]` electrons, from what a ray hit (`lit`: the
+    /// projector reaches it): the dot at the point's projector coordinates times the
+    /// projector's irradiance and the surface's reflectance (the mean of its colour channels,
+    /// with its sheen toward the camera), and the ambient infrared times the albedo.
+    fn infrared(&self, hit: &Option<SurfaceHit>, lit: bool) -> [f32; 2] {
+        let (Some(setup), Some((i, point, normal))) = (&self.infrared, hit) else { return [0.0; 2] };
+        let material = &self.materials[*i as usize];
+        let ambient = setup.ambient_electrons * material.albedo.iter().sum::<f64>() / 3.0;
+        if !lit || point.z <= 1e-9 {
+            return [0.0, ambient as f32];
+        }
+        let shade = setup.light.shade(material, point, normal, &Point3::origin());
+        let irradiance = shade.iter().sum::<f64>() / 3.0;
+        let x = self.camera.cx + self.camera.fx * (point.x - setup.projector_x) / point.z;
+        let y = self.camera.cy + self.camera.fy * point.y / point.z;
+        let dots = setup.projector.pattern.at(x, y) as f64;
+        [(setup.dot_electrons * irradiance * dots) as f32, ambient as f32]
+    }
+
+    fn centre_sample(&self, u: usize, v: usize, masks: &ShadowMasks) -> (PixelGeometry, [f32; 3], [f32; 2]) {
         let (s, hit) = self.sample(u as f64, v as f64, u, v, masks);
         let g = PixelGeometry {
             z: if hit.is_some() { s.z as f32 } else { 0.0 },
@@ -701,12 +793,33 @@ impl<'a> Prepared<'a> {
             primitive: hit.map_or(NO_PRIMITIVE, |h| h.0),
             edge: NO_EDGE,
         };
-        (g, self.radiance(hit).map(|c| c as f32))
+        let ir = self.infrared(&hit, s.lit);
+        (g, self.radiance(hit).map(|c| c as f32), ir)
+    }
+
+    /// The infrared light of pixel `(u, v)` as the mean over `n x n` sub-rays of its footprint.
+    fn infrared_supersampled(&self, u: usize, v: usize, masks: &ShadowMasks, n: usize) -> [f32; 2] {
+        let mut sum = [0f64; 2];
+        for (dx, dy) in sub_pixel_offsets(n, 1.0) {
+            let (sample, hit) = self.sample(u as f64 + dx, v as f64 + dy, u, v, masks);
+            let ir = self.infrared(&hit, sample.lit);
+            sum[0] += ir[0] as f64;
+            sum[1] += ir[1] as f64;
+        }
+        let k = 1.0 / (n * n) as f64;
+        sum.map(|x| (x * k) as f32)
     }
 
     /// Sub-rays over a pixel where primitives meet: the depth edge it straddles (when a
-    /// neighbour's depth differs by more than the edge jump) and its anti-aliased colour.
-    fn refine(&self, u: usize, v: usize, depth_jump: bool, masks: &ShadowMasks) -> (Option<EdgePixel>, [f32; 3]) {
+    /// neighbour's depth differs by more than the edge jump), its anti-aliased colour, and its
+    /// infrared light (speckle model).
+    fn refine(
+        &self,
+        u: usize,
+        v: usize,
+        depth_jump: bool,
+        masks: &ShadowMasks,
+    ) -> (Option<EdgePixel>, [f32; 3], Option<[f32; 2]>) {
         let depth = &self.sensor.depth;
         let edge = depth_jump
             .then(|| {
@@ -744,7 +857,8 @@ impl<'a> Prepared<'a> {
             }
         }
         let k = 1.0 / (m * m) as f64;
-        (edge, color.map(|c| (c * k) as f32))
+        let ir = self.infrared.as_ref().map(|setup| self.infrared_supersampled(u, v, masks, setup.samples_per_axis));
+        (edge, color.map(|c| (c * k) as f32), ir)
     }
 }
 

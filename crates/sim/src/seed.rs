@@ -21,6 +21,7 @@ pub(crate) enum Stream {
     ColorNoise = 3,
     Placement = 4,
     DepthFailure = 5,
+    Infrared = 6,
 }
 
 fn splitmix64(mut x: u64) -> u64 {

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use rung_sim::{
-    noise_report, write_dataset, write_ladder_dataset, LadderProtocol, LightingPreset, Orientation, Preset, Protocol,
-    SensorConfig, PAPER_REPEATABILITY,
+    noise_report, write_dataset, write_ladder_dataset, DepthModel, LadderProtocol, LightingPreset, Orientation, Preset,
+    Protocol, SensorConfig, PAPER_REPEATABILITY,
 };
 
 #[derive(clap::Args)]
@@ -51,6 +51,11 @@ pub struct SimulateArgs {
     /// Sensor settings (default: config/sensor.toml, else built-in defaults, the same values).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The depth model: parametric (the sensor's effects drawn from the `[depth]` parameters)
+    /// or speckle (the projector's dot pattern, the infrared image and block correlation, with
+    /// the `[speckle]` parameters). Default: the config's `depth.model`, parametric.
+    #[arg(long, value_name = "MODEL")]
+    pub depth_model: Option<DepthModel>,
     /// Print the depth repeatability on a flat wall (0.8 and 1.5 m unless --distances-m) next
     /// to the paper's, instead of writing a dataset.
     #[arg(long)]
@@ -72,7 +77,10 @@ pub struct SimulateArgs {
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
-    let sensor = sensor_config(args.config.as_deref())?;
+    let mut sensor = sensor_config(args.config.as_deref())?;
+    if let Some(model) = args.depth_model {
+        sensor.depth.model = model;
+    }
     if args.noise_report {
         return print_noise_report(&sensor, &args);
     }
@@ -110,7 +118,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing the {preset} dataset to {}", output.display()))?;
     bar.finish_and_clear();
     println!(
-        "{}: {} frames ({} cells x {} measurements x {} frames, {}, tilt {} deg in the image, {} deg toward the camera, {} lighting, {}{}, seed {})",
+        "{}: {} frames ({} cells x {} measurements x {} frames, {}, tilt {} deg in the image, {} deg toward the camera, {} lighting, {}{}, {} depth model, seed {})",
         summary.root.display(),
         summary.frames,
         summary.cells,
@@ -122,6 +130,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         protocol.lighting,
         if protocol.clutter { "clutter" } else { "no clutter" },
         protocol.depth_failure_every.map_or(String::new(), |k| format!(", depth fails every {k} frames")),
+        sensor.depth.model,
         args.seed
     );
     Ok(())
@@ -132,7 +141,10 @@ fn print_noise_report(sensor: &SensorConfig, args: &SimulateArgs) -> anyhow::Res
         args.distances_m.clone().unwrap_or_else(|| PAPER_REPEATABILITY.iter().map(|p| p.0).collect());
     let frames = args.frames.unwrap_or(30).max(2);
     let rows = noise_report(sensor, &distances, frames, args.seed)?;
-    println!("depth repeatability on a flat wall facing the camera ({frames} frames, std over frames per pixel, mean over pixels)");
+    println!(
+        "depth repeatability of the {} depth model on a flat wall facing the camera ({frames} frames, std over frames per pixel, mean over pixels)",
+        sensor.depth.model
+    );
     println!(
         "{:>10} {:>10} {:>12} {:>10} {:>8} {:>8}",
         "distance_m", "std_mm", "paper_mm", "step_mm", "ratio", "valid"
