@@ -126,9 +126,78 @@ fn calibrate_then_estimate_reproduces_the_diameters() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `rung simulate --preset paper-calibration` over 3 distances, 2 measurements of 2 frames.
+fn small_calibration(dir: &Path, seed: &str, extra: &[&str]) {
+    let mut args =
+        vec!["simulate", "--preset", "paper-calibration", "--seed", seed, "-o", s(dir), "--distances-m", "0.8,1.2,1.6"];
+    args.extend(["--measurements", "2", "--frames", "2"]);
+    args.extend(extra);
+    ok(&args);
+}
+
+#[test]
+fn calibrate_across_the_baseline_prints_residuals_and_warns_what_is_missing() {
+    let dir = scratch("orient");
+    let (horizontal, vertical) = (dir.join("h"), dir.join("v"));
+    small_calibration(&horizontal, "21", &[]);
+    small_calibration(&vertical, "22", &["--orientation", "vertical"]);
+    let both = ok(&["calibrate", s(&horizontal), s(&vertical), "-o", s(&dir.join("hv.toml")), "--plots", s(&dir)]);
+    assert!(both.contains("across the baseline, times the shadow-border fraction"), "{both}");
+    for table in ["along the baseline (horizontal)", "across the baseline (vertical)"] {
+        assert!(both.contains(&format!("the model on its own calibration frames, {table}: 24 measurements")), "{both}");
+    }
+    assert!(both.contains("change with diameter") && both.contains("change with shadow border"), "{both}");
+    assert!(!both.contains("no frames across the sensor's baseline"), "{both}");
+    let saved = std::fs::read_to_string(dir.join("hv.toml")).unwrap();
+    assert!(saved.contains("[shadow_border]") && saved.contains("correlation_window_px = 9.0"), "{saved}");
+    // Horizontal frames only: no orientation term, and a warning that says what to record.
+    let alone = ok(&["calibrate", s(&horizontal), "-o", s(&dir.join("h.toml")), "--plots", s(&dir)]);
+    assert!(alone.contains("warning: no frames across the sensor's baseline"), "{alone}");
+    assert!(!std::fs::read_to_string(dir.join("h.toml")).unwrap().contains("[shadow_border]"));
+    // The protocol is in the help.
+    let help = ok(&["calibrate", "--help"]);
+    assert!(
+        help.contains("Recommended protocol") && help.contains("vertical") && help.contains("1000 frames"),
+        "{help}"
+    );
+    // Frames of the speckle model: the depth from the dot pattern, measured with the calibration.
+    let speckle = dir.join("speckle");
+    ok(&[
+        "simulate",
+        "--preset",
+        "paper-evaluation",
+        "--seed",
+        "23",
+        "-o",
+        s(&speckle),
+        "--depth-model",
+        "speckle",
+        "--diameters-mm",
+        "32",
+        "--distances-m",
+        "1.1",
+        "--measurements",
+        "1",
+        "--frames",
+        "2",
+    ]);
+    let frames = std::fs::read_to_string(speckle.join("frames.csv")).unwrap();
+    assert!(frames.lines().nth(1).unwrap().ends_with(",speckle"), "{frames}");
+    let out = dir.join("speckle.csv");
+    ok(&["estimate", s(&speckle), "--calibration", s(&dir.join("hv.toml")), "--method", "point", "-o", s(&out)]);
+    let rows = results(&out);
+    assert!(rows.iter().all(|r| (r.3 - 32.0).abs() < 4.0), "{rows:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn bad_inputs_fail_with_one_line_naming_the_input() {
     let dir = scratch("bad");
+    let (success, _, stderr) =
+        rung(&["simulate", "--preset", "paper-evaluation", "-o", s(&dir.join("x")), "--depth-model", "tof"]);
+    assert!(!success && stderr.contains("tof") && stderr.contains("parametric or speckle"), "{stderr}");
+    let (success, _, stderr) = rung(&["simulate", "--noise-report", "--config", s(&dir.join("no-sensor.toml"))]);
+    assert!(!success && stderr.contains("no-sensor.toml") && stderr.lines().count() == 1, "{stderr}");
     let (success, _, stderr) = rung(&["estimate", s(&dir.join("nowhere"))]);
     assert!(!success && stderr.contains("nowhere") && stderr.lines().count() == 1, "{stderr}");
     let (success, _, stderr) = rung(&["estimate", s(&dir), "--calibration", s(&dir.join("none.toml"))]);
@@ -162,6 +231,17 @@ fn bad_inputs_fail_with_one_line_naming_the_input() {
     std::fs::write(data.join("frames.csv"), stripped.join("\n") + "\n").unwrap();
     let (success, _, stderr) = rung(&["calibrate", s(&data), "-o", s(&dir.join("c.toml"))]);
     assert!(!success && stderr.contains("no diameter_mm"), "{stderr}");
+
+    // Two folders of two cameras cannot be calibrated together.
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let sensor = dir.join("narrow.toml");
+    std::fs::write(&sensor, "[camera]\nfx_px = 500.0\nfy_px = 500.0\n").unwrap();
+    small_calibration(&a, "31", &["--diameters-mm", "18,48"]);
+    small_calibration(&b, "32", &["--diameters-mm", "18,48", "--config", s(&sensor)]);
+    let (success, _, stderr) = rung(&["calibrate", s(&a), s(&b), "-o", s(&dir.join("c.toml"))]);
+    assert!(!success && stderr.contains("differs") && stderr.lines().count() == 1, "{stderr}");
+    let (success, _, stderr) = rung(&["calibrate", s(&a), "--distance-gap-m", "-1", "-o", s(&dir.join("c.toml"))]);
+    assert!(!success && stderr.contains("--distance-gap-m is -1"), "{stderr}");
 
     // A click on the wall is a failed frame, reported in the CSV, not a crash or a diameter.
     let csv = std::fs::read_to_string(data.join("frames.csv")).unwrap();

@@ -1,12 +1,15 @@
 //! The calibrated count-to-diameter model of the paper: per distance a line of diameter against
-//! count (Fig. 3), the lines' coefficients against distance as quadratics (Fig. 4).
+//! count (Fig. 3), the lines' coefficients against distance as quadratics (Fig. 4); with
+//! vertical calibration frames, a term for cylinders whose edge borders the projector's shadow
+//! (see [`crate::ProjectorGeometry`]).
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    fit_powers, group_by_gaps, mean_std, CylinderError, IntrinsicsModel, PointCountMeasurement, PolyFit, SensorLosses,
+    fit_powers, group_by_gaps, mean_std, CylinderError, IntrinsicsModel, PointCountMeasurement, PolyFit,
+    ProjectorGeometry, SensorLosses,
 };
 
 /// One calibration frame: the true diameter and what the counter measured.
@@ -18,14 +21,50 @@ pub struct CalibrationSample {
     pub points: f64,
     /// `fx * fy` of the camera that took it, px^2.
     pub focal_px2: f64,
+    /// How far the projector's shadow borders the cylinder's edge, in `[0, 1]` (0: an axis along
+    /// the baseline; 1: across it, with the background far enough behind).
+    pub shadow_border: f64,
 }
 
 impl CalibrationSample {
-    /// The sample of a measurement of a cylinder of known diameter.
-    pub fn new(diameter_m: f64, m: &PointCountMeasurement) -> Self {
-        CalibrationSample { diameter_m, distance_m: m.distance_m, points: m.equivalent_points, focal_px2: m.focal_px2 }
+    /// The sample of a measurement of a cylinder of known diameter, seen by a sensor of
+    /// projector geometry `geometry`.
+    pub fn new(diameter_m: f64, m: &PointCountMeasurement, geometry: &ProjectorGeometry) -> Self {
+        CalibrationSample {
+            diameter_m,
+            distance_m: m.distance_m,
+            points: m.equivalent_points,
+            focal_px2: m.focal_px2,
+            shadow_border: shadow_border(m, geometry),
+        }
     }
 }
+
+/// The shadow-border fraction of a measurement: its axis's image angle, its depth and its
+/// background (no axis: taken as along the baseline).
+pub fn shadow_border(m: &PointCountMeasurement, geometry: &ProjectorGeometry) -> f64 {
+    m.axis.map_or(0.0, |a| geometry.shadow_border_fraction(a.image_angle(), m.distance_m, m.background_m, m.focal_px.0))
+}
+
+/// The count's change when the cylinder's edge borders the projector's shadow, fitted to
+/// vertical calibration frames: `w += f (slope(z) n + intercept(z))`, `f` the shadow-border
+/// fraction, each coefficient pair `c0 + c1 z`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowBorderTerms {
+    /// The sensor geometry the fractions were computed with.
+    pub geometry: ProjectorGeometry,
+    pub slope_m_per_point: [f64; 2],
+    pub intercept_m: [f64; 2],
+}
+
+/// Frames with a shadow-border fraction below this count as along the baseline ("horizontal"),
+/// above `1 - ALONG_BASELINE_BELOW` as across it ("vertical").
+pub const ALONG_BASELINE_BELOW: f64 = 0.25;
+
+/// The shadow-border term is fitted when at least this share of the frames lies across the
+/// baseline (and as many along it).
+const MIN_ORIENTATION_SHARE: f64 = 0.1;
 
 /// The line of effective width against count fitted at one distance (one line of Fig. 3, one
 /// point of Fig. 4).
@@ -61,6 +100,11 @@ pub struct Calibration {
     pub intercept_m: [f64; 3],
     /// The calibration's depth range, m; estimates outside it are extrapolations.
     pub distance_range_m: [f64; 2],
+    /// The term for cylinders across the baseline; `None` when the calibration saw none (the
+    /// paper's horizontal protocol): then the count is taken as the same for every orientation.
+    #[serde(default)]
+    pub shadow_border: Option<ShadowBorderTerms>,
+    /// Per-distance lines of the frames along the baseline (Fig. 3).
     pub lines: Vec<DistanceLine>,
 }
 
@@ -84,11 +128,13 @@ pub struct CalibrationOptions {
     /// An intercept is kept when it differs from zero by more than this many standard errors
     /// at some distance.
     pub intercept_significance: f64,
+    /// The sensor's projector geometry, for the shadow-border term.
+    pub geometry: ProjectorGeometry,
 }
 
 impl Default for CalibrationOptions {
     fn default() -> Self {
-        CalibrationOptions { distance_gap_m: 0.06, intercept_significance: 3.0 }
+        CalibrationOptions { distance_gap_m: 0.06, intercept_significance: 3.0, geometry: ProjectorGeometry::default() }
     }
 }
 
@@ -111,7 +157,18 @@ impl Calibration {
         let depths: Vec<f64> = samples.iter().map(|s| s.distance_m).collect();
         let shape = ideal_shape(sphere_diameter_m);
         let widths: Vec<f64> = samples.iter().map(|s| effective_width(&shape, s.diameter_m, s.distance_m)).collect();
-        let labels = group_by_gaps(&depths, options.distance_gap_m);
+        let along = samples.iter().filter(|s| s.shadow_border < ALONG_BASELINE_BELOW).count();
+        let across = samples.iter().filter(|s| s.shadow_border > 1.0 - ALONG_BASELINE_BELOW).count();
+        let share = MIN_ORIENTATION_SHARE * samples.len() as f64;
+        let with_shadow_border = along as f64 >= share && across as f64 >= share;
+        // The paper's lines (Fig. 3, 4) from the frames along the baseline, when there are any.
+        let line_frames: Vec<usize> = if along as f64 >= share {
+            (0..samples.len()).filter(|&i| samples[i].shadow_border < ALONG_BASELINE_BELOW).collect()
+        } else {
+            (0..samples.len()).collect()
+        };
+        let line_depths: Vec<f64> = line_frames.iter().map(|&i| depths[i]).collect();
+        let labels = group_by_gaps(&line_depths, options.distance_gap_m);
         let groups = labels.iter().max().map_or(0, |m| m + 1);
         if groups < 3 {
             return Err(bad(format!(
@@ -121,7 +178,7 @@ impl Calibration {
         // Per distance: counts brought to the group's mean depth by the z^2 law, then the line.
         let mut group_data = Vec::new();
         for g in 0..groups {
-            let idx: Vec<usize> = (0..samples.len()).filter(|&i| labels[i] == g).collect();
+            let idx: Vec<usize> = (0..line_frames.len()).filter(|&k| labels[k] == g).map(|k| line_frames[k]).collect();
             let z = idx.iter().map(|&i| depths[i]).sum::<f64>() / idx.len() as f64;
             let x: Vec<f64> = idx.iter().map(|&i| points[i] * (depths[i] / z).powi(2)).collect();
             let y: Vec<f64> = idx.iter().map(|&i| widths[i]).collect();
@@ -185,12 +242,27 @@ impl Calibration {
         if with_intercept {
             columns.extend((0..3).map(|p| depths.iter().map(|z| z.powi(p)).collect::<Vec<f64>>()));
         }
+        let base = columns.len();
+        if with_shadow_border {
+            let border: Vec<f64> = samples.iter().map(|s| s.shadow_border).collect();
+            for p in 0..2 {
+                columns.push((0..samples.len()).map(|i| border[i] * points[i] * depths[i].powi(p)).collect());
+            }
+            for p in 0..2 {
+                columns.push((0..samples.len()).map(|i| border[i] * depths[i].powi(p)).collect());
+            }
+        }
         let (coefficients, _) = crate::least_squares(&columns, &widths)
             .ok_or_else(|| bad("the joint fit over all frames is degenerate".into()))?;
         let mut intercept_m = [0.0; 3];
         if with_intercept {
             intercept_m.copy_from_slice(&coefficients[3..6]);
         }
+        let shadow_border = with_shadow_border.then(|| ShadowBorderTerms {
+            geometry: options.geometry,
+            slope_m_per_point: [coefficients[base], coefficients[base + 1]],
+            intercept_m: [coefficients[base + 2], coefficients[base + 3]],
+        });
         let calibration = Calibration {
             sphere_diameter_m,
             focal_px2,
@@ -201,12 +273,13 @@ impl Calibration {
                 zs.iter().cloned().fold(f64::INFINITY, f64::min),
                 zs.iter().cloned().fold(0.0, f64::max),
             ],
+            shadow_border,
             lines,
         };
         let residuals_mm = samples
             .iter()
             .zip(&points)
-            .map(|(s, &n)| (calibration.diameter_from(n, s.distance_m) - s.diameter_m) * 1e3)
+            .map(|(s, &n)| (calibration.diameter_from_bordered(n, s.distance_m, s.shadow_border) - s.diameter_m) * 1e3)
             .collect();
         Ok(CalibrationFit { calibration, slope_fit, intercept_fit, residuals_mm })
     }
@@ -217,15 +290,25 @@ impl Calibration {
     /// let c = rung_cylinder::Calibration {
     ///     sphere_diameter_m: 0.16, focal_px2: 570.0 * 570.0, inclination_corrected: true,
     ///     slope_m_per_point: [0.0, 0.0, 2e-5], intercept_m: [0.0, 1e-3, 0.0],
-    ///     distance_range_m: [0.8, 1.6], lines: vec![],
+    ///     distance_range_m: [0.8, 1.6], shadow_border: None, lines: vec![],
     /// };
     /// // w = 2e-5 * 1.0^2 * 1000 points + 1e-3 * 1.0 = 0.021 m, a diameter 1 % wider.
     /// let d = c.diameter_from(1000.0, 1.0);
     /// assert!((c.effective_width_m(d, 1.0) - 0.021).abs() < 1e-9 && d > 0.021 && d < 0.0213);
     /// ```
     pub fn diameter_from(&self, points: f64, z: f64) -> f64 {
+        self.diameter_from_bordered(points, z, 0.0)
+    }
+
+    /// [`Calibration::diameter_from`] for a cylinder whose edge borders the projector's shadow
+    /// by the fraction `shadow_border` (the calibration's shadow-border term, when it has one).
+    pub fn diameter_from_bordered(&self, points: f64, z: f64, shadow_border: f64) -> f64 {
         let q = |c: &[f64; 3]| c[0] + c[1] * z + c[2] * z * z;
-        let width = q(&self.slope_m_per_point) * points + q(&self.intercept_m);
+        let mut width = q(&self.slope_m_per_point) * points + q(&self.intercept_m);
+        if let Some(t) = &self.shadow_border {
+            let l = |c: &[f64; 2]| c[0] + c[1] * z;
+            width += shadow_border * (l(&t.slope_m_per_point) * points + l(&t.intercept_m));
+        }
         let shape = ideal_shape(self.sphere_diameter_m);
         shape.diameter_m(width * self.sphere_diameter_m / (z * z), z, 1.0, 1.0)
     }
@@ -245,7 +328,8 @@ impl Calibration {
 
     /// The diameter (m) of a measurement, scaling its count to the calibration camera.
     pub fn diameter_of(&self, m: &PointCountMeasurement) -> f64 {
-        self.diameter_from(m.equivalent_points * self.focal_px2 / m.focal_px2, m.distance_m)
+        let border = self.shadow_border.as_ref().map_or(0.0, |t| shadow_border(m, &t.geometry));
+        self.diameter_from_bordered(m.equivalent_points * self.focal_px2 / m.focal_px2, m.distance_m, border)
     }
 
     /// Reads a calibration TOML written by [`Calibration::save`].
@@ -304,6 +388,7 @@ mod tests {
                         distance_m: zz,
                         points: (w - b * zz) / (k * zz * zz),
                         focal_px2: 570.0 * 570.0,
+                        shadow_border: 0.0,
                     });
                 }
             }
@@ -327,9 +412,11 @@ mod tests {
             axis: None,
             distance_m: z,
             points: 0,
+            undecided: 0.0,
             equivalent_points: 0.0,
             focal_px2: 1.0,
             focal_px: (1.0, 1.0),
+            background_m: None,
         }
     }
 
@@ -361,6 +448,33 @@ mod tests {
         assert!((c.diameter_from(n, 1.1) - 0.026).abs() < 1e-9);
         let m = PointCountMeasurement { equivalent_points: n / 2.0, focal_px2: c.focal_px2 / 2.0, ..measurement(1.1) };
         assert!((c.diameter_of(&m) - 0.026).abs() < 1e-9);
+    }
+
+    #[test]
+    fn fits_the_count_change_of_cylinders_across_the_baseline() {
+        // Vertical frames count 4 % more at 0.8 m, 2 % more at 1.6 m: n_v = n (1 + g(z)).
+        let gain = |z: f64| 0.04 - 0.025 * (z - 0.8);
+        let horizontal = synthetic(2e-5, 0.001);
+        let mut samples = horizontal.clone();
+        samples.extend(horizontal.iter().map(|s| CalibrationSample {
+            points: s.points * (1.0 + gain(s.distance_m)),
+            shadow_border: 1.0,
+            ..*s
+        }));
+        let fit = Calibration::fit(&samples, 0.16, true, Default::default()).unwrap();
+        let c = &fit.calibration;
+        assert!(c.shadow_border.is_some());
+        // The linear term absorbs the gain to first order: within a few hundredths of a mm.
+        let worst = fit.residuals_mm.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+        assert!(worst < 0.05, "{worst} mm");
+        // Without the vertical frames there is no such term, and a vertical pipe reads 2-4 % wide.
+        let plain = Calibration::fit(&horizontal, 0.16, true, Default::default()).unwrap();
+        assert!(plain.calibration.shadow_border.is_none());
+        let last = samples.last().unwrap();
+        assert_eq!((last.diameter_m, last.shadow_border), (0.048, 1.0));
+        let d = plain.calibration.diameter_from(last.points, last.distance_m);
+        assert!((d / 0.048 - 1.02).abs() < 0.006, "{d}");
+        assert!((c.diameter_from_bordered(last.points, last.distance_m, 1.0) - 0.048).abs() < 5e-5);
     }
 
     #[test]

@@ -27,6 +27,12 @@ pub struct PointCountConfig {
     /// axis than across it (standard deviations); a wall or a blob is not a cylinder. A 48 mm
     /// pipe in a 160 mm sphere gives about 3.
     pub min_elongation: f64,
+    /// Count the pixels without depth that a structured-light matcher left undecided at the
+    /// silhouette (half of each, between the cylinder's and the background's readings) and the
+    /// holes in the cylinder (whole), looking this far across the axis: half the matcher's
+    /// correlation window (a window straddling the edge by more cannot leave the pixel
+    /// undecided). 0 counts the readings only (the paper).
+    pub undecided_reach_px: u32,
 }
 
 impl Default for PointCountConfig {
@@ -39,6 +45,7 @@ impl Default for PointCountConfig {
             correct_inclination: true,
             max_inclination_deg: 70.0,
             min_elongation: 1.8,
+            undecided_reach_px: 4,
         }
     }
 }
@@ -167,6 +174,8 @@ impl Default for FusionConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorConfig {
     pub point_count: PointCountConfig,
+    /// The depth sensor's projector geometry (datasheet values), for the projector's shadow.
+    pub projector: crate::ProjectorGeometry,
     /// The sensor's losses the intrinsics-only model accounts for.
     pub intrinsics: crate::SensorLosses,
     /// The image-edge estimator.
@@ -215,12 +224,26 @@ impl EstimatorConfig {
             ));
         }
         let l = &config.intrinsics;
+        let uncertainties =
+            [l.depth_noise_at_1m_uncertainty_m, l.grazing_cutoff_uncertainty_deg, l.silhouette_loss_uncertainty_px];
         if !(l.depth_noise_at_1m_m >= 0.0
-            && l.silhouette_loss_px >= 0.0
+            && l.silhouette_loss_px.abs() < 10.0
             && l.grazing_cutoff_deg > 0.0
-            && l.grazing_cutoff_deg <= 90.0)
+            && l.grazing_cutoff_deg <= 90.0
+            && uncertainties.iter().all(|u| *u >= 0.0 && u.is_finite()))
         {
-            return Err(config_error("[intrinsics] needs depth_noise_at_1m_m >= 0, silhouette_loss_px >= 0 and grazing_cutoff_deg in (0, 90]".into()));
+            return Err(config_error("[intrinsics] needs depth_noise_at_1m_m >= 0, silhouette_loss_px within +-10, grazing_cutoff_deg in (0, 90] and uncertainties >= 0".into()));
+        }
+        let g = &config.projector;
+        if !(g.baseline_m > 0.0
+            && g.baseline_m < 1.0
+            && g.correlation_window_px >= 1.0
+            && g.correlation_window_px <= 64.0)
+        {
+            return Err(config_error(format!(
+                "[projector] baseline_m is {} and correlation_window_px {}; give the sensor's baseline in metres (0.075 for an Xtion) and its matcher's window in pixels (9)",
+                g.baseline_m, g.correlation_window_px
+            )));
         }
         config.edge.validate().map_err(|m| config_error(format!("[edge] {m}")))?;
         config.fusion.validate().map_err(|m| config_error(format!("[fusion] {m}")))?;
@@ -327,6 +350,9 @@ mod tests {
             ("[point_count]\nsphere_diameter = 0.2\n", "unknown field"),
             ("[point_count]\nsphere_diameter_m = 160\n", "0.16"),
             ("[point_count\n", "estimator.toml"),
+            ("[projector]\nbaseline_m = 75\n", "0.075"),
+            ("[projector]\nside = \"up\"\n", "up"),
+            ("[intrinsics]\nsilhouette_loss_uncertainty_px = -1\n", "uncertainties >= 0"),
         ] {
             std::fs::write(&path, text).unwrap();
             let e = EstimatorConfig::load(&path).unwrap_err().to_string();

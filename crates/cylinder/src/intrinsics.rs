@@ -7,37 +7,65 @@ use serde::{Deserialize, Serialize};
 use crate::PointCountMeasurement;
 
 /// What a depth sensor loses on a cylinder, relative to an ideal pinhole ray caster; each a
-/// property of the sensor, not of the cylinder (`config/estimator.toml`, `[intrinsics]`).
+/// property of the sensor, not of the cylinder (`config/estimator.toml`, `[intrinsics]`), with
+/// its uncertainty: what a user can know about the sensor, not what a simulator draws.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorLosses {
     /// Depth noise standard deviation at 1 m; it grows with `z^2` (disparity noise). Noise
     /// along the ray pushes points near the sphere's surface outside: the strip inside
-    /// shortens as if the sphere's radius^2 were `R^2 - sigma^2`.
+    /// shortens as if the sphere's radius^2 were `R^2 - sigma^2`. Measured as the
+    /// repeatability on a wall (`rung simulate --noise-report` does it in simulation).
     pub depth_noise_at_1m_m: f64,
+    /// Its uncertainty (one standard deviation).
+    pub depth_noise_at_1m_uncertainty_m: f64,
     /// Surfaces seen at a larger angle of incidence return no depth (structured light and
     /// time of flight lose grazing returns); 90 disables the cutoff.
     pub grazing_cutoff_deg: f64,
-    /// Pixels lost on each side of the silhouette, where the matcher's window straddles the
-    /// depth edge.
+    /// Its uncertainty (one standard deviation).
+    pub grazing_cutoff_uncertainty_deg: f64,
+    /// Pixels lost on each side of the silhouette beyond those the counter takes back as
+    /// undecided ([`crate::undecided_share`]): the matcher's bias at a depth edge.
     pub silhouette_loss_px: f64,
+    /// Its uncertainty (one standard deviation).
+    pub silhouette_loss_uncertainty_px: f64,
 }
 
 impl SensorLosses {
     /// An ideal sensor: every ray that meets the surface measures it exactly.
     pub fn none() -> Self {
-        SensorLosses { depth_noise_at_1m_m: 0.0, grazing_cutoff_deg: 90.0, silhouette_loss_px: 0.0 }
+        SensorLosses {
+            depth_noise_at_1m_m: 0.0,
+            depth_noise_at_1m_uncertainty_m: 0.0,
+            grazing_cutoff_deg: 90.0,
+            grazing_cutoff_uncertainty_deg: 0.0,
+            silhouette_loss_px: 0.0,
+            silhouette_loss_uncertainty_px: 0.0,
+        }
     }
 }
 
 impl Default for SensorLosses {
-    /// An Xtion PRO Live-like structured-light sensor: 0.27 px disparity noise with a 75 mm
-    /// baseline and 570 px focal length (6.3 mm at 1 m: the paper's repeatability of 5 mm at
-    /// 0.8 m and 12 mm at 1.5 m lies either side); returns fading out beyond 60 deg of incidence
-    /// (which loses the projected width of a hard cutoff at 78 deg); a quarter pixel lost each
-    /// side of a depth edge.
+    /// A PrimeSense (Xtion PRO Live) sensor, from what its user can know:
+    ///
+    /// - depth noise: the paper's repeatability, 5 mm at 0.8 m and 12 mm at 1.5 m, fitted by
+    ///   `k z^2` in least squares: `k = 5.5 mm`; the two figures alone give 7.8 and 5.3 mm, so
+    ///   +-1.3 mm. (Its effect on a count is `sigma^2 / 2 R^2`, a few tenths of a per cent.)
+    /// - grazing cutoff: structured-light depth is lost beyond 70-85 deg of incidence (the
+    ///   projected dots stretch and dim until the window no longer matches; a user measures it
+    ///   by turning a board until its depth drops out): 78 +- 8 deg.
+    /// - silhouette: with the undecided pixels taken back, a correlation matcher assigns a
+    ///   window straddling an edge to the surface that fills more of it, so the silhouette is
+    ///   unbiased to within a quarter pixel either way: 0 +- 0.25 px.
     fn default() -> Self {
-        SensorLosses { depth_noise_at_1m_m: 0.0063, grazing_cutoff_deg: 78.0, silhouette_loss_px: 0.25 }
+        SensorLosses {
+            depth_noise_at_1m_m: 0.0055,
+            depth_noise_at_1m_uncertainty_m: 0.0013,
+            grazing_cutoff_deg: 78.0,
+            grazing_cutoff_uncertainty_deg: 8.0,
+            silhouette_loss_px: 0.0,
+            silhouette_loss_uncertainty_px: 0.25,
+        }
     }
 }
 
@@ -150,6 +178,37 @@ impl IntrinsicsModel {
     /// The diameter (m) of a measurement.
     pub fn diameter_of(&self, m: &PointCountMeasurement) -> f64 {
         self.diameter_m(m.equivalent_points, m.distance_m, m.focal_px.0, m.focal_px.1)
+    }
+
+    /// The standard deviation (m) that the sensor-loss terms' uncertainties give the diameter
+    /// of `points` at depth `z`: each term moved by its uncertainty (within its range), the
+    /// changes added in quadrature.
+    ///
+    /// ```
+    /// use rung_cylinder::{IntrinsicsModel, SensorLosses};
+    /// let m = IntrinsicsModel { sphere_radius_m: 0.08, losses: SensorLosses::default() };
+    /// let n = m.expected_points(0.009, 1.5, 570.0, 570.0);
+    /// // A quarter pixel each side of an 18 mm pipe 1.5 m away (6.8 px wide) is 7 %: about 1.3 mm.
+    /// let s = m.diameter_uncertainty_m(n, 1.5, 570.0, 570.0);
+    /// assert!(s > 0.001 && s < 0.002, "{s}");
+    /// ```
+    pub fn diameter_uncertainty_m(&self, points: f64, z: f64, fx: f64, fy: f64) -> f64 {
+        let d0 = self.diameter_m(points, z, fx, fy);
+        let l = self.losses;
+        let moved = [
+            SensorLosses { depth_noise_at_1m_m: l.depth_noise_at_1m_m + l.depth_noise_at_1m_uncertainty_m, ..l },
+            SensorLosses {
+                grazing_cutoff_deg: (l.grazing_cutoff_deg - l.grazing_cutoff_uncertainty_deg).clamp(1.0, 90.0),
+                ..l
+            },
+            SensorLosses { silhouette_loss_px: l.silhouette_loss_px + l.silhouette_loss_uncertainty_px, ..l },
+        ];
+        moved
+            .iter()
+            .map(|losses| IntrinsicsModel { losses: *losses, ..*self }.diameter_m(points, z, fx, fy) - d0)
+            .map(|delta| delta * delta)
+            .sum::<f64>()
+            .sqrt()
     }
 }
 

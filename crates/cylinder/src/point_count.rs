@@ -9,8 +9,8 @@ use rung_rgbd::{CameraModel, DepthImage, PixelRays};
 pub const CENTROID_DEPTH_FRACTION: f64 = 1.0 - std::f64::consts::FRAC_PI_4;
 
 use crate::{
-    representative_point, sample_sphere, CylinderAxis, CylinderError, PointCountConfig, RepresentativePoint,
-    SphereSample,
+    representative_point, sample_sphere, CylinderAxis, CylinderError, PointCountConfig, ProjectorGeometry,
+    RepresentativePoint, SphereSample,
 };
 
 /// One frame's point-count measurement, before any diameter model.
@@ -24,6 +24,9 @@ pub struct PointCountMeasurement {
     pub distance_m: f64,
     /// Points inside the sphere, as measured.
     pub points: usize,
+    /// The cylinder's share of the pixels without depth in the sphere (see
+    /// [`crate::undecided_share`]), included in `equivalent_points`.
+    pub undecided: f64,
     /// The count this cylinder would give lying across the optical axis at the same depth,
     /// facing the camera: `points * cos(beta) / cos(inclination)` where `beta` is the angle of
     /// the representative ray from the optical axis (pixel density falls as `cos^3 beta / rho^2`
@@ -33,6 +36,35 @@ pub struct PointCountMeasurement {
     pub focal_px2: f64,
     /// `(fx, fy)` of the camera, px.
     pub focal_px: (f64, f64),
+    /// Median depth of the readings behind the sphere in its pixel window (the background the
+    /// projector's shadow falls on), m; `None` when fewer than [`MIN_BACKGROUND_READINGS`].
+    pub background_m: Option<f64>,
+}
+
+/// Readings behind the sphere needed to say where the background is.
+pub const MIN_BACKGROUND_READINGS: usize = 20;
+
+/// The median depth of the readings of `depth` in the pixel window of the sphere `(centre,
+/// radius)` that lie behind the sphere, if there are at least [`MIN_BACKGROUND_READINGS`].
+fn background_depth(
+    camera: &CameraModel,
+    depth: &DepthImage,
+    centre: &nalgebra::Point3<f64>,
+    radius: f64,
+) -> Option<f64> {
+    let (u0, v0, u1, v1) = crate::sphere_window(camera, centre, radius)?;
+    let behind = (centre.z + radius) as f32;
+    let mut values: Vec<f32> = (v0..=v1)
+        .flat_map(|v| (u0..=u1).map(move |u| (u, v)))
+        .map(|(u, v)| depth.get(u, v))
+        .filter(|&z| z > behind)
+        .collect();
+    if values.len() < MIN_BACKGROUND_READINGS {
+        return None;
+    }
+    let mid = values.len() / 2;
+    let (_, median, _) = values.select_nth_unstable_by(mid, f32::total_cmp);
+    Some(*median as f64)
 }
 
 impl PointCountMeasurement {
@@ -48,6 +80,8 @@ impl PointCountMeasurement {
 pub struct PointCounter {
     pub camera: CameraModel,
     pub config: PointCountConfig,
+    /// The depth sensor's projector (for the undecided pixels beside its shadow).
+    pub geometry: ProjectorGeometry,
     rays: PixelRays,
 }
 
@@ -55,7 +89,13 @@ impl PointCounter {
     /// A counter for images of `camera`.
     pub fn new(camera: CameraModel, config: PointCountConfig) -> Self {
         let rays = PixelRays::new(&camera);
-        PointCounter { camera, config, rays }
+        PointCounter { camera, config, geometry: ProjectorGeometry::default(), rays }
+    }
+
+    /// The counter for a sensor of projector geometry `geometry` (the default: an Xtion's).
+    pub fn with_geometry(mut self, geometry: ProjectorGeometry) -> Self {
+        self.geometry = geometry;
+        self
     }
 
     /// The sphere's radius in metres.
@@ -114,7 +154,19 @@ impl PointCounter {
             return Err(CylinderError::NotACylinder { u, v, elongation, needed: self.config.min_elongation });
         }
         let p = sphere.center.coords;
-        let mut equivalent_points = sphere.count as f64;
+        let undecided = match self.config.undecided_reach_px {
+            0 => 0.0,
+            reach => crate::undecided_share(
+                &self.camera,
+                &self.rays,
+                depth,
+                &sphere,
+                sphere.pixels.long_axis().0,
+                reach,
+                &self.geometry,
+            ),
+        };
+        let mut equivalent_points = sphere.count as f64 + undecided;
         if self.config.correct_inclination {
             let cos_beta = p.z / p.norm();
             let inclination = axis.map_or(0.0, |a| a.inclination_toward(&p));
@@ -128,12 +180,15 @@ impl PointCounter {
             }
             equivalent_points *= cos_beta / inclination.cos();
         }
+        let background_m = background_depth(&self.camera, depth, &sphere.center, self.radius());
         Ok(PointCountMeasurement {
+            background_m,
             representative,
             sphere,
             axis,
             distance_m: p.z,
             points: sphere.count,
+            undecided,
             equivalent_points,
             focal_px2: self.camera.fx * self.camera.fy,
             focal_px: (self.camera.fx, self.camera.fy),

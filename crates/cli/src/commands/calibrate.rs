@@ -1,17 +1,44 @@
-//! `rung calibrate DIR -o calibration.toml`: the paper's Figs. 3 and 4 fitted and drawn.
+//! `rung calibrate DIR... -o calibration.toml`: the paper's Figs. 3 and 4 fitted and drawn, the
+//! term for cylinders across the sensor's baseline, the residuals per diameter and distance,
+//! and a warning when they show a pattern the model does not capture.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use rung_cylinder::{
-    mean_std, AccuracyTable, Calibration, CalibrationOptions, CalibrationSample, Measured, PointCounter,
+    mean_std, residual_structure, AccuracyTable, Calibration, CalibrationOptions, CalibrationSample, Measured,
+    PointCounter, ResidualUnit, ALONG_BASELINE_BELOW, PRACTICAL_MM, SIGNIFICANCE,
 };
 use rung_rgbd::Dataset;
 
+/// The protocol `rung calibrate --help` recommends.
+const PROTOCOL: &str = "\
+Recommended protocol (what to record with a real sensor; `rung simulate --preset
+paper-calibration [--orientation vertical]` writes the same in simulation):
+  pipes        4 of known diameter spanning those you will measure (the paper: 18, 26, 32 and
+               48 mm), of the material you will measure, matte or as your targets are
+  distances    0.8, 1.0, 1.2, 1.4 and 1.6 m (the sphere centre's depth): the range you measure
+               over; estimates outside it are extrapolations
+  orientations horizontal (along the sensor's baseline) AND vertical (across it), one folder
+               each: a structured-light sensor counts a cylinder across its baseline
+               differently (its shadow borders one edge); with horizontal frames only, no
+               orientation term is fitted and vertical or tilted cylinders are not calibrated
+  placements   10 per pipe, distance and orientation, each at another place in the image and
+               in front of another part of the background (0.5-1 m behind the pipe), 5 frames
+               each: 4 x 5 x 10 x 5 = 1000 frames per orientation, 2000 in all
+  frames.csv   the true diameter_mm of every frame and a sequence value per placement
+Then `rung calibrate horizontal/ vertical/ -o calibration.toml`. Trust the calibration when no
+warning follows the residual tables: every cell's mean within its noise (3 standard errors or
+0.25 mm) and no trend with diameter, distance or orientation beyond the same bounds.";
+
 #[derive(clap::Args)]
+#[command(after_help = PROTOCOL)]
 pub struct CalibrateArgs {
-    /// Dataset folder (camera.yaml + frames.csv with diameter_mm).
-    pub dataset: PathBuf,
+    /// Dataset folders (camera.yaml + frames.csv with diameter_mm), of one camera: the
+    /// horizontal and the vertical pipes, say.
+    #[arg(required = true, num_args = 1..)]
+    pub datasets: Vec<PathBuf>,
     /// Where to write the calibration.
     #[arg(short, long, default_value = "calibration.toml")]
     pub output: PathBuf,
@@ -23,46 +50,76 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub plots: Option<PathBuf>,
     /// Frames whose depths differ by less than this are one distance, m.
-    #[arg(long, default_value_t = 0.06)]
+    #[arg(long, default_value_t = 0.06, allow_negative_numbers = true)]
     pub distance_gap_m: f64,
 }
 
+/// One counted calibration frame: its sample, its measurement (dataset, sequence) and its true
+/// distance when the folder gives it.
+struct Counted {
+    sample: CalibrationSample,
+    measurement: String,
+    true_distance_m: Option<f64>,
+}
+
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
-    let dataset = Dataset::open(&args.dataset)?;
     let config = super::estimator_config(args.config.as_deref())?;
-    if dataset.rows.iter().all(|r| r.diameter_mm.is_none()) {
-        bail!(
-            "{}: frames.csv has no diameter_mm; calibration needs the true diameter of each frame",
-            args.dataset.display()
+    if !(args.distance_gap_m.is_finite() && args.distance_gap_m > 0.0) {
+        bail!("--distance-gap-m is {}; give a positive gap in metres such as 0.06", args.distance_gap_m);
+    }
+    let mut counted = Vec::new();
+    let mut camera = None;
+    for (k, folder) in args.datasets.iter().enumerate() {
+        let dataset = Dataset::open(folder)?;
+        if dataset.rows.iter().all(|r| r.diameter_mm.is_none()) {
+            bail!(
+                "{}: frames.csv has no diameter_mm; calibration needs the true diameter of each frame",
+                folder.display()
+            );
+        }
+        match &camera {
+            None => camera = Some(dataset.camera.clone()),
+            Some(first) if *first != dataset.camera => bail!(
+                "{}: its camera.yaml differs from {}'s; calibrate each camera on its own",
+                folder.display(),
+                args.datasets[0].display()
+            ),
+            Some(_) => {}
+        }
+        let counter =
+            PointCounter::new(dataset.camera.clone(), config.point_count.clone()).with_geometry(config.projector);
+        let counts = super::count_frames(&dataset, &counter)?;
+        let mut failures = 0;
+        let before = counted.len();
+        for (row, count) in dataset.rows.iter().zip(&counts) {
+            match (&count.measurement, row.diameter_mm) {
+                (Ok(m), Some(d)) => counted.push(Counted {
+                    sample: CalibrationSample::new(d * 1e-3, m, &config.projector),
+                    measurement: format!("{k}/{}", row.sequence.clone().unwrap_or_else(|| row.line.to_string())),
+                    true_distance_m: dataset.column(row, "true_distance_m").and_then(|t| t.parse().ok()),
+                }),
+                (Err(e), _) => {
+                    failures += 1;
+                    tracing::info!("{} frames.csv line {}: {e}", folder.display(), row.line);
+                }
+                _ => {}
+            }
+        }
+        let frames = &counted[before..];
+        let across = frames.iter().filter(|c| c.sample.shadow_border > 1.0 - ALONG_BASELINE_BELOW).count();
+        let along = frames.iter().filter(|c| c.sample.shadow_border < ALONG_BASELINE_BELOW).count();
+        println!(
+            "{}: {} frames, {} counted ({along} along the baseline, {across} across it), {} failed (median count time {:.3} ms)",
+            folder.display(),
+            dataset.rows.len(),
+            frames.len(),
+            failures,
+            super::median_ms(&counts)
         );
     }
-    let counter = PointCounter::new(dataset.camera.clone(), config.point_count.clone());
-    let counts = super::count_frames(&dataset, &counter)?;
-    let mut samples = Vec::new();
-    let mut true_distances = Vec::new();
-    let mut failures = 0;
-    for (row, count) in dataset.rows.iter().zip(&counts) {
-        match (&count.measurement, row.diameter_mm) {
-            (Ok(m), Some(d)) => {
-                samples.push(CalibrationSample::new(d * 1e-3, m));
-                true_distances.push(dataset.column(row, "true_distance_m").and_then(|t| t.parse().ok()));
-            }
-            (Err(e), _) => {
-                failures += 1;
-                tracing::info!("frames.csv line {}: {e}", row.line);
-            }
-            _ => {}
-        }
-    }
-    println!(
-        "{}: {} frames, {} counted, {} failed (median count time {:.3} ms)",
-        args.dataset.display(),
-        dataset.rows.len(),
-        samples.len(),
-        failures,
-        super::median_ms(&counts)
-    );
-    let options = CalibrationOptions { distance_gap_m: args.distance_gap_m, ..Default::default() };
+    let samples: Vec<CalibrationSample> = counted.iter().map(|c| c.sample).collect();
+    let options =
+        CalibrationOptions { distance_gap_m: args.distance_gap_m, geometry: config.projector, ..Default::default() };
     let fit = Calibration::fit(
         &samples,
         config.point_count.sphere_diameter_m,
@@ -71,7 +128,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     )?;
     let c = &fit.calibration;
 
-    println!("\nFig. 3: per distance, effective width w = slope * points + intercept");
+    println!("\nFig. 3: per distance, effective width w = slope * points + intercept (frames along the baseline)");
     println!("        (w = diameter x mean strip length in the sphere / sphere diameter: eq. 1, exact)");
     println!(
         "{:>10} {:>16} {:>14} {:>8} {:>9} {:>7}",
@@ -106,24 +163,24 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     println!("\nmodel (same form, fitted to all {} frames at their own depth):", samples.len());
     println!("        slope (mm/point) = {}", quadratic(&c.slope_m_per_point, 1e3));
     println!("        intercept (mm)   = {}", quadratic(&c.intercept_m, 1e3));
+    match &c.shadow_border {
+        Some(t) => println!(
+            "        across the baseline, times the shadow-border fraction f: slope {:+.6e} {:+.6e} z mm/point, intercept {:+.4} {:+.4} z mm\n        (f = min(1, shadow width x |sin(axis angle)| / half the {:.0} px window), shadow width = fx x {:.0} mm x (1/z - 1/z_background))",
+            t.slope_m_per_point[0] * 1e3,
+            t.slope_m_per_point[1] * 1e3,
+            t.intercept_m[0] * 1e3,
+            t.intercept_m[1] * 1e3,
+            t.geometry.correlation_window_px,
+            t.geometry.baseline_m * 1e3
+        ),
+        None => println!("        across the baseline: no term (too few frames across the baseline; see the protocol in --help)"),
+    }
     let (mean, std) = mean_std(&fit.residuals_mm);
     let worst = fit.residuals_mm.iter().fold(0.0f64, |a, r| a.max(r.abs()));
-    println!("        residuals per frame: mean {mean:+.3} mm, std {std:.3} mm, worst {worst:.3} mm",);
-    let measured: Vec<Measured> = samples
-        .iter()
-        .zip(&fit.residuals_mm)
-        .zip(&true_distances)
-        .map(|((s, r), t)| Measured {
-            true_diameter_mm: s.diameter_m * 1e3,
-            distance_m: s.distance_m,
-            true_distance_m: *t,
-            estimate_mm: s.diameter_m * 1e3 + r,
-        })
-        .collect();
-    println!(
-        "\nthe model on its own calibration frames (per frame), mm:\n{}",
-        AccuracyTable::new(&measured, args.distance_gap_m)
-    );
+    println!("        residuals per frame: mean {mean:+.3} mm, std {std:.3} mm, worst {worst:.3} mm");
+
+    let units = measurement_residuals(&counted, &fit.residuals_mm);
+    let warnings = print_residuals(&units, args.distance_gap_m, c.shadow_border.is_some());
 
     c.save(&args.output).with_context(|| format!("writing {}", args.output.display()))?;
     let plots = args.plots.clone().unwrap_or_else(|| args.output.parent().map(PathBuf::from).unwrap_or_default());
@@ -134,5 +191,99 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     crate::plots::diameter_vs_points(&fig3, c)?;
     crate::plots::slope_vs_distance(&fig4, c)?;
     println!("\nwrote {}, {}, {}", args.output.display(), fig3.display(), fig4.display());
+    if warnings > 0 {
+        println!("{warnings} warning(s) above: see `rung calibrate --help` for the protocol");
+    }
     Ok(())
+}
+
+/// One residual per measurement: the mean of its frames', with its true distance where known.
+fn measurement_residuals(counted: &[Counted], residuals_mm: &[f64]) -> Vec<(ResidualUnit, Option<f64>)> {
+    let mut groups: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for (i, c) in counted.iter().enumerate() {
+        groups.entry(c.measurement.as_str()).or_default().push(i);
+    }
+    groups
+        .values()
+        .map(|frames| {
+            let k = frames.len() as f64;
+            let mean = |f: &dyn Fn(usize) -> f64| frames.iter().map(|&i| f(i)).sum::<f64>() / k;
+            let first = &counted[frames[0]];
+            let unit = ResidualUnit {
+                diameter_mm: first.sample.diameter_m * 1e3,
+                distance_m: mean(&|i| counted[i].sample.distance_m),
+                shadow_border: mean(&|i| counted[i].sample.shadow_border),
+                residual_mm: mean(&|i| residuals_mm[i]),
+            };
+            (unit, first.true_distance_m)
+        })
+        .collect()
+}
+
+/// Prints the residual tables per orientation and the structure they show; returns the number
+/// of warnings printed.
+fn print_residuals(units: &[(ResidualUnit, Option<f64>)], distance_gap_m: f64, with_shadow_term: bool) -> usize {
+    let groups: [(&str, fn(f64) -> bool); 3] = [
+        ("along the baseline (horizontal)", |b| b < ALONG_BASELINE_BELOW),
+        ("across the baseline (vertical)", |b| b > 1.0 - ALONG_BASELINE_BELOW),
+        ("oblique", |b| (ALONG_BASELINE_BELOW..=1.0 - ALONG_BASELINE_BELOW).contains(&b)),
+    ];
+    let mut warnings = 0;
+    for (name, member) in groups {
+        let group: Vec<&(ResidualUnit, Option<f64>)> = units.iter().filter(|(u, _)| member(u.shadow_border)).collect();
+        if group.is_empty() {
+            continue;
+        }
+        let measured: Vec<Measured> = group
+            .iter()
+            .map(|(u, t)| Measured {
+                true_diameter_mm: u.diameter_mm,
+                distance_m: u.distance_m,
+                true_distance_m: *t,
+                estimate_mm: u.diameter_mm + u.residual_mm,
+            })
+            .collect();
+        println!(
+            "\nthe model on its own calibration frames, {name}: {} measurements (each the mean of its frames), mm:\n{}",
+            measured.len(),
+            AccuracyTable::new(&measured, distance_gap_m)
+        );
+    }
+    let plain: Vec<ResidualUnit> = units.iter().map(|(u, _)| *u).collect();
+    let report = residual_structure(&plain, distance_gap_m);
+    println!(
+        "\nresiduals per measurement: {:.3} mm about their trends; structure = beyond {SIGNIFICANCE:.0} standard errors and {PRACTICAL_MM} mm",
+        report.noise_mm
+    );
+    for t in &report.trends {
+        let flag = if t.is_structure() { "  <- structure" } else { "" };
+        println!(
+            "  change with {:<24} {:+.3} mm +- {:.3} across the calibrated range{flag}",
+            t.variable, t.change_mm, t.standard_error_mm
+        );
+    }
+    for t in report.trends.iter().filter(|t| t.is_structure()) {
+        warnings += 1;
+        println!(
+            "warning: the residuals change by {:+.2} mm with the {} across the calibration (+- {:.2} mm): a pattern the model does not capture; check the frames of the extreme cells, record more diameters or distances, or calibrate over the range you measure only",
+            t.change_mm, t.variable, t.standard_error_mm
+        );
+    }
+    for c in &report.outlying_cells {
+        warnings += 1;
+        println!(
+            "warning: {:.0} mm at {:.2} m reads {:+.2} mm +- {:.2} over {} measurements: beyond its noise; look at those frames (clicks, background, failed depth) or record that cell again",
+            c.diameter_mm, c.distance_m, c.mean_mm, c.standard_error_mm, c.measurements
+        );
+    }
+    if !with_shadow_term {
+        warnings += 1;
+        println!(
+            "warning: no frames across the sensor's baseline (vertical pipes): cylinders that cross it are not calibrated; record the pipes vertically too (see --help)"
+        );
+    }
+    if warnings == 0 {
+        println!("no structure in the residuals: the calibration holds within its noise over its range");
+    }
+    warnings
 }

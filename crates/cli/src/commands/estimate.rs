@@ -9,7 +9,8 @@ use std::time::Instant;
 use anyhow::Context;
 use rayon::prelude::*;
 use rung_cylinder::{
-    AccuracyTable, DiameterEstimator, EdgeEstimator, Measured, Method, PointCounter, WindowEstimate, WindowFrame,
+    AccuracyTable, DiameterEstimator, DiameterModel, EdgeEstimator, IntrinsicsModel, Measured, Method, PointCounter,
+    WindowEstimate, WindowFrame,
 };
 use rung_rgbd::Dataset;
 
@@ -96,7 +97,7 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
         MethodArg::Fused => Method::Fused,
     };
     let estimator = DiameterEstimator {
-        counter: PointCounter::new(dataset.camera.clone(), config.point_count.clone()),
+        counter: PointCounter::new(dataset.camera.clone(), config.point_count.clone()).with_geometry(config.projector),
         model,
         edges: EdgeEstimator::new(&dataset.camera, config.edge.clone()),
         fusion: config.fusion.clone(),
@@ -195,7 +196,82 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
             measured.len()
         );
     }
+    if let (DiameterModel::Intrinsics(model), false) = (&estimator.model, method == Method::Edge) {
+        print_intrinsics_uncertainty(model, &sequences, &windows, dataset, args.distance_gap_m);
+    }
     Ok(())
+}
+
+/// The intrinsics-only model's sensor-loss terms with their uncertainties, and how far they move
+/// the point-count estimates: per true diameter and distance (when the folder knows them), else
+/// over all frames.
+fn print_intrinsics_uncertainty(
+    model: &IntrinsicsModel,
+    sequences: &[Vec<usize>],
+    windows: &[(WindowEstimate, f64)],
+    dataset: &Dataset,
+    distance_gap_m: f64,
+) {
+    let l = &model.losses;
+    println!(
+        "\nintrinsics-only model, sensor-loss terms (config [intrinsics]): depth noise {:.1} +- {:.1} mm at 1 m, grazing cutoff {:.0} +- {:.0} deg, silhouette loss {:.2} +- {:.2} px",
+        l.depth_noise_at_1m_m * 1e3,
+        l.depth_noise_at_1m_uncertainty_m * 1e3,
+        l.grazing_cutoff_deg,
+        l.grazing_cutoff_uncertainty_deg,
+        l.silhouette_loss_px,
+        l.silhouette_loss_uncertainty_px
+    );
+    // (true diameter, distance, uncertainty) of each frame's point count.
+    let mut rows = Vec::new();
+    for (rs, (window, _)) in sequences.iter().zip(windows) {
+        for (&i, frame) in rs.iter().zip(&window.frames) {
+            if let Ok(m) = &frame.measurement {
+                let s = model.diameter_uncertainty_m(m.equivalent_points, m.distance_m, m.focal_px.0, m.focal_px.1);
+                rows.push((dataset.rows[i].diameter_mm, m.distance_m, s * 1e3));
+            }
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let all: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    let worst = all.iter().cloned().fold(0.0, f64::max);
+    println!(
+        "their uncertainty moves a frame's point-count diameter by +-{:.2} mm (median), up to +-{worst:.2} mm",
+        rung_cylinder::median(&all)
+    );
+    if rows.iter().all(|r| r.0.is_some()) {
+        let depths: Vec<f64> = rows.iter().map(|r| r.1).collect();
+        let labels = rung_cylinder::group_by_gaps(&depths, distance_gap_m);
+        let groups = labels.iter().max().map_or(0, |m| m + 1);
+        let mut diameters: Vec<f64> = rows.iter().filter_map(|r| r.0).collect();
+        diameters.sort_by(f64::total_cmp);
+        diameters.dedup();
+        let zs: Vec<f64> = (0..groups)
+            .map(|g| {
+                let v: Vec<f64> = rows.iter().zip(&labels).filter(|(_, &l)| l == g).map(|(r, _)| r.1).collect();
+                v.iter().sum::<f64>() / v.len() as f64
+            })
+            .collect();
+        print!("{:>13}", "uncertainty");
+        for z in &zs {
+            print!(" | {:>8}", format!("{:.2} m", z));
+        }
+        println!();
+        for d in diameters {
+            print!("{:>10.1} mm", d);
+            for g in 0..groups {
+                let v: Vec<f64> =
+                    rows.iter().zip(&labels).filter(|(r, &l)| l == g && r.0 == Some(d)).map(|(r, _)| r.2).collect();
+                match v.is_empty() {
+                    true => print!(" | {:>8}", "-"),
+                    false => print!(" | {:>8}", format!("+-{:.2}", rung_cylinder::median(&v))),
+                }
+            }
+            println!();
+        }
+    }
 }
 
 fn method_name(method: Method) -> &'static str {
