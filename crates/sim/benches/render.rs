@@ -1,9 +1,11 @@
 //! Rendering one frame (trace + sensor models) of a 20-primitive scene: a wall, a floor, a
-//! ladder of 2 rails and 8 rungs, 4 boxes and 4 loose pipes. Target: >= 30 frames/s on 2 cores.
+//! ladder of 2 rails and 8 rungs, 4 boxes and 4 loose pipes. Target: >= 30 frames/s on 2 cores
+//! for the parametric depth model; the speckle model (infrared image, block correlation) is
+//! timed too: its trace (with the infrared light) and one frame's depth from it.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Isometry3, Point3, Vector3};
-use rung_sim::{render, trace, Material, Scene, SensorConfig, Shape};
+use rung_sim::{render, trace, DepthModel, Material, Scene, SensorConfig, Shape};
 
 fn ladder_scene() -> Scene {
     let mut scene = Scene::new(Scene::level_camera_pose(1.0));
@@ -47,6 +49,22 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             frame += 1;
             traced.sense(1, frame)
+        })
+    });
+    let mut speckle = SensorConfig::default();
+    speckle.depth.model = DepthModel::Speckle;
+    let traced = trace(&scene, &speckle).unwrap();
+    c.bench_function("speckle_trace_20_primitives", |b| b.iter(|| trace(&scene, &speckle).unwrap()));
+    c.bench_function("speckle_sense_depth", |b| {
+        b.iter(|| {
+            frame += 1;
+            traced.sense_depth(1, frame)
+        })
+    });
+    c.bench_function("speckle_render_frame_20_primitives", |b| {
+        b.iter(|| {
+            frame += 1;
+            render(&scene, &speckle, 1, frame).unwrap()
         })
     });
 }
