@@ -311,7 +311,7 @@ impl FusionConfig {
                 self.min_points_fraction_of_median
             ));
         }
-        if !(self.edge_std_floor_px >= 0.0) {
+        if self.edge_std_floor_px.is_nan() || self.edge_std_floor_px < 0.0 {
             return Err("edge_std_floor_px must be zero or positive (pixels)".into());
         }
         if !(self.point_std_floor_m > 0.0 && self.edge_std_floor_m > 0.0) {

@@ -86,6 +86,10 @@ pub struct Trace {
 /// A trace's per-pixel geometry and radiance buffers.
 type PixelBuffers = (Vec<PixelGeometry>, Vec<[f32; 3]>);
 
+/// What sub-rays find over a pixel where primitives meet: the depth edge it straddles, its
+/// colour and (speckle model) its infrared light.
+type Refined = (Option<EdgePixel>, [f32; 3], Option<[f32; 2]>);
+
 thread_local! {
     /// The per-pixel buffers of the last trace dropped on this thread, for the next trace to
     /// reuse: refilling them costs less than the page faults of 10 MB of fresh memory a frame.
@@ -185,7 +189,7 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
         (0..height).into_par_iter().flat_map_iter(|v| (0..width).filter_map(move |u| classify(u, v))).collect();
     // Grouped by row, so that each row's shadow masks are built once.
     let prepared = &prepared;
-    let refined: Vec<(Option<EdgePixel>, [f32; 3], Option<[f32; 2]>)> = mixed
+    let refined: Vec<Refined> = mixed
         .par_chunk_by(|a, b| a.0 / width == b.0 / width)
         .flat_map_iter(|row| {
             let masks = prepared.shadow_masks(row[0].0 / width);
@@ -813,13 +817,7 @@ impl<'a> Prepared<'a> {
     /// Sub-rays over a pixel where primitives meet: the depth edge it straddles (when a
     /// neighbour's depth differs by more than the edge jump), its anti-aliased colour, and its
     /// infrared light (speckle model).
-    fn refine(
-        &self,
-        u: usize,
-        v: usize,
-        depth_jump: bool,
-        masks: &ShadowMasks,
-    ) -> (Option<EdgePixel>, [f32; 3], Option<[f32; 2]>) {
+    fn refine(&self, u: usize, v: usize, depth_jump: bool, masks: &ShadowMasks) -> Refined {
         let depth = &self.sensor.depth;
         let edge = depth_jump
             .then(|| {

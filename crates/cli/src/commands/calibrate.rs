@@ -223,7 +223,8 @@ fn measurement_residuals(counted: &[Counted], residuals_mm: &[f64]) -> Vec<(Resi
 /// Prints the residual tables per orientation and the structure they show; returns the number
 /// of warnings printed.
 fn print_residuals(units: &[(ResidualUnit, Option<f64>)], distance_gap_m: f64, with_shadow_term: bool) -> usize {
-    let groups: [(&str, fn(f64) -> bool); 3] = [
+    type Member = fn(f64) -> bool;
+    let groups: [(&str, Member); 3] = [
         ("along the baseline (horizontal)", |b| b < ALONG_BASELINE_BELOW),
         ("across the baseline (vertical)", |b| b > 1.0 - ALONG_BASELINE_BELOW),
         ("oblique", |b| (ALONG_BASELINE_BELOW..=1.0 - ALONG_BASELINE_BELOW).contains(&b)),

@@ -62,7 +62,7 @@ fn window_stats(values: &[f32], width: usize, height: usize, radius: usize) -> W
             let x = x as f64;
             s += x;
             q += x * x;
-            if u >= 2 * radius + 1 {
+            if u > 2 * radius {
                 let y = row[u - 2 * radius - 1] as f64;
                 s -= y;
                 q -= y * y;
@@ -85,7 +85,7 @@ fn window_stats(values: &[f32], width: usize, height: usize, radius: usize) -> W
             acc[0] += h[0];
             acc[1] += h[1];
         }
-        if v >= 2 * radius + 1 {
+        if v > 2 * radius {
             for (acc, h) in running.iter_mut().zip(&horizontal[(v - 2 * radius - 1) * width..(v - 2 * radius) * width])
             {
                 acc[0] -= h[0];
@@ -96,8 +96,7 @@ fn window_stats(values: &[f32], width: usize, height: usize, radius: usize) -> W
             continue;
         }
         let row = (v - radius) * width;
-        for u in radius..width.saturating_sub(radius) {
-            let [s, q] = running[u];
+        for (u, &[s, q]) in running.iter().enumerate().take(width.saturating_sub(radius)).skip(radius) {
             let i = row + u;
             let mean = s / n;
             let squares = (q - s * mean).max(0.0);
@@ -431,7 +430,7 @@ impl BoxScratch {
     /// (`out.len() + width - 1 <= values.len()`).
     fn sliding_sums(&mut self, values: &[f32], width: usize, out: &mut [f32]) {
         let n = values.len();
-        debug_assert!(out.len() + width - 1 <= n && width >= 1 && width < 64);
+        debug_assert!(out.len() + width - 1 <= n && (1..64).contains(&width));
         let top = usize::BITS - 1 - width.leading_zeros();
         self.levels[0].copy_from_slice(values);
         for level in 1..=top as usize {

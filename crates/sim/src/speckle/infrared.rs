@@ -72,7 +72,7 @@ mod tests {
         let dark = expose(&projected, &ambient, width, &config, 3, 1, false);
         let dark_mean = dark.iter().map(|&x| x as f64).sum::<f64>() / n;
         assert!((dark_mean - 40.0).abs() < 2.0, "{dark_mean}");
-        let bright = expose(&vec![1e6f32; 10], &[0f32; 10], 10, &config, 1, 1, true);
+        let bright = expose(&[1e6f32; 10], &[0f32; 10], 10, &config, 1, 1, true);
         assert!(bright.iter().all(|&x| x == config.full_well_electrons as f32));
     }
 }
