@@ -72,11 +72,11 @@ fn trials_write_a_report_and_replay_one_by_one() {
 
 #[test]
 fn a_too_uncertain_estimate_is_measured_again_at_rest_before_refusing() {
-    // Seed 9300467: the first estimate's diameter is too uncertain for the claw (5.8 mm against
-    // 5 mm); ten more frames at rest bring it within, and the hook succeeds.
+    // Seed 9300408: the first estimate is too uncertain for the claw (5.26 mm against 5 mm, by
+    // the lateral rule); ten more frames at rest bring it within, and the hook succeeds.
     let dir = scratch("remeasure");
     let report = dir.join("report");
-    let (ok, stdout, stderr) = trials(&["--count", "1", "--seed", "9300467", "--report", report.to_str().unwrap()]);
+    let (ok, stdout, stderr) = trials(&["--count", "1", "--seed", "9300408", "--report", report.to_str().unwrap()]);
     assert!(ok && stdout.contains("success: 1/1"), "{stdout}\n{stderr}");
     assert!(stdout.contains("measured again at rest after a too-uncertain refusal: 1 trials, 1 of them then hooked"));
     assert_eq!(json(&report.join("trials.json"))[0]["remeasured_at_rest"], 1);
@@ -84,7 +84,7 @@ fn a_too_uncertain_estimate_is_measured_again_at_rest_before_refusing() {
     let text = std::fs::read_to_string(format!("{ROOT}/config/trials.toml")).unwrap();
     let no_second_look = dir.join("trials.toml");
     std::fs::write(&no_second_look, text.replace("frames_on_refusal = 10", "frames_on_refusal = 0")).unwrap();
-    let mut args = vec!["trials", "--count", "1", "--seed", "9300467"];
+    let mut args = vec!["trials", "--count", "1", "--seed", "9300408"];
     let files = robot_files();
     args.extend(files.iter().map(|s| s.as_str()).take(4));
     args.extend(["--trials-config", no_second_look.to_str().unwrap()]);
