@@ -18,15 +18,9 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// The repository's config folder and robot: the stack and the simulator as `make run` has them.
 fn robot_files() -> Vec<String> {
-    vec![
-        "--urdf".into(),
-        format!("{ROOT}/urdf/rung_robot.urdf"),
-        "--config".into(),
-        format!("{ROOT}/config/robot.toml"),
-        "--trials-config".into(),
-        format!("{ROOT}/config/trials.toml"),
-    ]
+    vec!["--config-dir".into(), format!("{ROOT}/config"), "--urdf".into(), format!("{ROOT}/urdf/rung_robot.urdf")]
 }
 
 fn trials(extra: &[&str]) -> (bool, String, String) {
@@ -80,15 +74,11 @@ fn a_too_uncertain_estimate_is_measured_again_at_rest_before_refusing() {
     assert!(ok && stdout.contains("success: 1/1"), "{stdout}\n{stderr}");
     assert!(stdout.contains("measured again at rest after a too-uncertain refusal: 1 trials, 1 of them then hooked"));
     assert_eq!(json(&report.join("trials.json"))[0]["remeasured_at_rest"], 1);
-    // Without the second look, the planner refuses.
-    let text = std::fs::read_to_string(format!("{ROOT}/config/trials.toml")).unwrap();
-    let no_second_look = dir.join("trials.toml");
-    std::fs::write(&no_second_look, text.replace("frames_on_refusal = 10", "frames_on_refusal = 0")).unwrap();
-    let mut args = vec!["trials", "--count", "1", "--seed", "9300467"];
-    let files = robot_files();
-    args.extend(files.iter().map(|s| s.as_str()).take(4));
-    args.extend(["--trials-config", no_second_look.to_str().unwrap()]);
-    let (ok, stdout, _) = rung(&args);
+    // Without the second look (the robot's own setting, config/hook.toml), the planner refuses.
+    let no_second_look = dir.join("hook.toml");
+    std::fs::write(&no_second_look, "[perception]\nframes_on_refusal = 0\n").unwrap();
+    let (ok, stdout, _) =
+        trials(&["--count", "1", "--seed", "9300467", "--hook-config", no_second_look.to_str().unwrap()]);
     assert!(ok && stdout.contains("success: 0/1") && stdout.contains("estimate too uncertain"), "{stdout}");
 }
 
@@ -123,7 +113,7 @@ fn a_plan_checks_against_its_scene_and_fails_against_a_wall_in_the_way() {
         .iter()
         .map(|s| s.to_string())
         .collect();
-    args.extend(robot_files().into_iter().take(4));
+    args.extend(robot_files());
     let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
     let (ok, stdout, stderr) = rung(&refs);
     assert!(ok, "{stdout}\n{stderr}");
@@ -173,8 +163,8 @@ fn bad_input_gets_one_line_that_says_what_to_do() {
                 "60".into(),
                 "--urdf".into(),
                 format!("{ROOT}/urdf/rung_robot.urdf"),
-                "--config".into(),
-                format!("{ROOT}/config/robot.toml"),
+                "--config-dir".into(),
+                format!("{ROOT}/config"),
             ],
             "rung too wide: 60.0 mm",
         ),

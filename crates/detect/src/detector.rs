@@ -605,6 +605,29 @@ impl MountingConfig {
         let (p, r) = (self.camera_pitch_down_deg.to_radians(), self.camera_roll_deg.to_radians());
         Unit::new_normalize(Vector3::new(p.cos() * r.sin(), p.cos() * r.cos(), p.sin()))
     }
+
+    /// The mounting of a camera whose optical frame sits at `camera` in a frame whose z axis
+    /// points up from the floor at z = 0 (REP-105 `odom` or `base_link`): its height, and the
+    /// pitch and roll that put gravity where [`MountingConfig::down`] says.
+    ///
+    /// ```
+    /// use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+    /// // Optical frame (z forward, x right, y down) of a camera 1.2 m up, pitched down 0.3 rad.
+    /// let level = UnitQuaternion::from_basis_unchecked(&[-Vector3::y(), -Vector3::z(), Vector3::x()]);
+    /// let pitched = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.3) * level;
+    /// let m = rung_detect::MountingConfig::from_camera_pose(&Isometry3::from_parts(Vector3::new(0.1, 0.0, 1.2).into(), pitched));
+    /// assert!((m.camera_height_m - 1.2).abs() < 1e-12);
+    /// assert!((m.camera_pitch_down_deg - 0.3f64.to_degrees()).abs() < 1e-9);
+    /// assert!(m.camera_roll_deg.abs() < 1e-9);
+    /// ```
+    pub fn from_camera_pose(camera: &nalgebra::Isometry3<f64>) -> Self {
+        let down = camera.inverse_transform_vector(&-Vector3::z());
+        MountingConfig {
+            camera_pitch_down_deg: down.z.clamp(-1.0, 1.0).asin().to_degrees(),
+            camera_roll_deg: down.x.atan2(down.y).to_degrees(),
+            camera_height_m: camera.translation.vector.z,
+        }
+    }
 }
 
 /// The line scans read every this many pixels along and across the line.

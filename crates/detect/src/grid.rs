@@ -218,7 +218,15 @@ pub(crate) fn analyse_cells(
 /// foreground taller than `max_rung_diameter_m`.
 fn mark_surfaces(cells: &mut [Cell], columns: usize, rays: &PixelRays, grid: &GridConfig, max_rung_diameter_m: f64) {
     let fill = grid.surface_fill_fraction;
-    let full = |cell: &Cell| cell.moments.count as f64 >= fill * cell.readings.max(1) as f64;
+    // Full: the foreground covers `fill` of the pixels read, not merely of the readings: a
+    // rung against a background out of range (or lost to the sensor) has no readings around it,
+    // yet covers only its own rows of the cell.
+    let row_step = grid.row_step_px.max(1);
+    let full = |cell: &Cell| {
+        let rows = (cell.v1 - cell.v0) / row_step + 1;
+        let pixels = (cell.u1 - cell.u0 + 1) * rows;
+        cell.moments.count as f64 >= fill * pixels as f64
+    };
     let surfaces: Vec<usize> = (0..cells.len())
         .filter(|&i| {
             let cell = &cells[i];

@@ -42,7 +42,7 @@ pub(crate) fn cartesian_line(
     seed: &[f64],
     step_m: f64,
     max_joint_step_rad: f64,
-    segment: &str,
+    segment: crate::Phase,
 ) -> Result<Vec<Vec<f64>>> {
     let length = (to.translation.vector - from.translation.vector).norm();
     let n = ((length / step_m).ceil() as usize).max(1);
@@ -65,7 +65,7 @@ pub(crate) fn cartesian_line(
         {
             if jump > max_joint_step_rad {
                 return Err(PlanError::JointJump {
-                    segment: segment.into(),
+                    segment,
                     percent: 100.0 * u,
                     joint: chain.joints()[j].name.clone(),
                     jump_rad: jump,

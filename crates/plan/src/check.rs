@@ -7,8 +7,9 @@ use rung_robot::{CollisionModel, Obstacle, Pose2, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::claw::ClawGeometry;
-use crate::collision_check::{Checker, Scene, Segment};
+use crate::collision_check::{Checker, Scene};
 use crate::error::{PlanError, Result};
+use crate::phase::Phase;
 use crate::plan::{arm_slots, base_links, HookPlan};
 
 /// What `check_plan` verified.
@@ -126,8 +127,8 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         tcp_resolution_m: s.collision_tcp_resolution_m,
     };
     let goal = Pose2::from(plan.base_goal).isometry();
-    for (segment, base) in [(Segment::ToPreInsert, &goal), (Segment::Insertion, &goal), (Segment::Lift, &goal)] {
-        let Some(phase) = plan.phase(segment.name()) else {
+    for (segment, base) in [(Phase::ToPreInsert, &goal), (Phase::Insertion, &goal), (Phase::Lift, &goal)] {
+        let Some(phase) = plan.phase(segment) else {
             return Err(violation(format!("the plan has no `{}` phase", segment.name())));
         };
         let waypoints: Vec<Vec<f64>> = pts
@@ -138,7 +139,7 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         report.configurations_checked += checker.check_path(&waypoints, base, &scene, segment)?;
     }
     let held = plan
-        .phase(Segment::Base.name())
+        .phase(Phase::BasePath)
         .and_then(|b| pts.iter().rev().find(|p| p.time_from_start_s <= b.start_s + 1e-9))
         .or(pts.first())
         .map(|p| p.positions.clone())

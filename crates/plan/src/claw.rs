@@ -56,6 +56,9 @@ pub struct ClawGeometry {
     pub tips_m: f64,
     /// Coordinate along `open_axis` midway between the inner faces (m, TCP frame).
     pub open_centre_m: f64,
+    /// Half the claw's width along `rung_axis` (m): how far from its middle plane the fork
+    /// reaches along a rung it holds.
+    pub half_width_m: f64,
     pub(crate) elements: Vec<ClawElement>,
 }
 
@@ -77,6 +80,7 @@ impl ClawGeometry {
     /// assert!((claw.throat_width_m - 0.057).abs() < 1e-12);
     /// assert!((claw.insert_axis.x - 1.0).abs() < 1e-12 && (claw.open_axis.z - 1.0).abs() < 1e-12);
     /// assert!((claw.tips_m - claw.bottom_face_m - 0.100).abs() < 1e-12);
+    /// assert!(claw.half_width_m > 0.005 && claw.half_width_m < 0.05);
     /// ```
     pub fn from_model(model: &RobotModel, config: &ClawConfig, tcp_link: &str) -> Result<Self> {
         let claw_link = model.link_index(&config.claw_link)?;
@@ -148,8 +152,13 @@ impl ClawGeometry {
         if tips_m <= bottom_face_m {
             return Err(fail("the tine tips do not reach past the throat bottom".into()));
         }
+        let half_width_m = [bottom, upper, lower]
+            .iter()
+            .map(|b| centre(b).dot(&rung_axis).abs() + support(&b.0, &b.1, &rung_axis))
+            .fold(0.0, f64::max);
         Ok(Self {
             claw_link,
+            half_width_m,
             insert_axis,
             open_axis,
             rung_axis,

@@ -14,27 +14,8 @@ use rung_robot::{Chain, CollisionModel, Obstacle, Pose2, RobotModel, Shape};
 use crate::claw::{ClawGeometry, ClawPart};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
+use crate::phase::Phase;
 use rung_robot::parry_bridge::{self, ParryShape};
-
-/// The parts of a hook motion, in order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Segment {
-    ToPreInsert,
-    Base,
-    Insertion,
-    Lift,
-}
-
-impl Segment {
-    pub(crate) fn name(self) -> &'static str {
-        match self {
-            Segment::ToPreInsert => "move to pre-insert",
-            Segment::Base => "base path",
-            Segment::Insertion => "insertion",
-            Segment::Lift => "lift",
-        }
-    }
-}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum TargetRole {
@@ -163,7 +144,7 @@ impl Checker<'_> {
         q: &[f64],
         base: &Isometry3<f64>,
         scene: &Scene,
-        segment: Segment,
+        segment: Phase,
         poses: &mut Vec<Isometry3<f64>>,
     ) -> Result<Option<(String, String)>> {
         self.poses(q, base, poses)?;
@@ -185,7 +166,7 @@ impl Checker<'_> {
             for e in &self.claw.elements {
                 let checked = match (t.role, e.part) {
                     (TargetRole::Envelope, ClawPart::ThroatBottom) => false,
-                    (TargetRole::Envelope, ClawPart::LowerTine) => segment != Segment::Lift,
+                    (TargetRole::Envelope, ClawPart::LowerTine) => segment != Phase::Lift,
                     (TargetRole::Envelope, _) => true,
                     (TargetRole::Nominal, part) => part == ClawPart::ThroatBottom,
                 };
@@ -215,17 +196,13 @@ impl Checker<'_> {
         waypoints: &[Vec<f64>],
         base: &Isometry3<f64>,
         scene: &Scene,
-        segment: Segment,
+        segment: Phase,
     ) -> Result<usize> {
         let mut poses = Vec::new();
         let mut checked = 0;
         let last = waypoints.len().saturating_sub(1).max(1) as f64;
-        let collide = |pct: f64, (link, other): (String, String)| PlanError::Collision {
-            segment: segment.name().into(),
-            percent: pct,
-            link,
-            other,
-        };
+        let collide =
+            |pct: f64, (link, other): (String, String)| PlanError::Collision { segment, percent: pct, link, other };
         if let Some(first) = waypoints.first() {
             if let Some(hit) = self.contact(first, base, scene, segment, &mut poses)? {
                 return Err(collide(0.0, hit));
@@ -277,9 +254,9 @@ impl Checker<'_> {
                 continue;
             }
             last = Some(*p);
-            if let Some((link, other)) = self.contact(q, &p.isometry(), scene, Segment::Base, &mut poses)? {
+            if let Some((link, other)) = self.contact(q, &p.isometry(), scene, Phase::BasePath, &mut poses)? {
                 return Err(PlanError::Collision {
-                    segment: Segment::Base.name().into(),
+                    segment: Phase::BasePath,
                     percent: 100.0 * i as f64 / n,
                     link,
                     other,

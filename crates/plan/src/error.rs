@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use rung_robot::RobotError;
 
+use crate::phase::Phase;
+
 /// Why no plan (or no check) came out.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
@@ -60,8 +62,8 @@ pub enum PlanError {
     /// Two consecutive Cartesian waypoints whose IK solutions are far apart.
     #[error("joint jump on the {segment} at {percent:.0} %: joint `{joint}` moves {jump_rad:.3} rad in one step, more than {max_rad:.3} rad (arm.max_joint_step_rad); the line crosses a singularity or a limit")]
     JointJump {
-        /// The segment.
-        segment: String,
+        /// The phase.
+        segment: Phase,
         /// Where along it (% of the segment).
         percent: f64,
         /// The joint.
@@ -74,8 +76,8 @@ pub enum PlanError {
     /// A link touches an obstacle, the target rung beyond what is allowed, or another link.
     #[error("in collision: `{link}` touches `{other}` at {percent:.0} % of the {segment}; clear the obstacle or move the rung")]
     Collision {
-        /// The segment (`move to pre-insert`, `base path`, `insertion`, `lift`).
-        segment: String,
+        /// The phase.
+        segment: Phase,
         /// Where along it (% of the segment).
         percent: f64,
         /// The robot link (`claw_link/upper_tine` for a claw box).

@@ -31,6 +31,7 @@ pub mod config;
 pub mod error;
 pub mod estimate;
 mod goal;
+mod phase;
 pub mod plan;
 pub mod scene_file;
 pub mod trajectory;
@@ -44,6 +45,7 @@ pub use config::{
 };
 pub use error::{PlanError, Result};
 pub use estimate::RungEstimate;
+pub use phase::Phase;
 pub use plan::{
     BasePathPoint, CheckSettings, Clearances, HookPlan, HookPlanner, ObservationPose, PhaseTiming, PlanRequest,
     PlanarPose, TcpPose, Timings,

@@ -16,11 +16,12 @@ use serde::{Deserialize, Serialize};
 use crate::approach;
 use crate::arm_path::{cartesian_line, joint_line};
 use crate::claw::ClawGeometry;
-use crate::collision_check::{Checker, Scene, Segment, TargetRules};
+use crate::collision_check::{Checker, Scene, TargetRules};
 use crate::config::{ClawConfig, PlannerConfig};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
 use crate::goal::{evaluate, hook_axes, key_poses, Candidate};
+use crate::phase::Phase;
 use crate::trajectory::{time_path, JointTrajectory};
 
 /// A planar pose in odom (m, rad).
@@ -132,8 +133,9 @@ pub struct Clearances {
 /// One phase of the plan's timeline.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhaseTiming {
-    /// `move to pre-insert`, `base path`, `insertion` or `lift`.
-    pub name: String,
+    /// Which phase (saved under the key `name`, as its [`Phase::name`]).
+    #[serde(rename = "name")]
+    pub phase: Phase,
     /// Start (s from the start of the plan).
     pub start_s: f64,
     /// End (s).
@@ -246,9 +248,9 @@ impl HookPlan {
         })
     }
 
-    /// The phase called `name`, if the plan has it.
-    pub fn phase(&self, name: &str) -> Option<&PhaseTiming> {
-        self.timings.phases.iter().find(|p| p.name == name)
+    /// The timing of `phase`, if the plan has it.
+    pub fn phase(&self, phase: Phase) -> Option<&PhaseTiming> {
+        self.timings.phases.iter().find(|p| p.phase == phase)
     }
 }
 
@@ -598,17 +600,17 @@ impl HookPlanner {
             return Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base path".into() }));
         };
         let to_pre = joint_line(&request.arm, q_pre, c.arm.collision_joint_resolution_rad);
-        checked += checker.check_path(&to_pre, &goal_iso, scene, Segment::ToPreInsert)?;
+        checked += checker.check_path(&to_pre, &goal_iso, scene, Phase::ToPreInsert)?;
         // Insertion and lift: straight TCP lines.
         let step = c.arm.cartesian_step_m;
         let jump = c.arm.max_joint_step_rad;
         let p = &cand.poses;
         let insertion =
-            cartesian_line(&self.ik, &self.chain, &p.pre_insert, &p.insert, q_pre, step, jump, "insertion")?;
-        checked += checker.check_path(&insertion, &goal_iso, scene, Segment::Insertion)?;
+            cartesian_line(&self.ik, &self.chain, &p.pre_insert, &p.insert, q_pre, step, jump, Phase::Insertion)?;
+        checked += checker.check_path(&insertion, &goal_iso, scene, Phase::Insertion)?;
         let q_insert = insertion.last().unwrap_or(q_pre).clone();
-        let lift = cartesian_line(&self.ik, &self.chain, &p.insert, &p.lift, &q_insert, step, jump, "lift")?;
-        checked += checker.check_path(&lift, &goal_iso, scene, Segment::Lift)?;
+        let lift = cartesian_line(&self.ik, &self.chain, &p.insert, &p.lift, &q_insert, step, jump, Phase::Lift)?;
+        checked += checker.check_path(&lift, &goal_iso, scene, Phase::Lift)?;
         // Timing.
         let (v, a) = (&self.velocity_limits, c.timing.max_joint_acceleration_rad_per_s2);
         let mut arm = JointTrajectory {
@@ -622,12 +624,12 @@ impl HookPlanner {
         let t_insert = arm.duration_s();
         arm.append(time_path(&lift, v, a, t_insert));
         let t_lift = arm.duration_s();
-        let phase = |name: &str, start_s, end_s| PhaseTiming { name: name.into(), start_s, end_s };
+        let phase = |phase, start_s, end_s| PhaseTiming { phase, start_s, end_s };
         let phases = vec![
-            phase(Segment::Base.name(), 0.0, t_base),
-            phase(Segment::ToPreInsert.name(), t_base, t_pre),
-            phase(Segment::Insertion.name(), t_pre, t_insert),
-            phase(Segment::Lift.name(), t_insert, t_lift),
+            phase(Phase::BasePath, 0.0, t_base),
+            phase(Phase::ToPreInsert, t_base, t_pre),
+            phase(Phase::Insertion, t_pre, t_insert),
+            phase(Phase::Lift, t_insert, t_lift),
         ];
         let base_path: Vec<BasePathPoint> = base
             .samples

@@ -2,7 +2,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rung_plan::{
-    check_plan, HookPlan, HookPlanner, JointTrajectory, PlanError, PlanRequest, PlannerConfig, RungEstimate,
+    check_plan, HookPlan, HookPlanner, JointTrajectory, Phase, PlanError, PlanRequest, PlannerConfig, RungEstimate,
 };
 use rung_robot::{pose_from_xyz_rpy, Obstacle, Pose2, RobotConfig, RobotModel, Shape};
 
@@ -70,7 +70,7 @@ fn assert_close(a: [f64; 3], b: [f64; 3], tol: f64) {
     }
 }
 
-fn points_in<'a>(plan: &'a HookPlan, phase: &str) -> Vec<&'a rung_plan::TrajectoryPoint> {
+fn points_in<'a>(plan: &'a HookPlan, phase: Phase) -> Vec<&'a rung_plan::TrajectoryPoint> {
     let p = plan.phase(phase).unwrap();
     plan.arm
         .points
@@ -107,7 +107,7 @@ fn known_rung_has_the_hand_checked_pre_insert_pose() {
     assert!(c.base_clearance_m.unwrap() >= 0.10);
     // FK of the trajectory's first insertion point is the pre-insert pose.
     let arm = planner.chain();
-    let first = points_in(&plan, "insertion")[0];
+    let first = points_in(&plan, Phase::Insertion)[0];
     let fk = arm.fk(&first.positions).unwrap();
     assert_close(fk.translation.vector.into(), [0.404, 0.0, 0.6075], 1e-9);
     assert!(fk.rotation.angle_to(&UnitQuaternion::identity()) < 1e-9);
@@ -147,7 +147,7 @@ fn insertion_waypoints_lie_on_a_straight_line() {
     let a = Vector3::from(plan.pre_insert_tcp.position_m);
     let b = Vector3::from(plan.insert_tcp.position_m);
     let dir = (b - a).normalize();
-    let pts = points_in(&plan, "insertion");
+    let pts = points_in(&plan, Phase::Insertion);
     assert!(pts.len() >= 30, "{} insertion points", pts.len()); // 0.175 m at 5 mm steps
     let mut prev = -1.0;
     for p in &pts {
@@ -161,7 +161,7 @@ fn insertion_waypoints_lie_on_a_straight_line() {
         prev = along;
     }
     // The lift goes straight up by 10 mm.
-    for p in points_in(&plan, "lift") {
+    for p in points_in(&plan, Phase::Lift) {
         let t = arm.fk(&p.positions).unwrap().translation.vector;
         assert!((t.x - 0.579).abs() < 1e-6 && t.y.abs() < 1e-6 && t.z >= 0.6075 - 1e-9 && t.z <= 0.6175 + 1e-9);
     }
@@ -246,7 +246,7 @@ fn an_obstacle_behind_the_rung_blocks_the_insertion() {
     let err = planner.plan(&request).unwrap_err();
     match &err {
         PlanError::Collision { segment, other, link, percent } => {
-            assert_eq!(segment, "insertion");
+            assert_eq!(*segment, Phase::Insertion);
             assert_eq!(other, "wall");
             assert!(link.starts_with("claw_link"), "{link}");
             assert!(*percent > 50.0 && *percent < 100.0, "{percent}");
@@ -308,10 +308,7 @@ fn check_plan_finds_a_tampered_plan_and_a_rung_off_its_estimate() {
     scene[1].pose.translation.vector.z -= 0.006;
     match check_plan(&plan, &scene, &model).unwrap_err() {
         PlanError::Collision { link, other, segment, .. } => {
-            assert_eq!(
-                (link.as_str(), other.as_str(), segment.as_str()),
-                ("claw_link/lower_tine", "rung 1", "insertion")
-            );
+            assert_eq!((link.as_str(), other.as_str(), segment), ("claw_link/lower_tine", "rung 1", Phase::Insertion));
         }
         other => panic!("expected a collision, got {other}"),
     }

@@ -1,11 +1,13 @@
-//! ROS 2 nodes on `ros2-client` (RustDDS): the one entry `rung node --mode assist|auto|sim`.
+//! ROS 2 nodes on `ros2-client` (RustDDS) for the robot: `rung node --mode assist|auto`.
 //!
-//! - [`sim`]: the trials' simulated robot on the robot's topics (camera, odometry, joints,
-//!   `/cmd_vel`, the arm's `JointTrajectory`) with its judge.
 //! - [`assist`]: teleop assist: an operator clicks a rung in RViz ("Publish Point") or sends a
-//!   pixel; the node estimates the diameter over the last frames, shows the estimate and the
-//!   planned claw poses as markers, and moves only after a confirmation on `/rung/confirm`.
-//! - [`auto`]: detects the rung itself, estimates, plans and executes the hook.
+//!   pixel; the robot's mission measures it, shows the estimate and the planned claw poses as
+//!   markers, and moves only after each confirmation on `/rung/confirm`.
+//! - [`auto`]: the robot's mission on its own: detect, measure, plan, approach, re-plan, hook.
+//!
+//! Both translate topics into the events of the robot's mission (`rung-hook`) and its commands
+//! into topics ([`mission_node`]); no mission or perception logic lives here. The simulated
+//! robot on the same topics is the `rung-ros-sim` crate.
 //!
 //! Every participant checks first that it runs without a default route
 //! ([`ensure_private_network`]): DDS discovery is multicast.
@@ -18,12 +20,12 @@ pub mod convert;
 mod error;
 pub mod exec;
 mod guard;
-pub mod measure;
+pub mod markers;
+pub mod mission_node;
 pub mod perceive;
-pub mod sim;
-pub mod stack;
 
 pub use bus::{drain, latest, send, Bus, TopicKind};
 pub use config::{NodeConfig, RosArgs};
 pub use error::NodeError;
 pub use guard::{ensure_private_network, GuardError};
+pub use mission_node::MissionOutcome;

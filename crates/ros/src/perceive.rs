@@ -1,40 +1,36 @@
-//! What assist and auto mode receive: camera frames paired by stamp into a window, with the
-//! camera's pose in odom from `/odom` and the URDF's camera mount, and the robot's state.
-//! A malformed frame (bad encoding, wrong size) is rejected with a logged reason.
+//! What the mission nodes receive: colour and depth images paired by stamp into the robot's
+//! frames (with the camera's pose in odom from `/odom` and the URDF's camera mount), the
+//! robot's state from `/odom` and `/joint_states`, and where the operator points. A malformed
+//! image (bad encoding, wrong size) is rejected with a logged reason.
 
 use std::collections::VecDeque;
-use std::time::Instant;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3};
+use rung_hook::{RgbdFrame, RobotSnapshot, RobotStack};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::PointStamped;
-use rung_msgs::sensor_msgs::{CameraInfo, Image};
-use rung_plan::RungEstimate;
+use rung_msgs::sensor_msgs::Image;
 use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 use rung_robot::Pose2;
-use rung_sim::TrialRunner;
 
 use crate::config::{Frames, WindowSettings};
 
-/// One colour and depth pair, and where the camera was.
-#[derive(Debug, Clone)]
-pub struct RgbdFrame {
-    pub stamp: Time,
-    pub depth: DepthImage,
-    pub color: Option<ColorImage>,
-    /// The optical frame in odom when the frame arrived (odometry's belief).
-    pub camera_odom: Isometry3<f64>,
-    pub received: Instant,
+/// A depth image waiting for its colour image, and when it came.
+struct Pending {
+    frame: RgbdFrame,
+    received: Instant,
 }
 
-/// The camera input and the window of the newest frames.
+/// Pairs the camera's images into frames for the mission.
 pub struct CameraInput {
-    /// The camera the stack's estimator is set up for (config/sensor.toml).
     camera: CameraModel,
     settings: WindowSettings,
     colors: VecDeque<(Time, ColorImage)>,
-    window: VecDeque<RgbdFrame>,
-    warned_intrinsics: bool,
+    pending: VecDeque<Pending>,
+    /// The newest complete frames (at most `window.frames`) and when each came.
+    recent: VecDeque<(Arc<RgbdFrame>, Instant)>,
 }
 
 fn describe(image: &Image) -> String {
@@ -44,34 +40,14 @@ fn describe(image: &Image) -> String {
     )
 }
 
+fn nanos(t: &Time) -> i64 {
+    t.sec as i64 * 1_000_000_000 + t.nanosec as i64
+}
+
 impl CameraInput {
-    /// Input for `camera` keeping the window `settings` say.
+    /// Input for images of `camera`, paired as `settings` say.
     pub fn new(camera: CameraModel, settings: WindowSettings) -> Self {
-        CameraInput { camera, settings, colors: VecDeque::new(), window: VecDeque::new(), warned_intrinsics: false }
-    }
-
-    /// The camera the frames must fit.
-    pub fn camera(&self) -> &CameraModel {
-        &self.camera
-    }
-
-    /// Checks camera_info against the configured camera; a mismatch is warned about once.
-    pub fn on_camera_info(&mut self, info: &CameraInfo) {
-        match CameraModel::from_camera_info(info) {
-            Err(e) => tracing::warn!("rejected camera_info: {e}"),
-            Ok(c) => {
-                let c0 = &self.camera;
-                let off =
-                    (c.fx - c0.fx).abs().max((c.fy - c0.fy).abs()).max((c.cx - c0.cx).abs()).max((c.cy - c0.cy).abs());
-                if ((c.width, c.height) != (c0.width, c0.height) || off > 0.5) && !self.warned_intrinsics {
-                    tracing::warn!(
-                            "camera_info ({}x{}, fx {:.1}) differs from config/sensor.toml ({}x{}, fx {:.1}); the estimator uses the config's camera: set config/sensor.toml to the driver's intrinsics",
-                            c.width, c.height, c.fx, c0.width, c0.height, c0.fx
-                        );
-                    self.warned_intrinsics = true;
-                }
-            }
-        }
+        CameraInput { camera, settings, colors: VecDeque::new(), pending: VecDeque::new(), recent: VecDeque::new() }
     }
 
     fn fits(&self, width: u32, height: u32) -> bool {
@@ -97,8 +73,9 @@ impl CameraInput {
         }
     }
 
-    /// Adds a depth image (with the colour image of the same stamp, if one came) to the window;
-    /// a malformed one is rejected with the reason. Returns whether it was taken.
+    /// Takes a depth image seen from `camera_odom`; it becomes a frame once its colour image
+    /// comes (or `pair_tolerance_s` after it came, without colour). A malformed one is rejected
+    /// with the reason. Returns whether it was taken.
     pub fn on_depth(&mut self, image: &Image, camera_odom: Isometry3<f64>) -> bool {
         let depth = match DepthImage::from_msg(image) {
             Err(e) => {
@@ -116,43 +93,54 @@ impl CameraInput {
             );
             return false;
         }
-        let stamp = image.header.stamp;
-        let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
-        let color = self
-            .colors
-            .iter()
-            .filter(|(s, _)| (s.as_nanos() - stamp.as_nanos()).abs() <= tolerance)
-            .min_by_key(|(s, _)| (s.as_nanos() - stamp.as_nanos()).abs())
-            .map(|(_, c)| c.clone());
-        self.window.push_back(RgbdFrame { stamp, depth, color, camera_odom, received: Instant::now() });
-        while self.window.len() > self.settings.frames {
-            self.window.pop_front();
-        }
+        let frame = RgbdFrame { depth, color: None, camera_odom, stamp_ns: nanos(&image.header.stamp) };
+        self.pending.push_back(Pending { frame, received: Instant::now() });
         true
     }
 
-    /// Pairs a depth frame that came before its colour image, once the colour arrives.
-    pub fn pair_late_colors(&mut self) {
+    /// The frames complete since the last call, oldest first: depth paired with the colour
+    /// image nearest its stamp (within `pair_tolerance_s`), or without colour once that long has
+    /// passed with none.
+    pub fn ready(&mut self) -> Vec<Arc<RgbdFrame>> {
         let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
-        for f in self.window.iter_mut().filter(|f| f.color.is_none()) {
-            if let Some((_, c)) =
-                self.colors.iter().find(|(s, _)| (s.as_nanos() - f.stamp.as_nanos()).abs() <= tolerance)
-            {
-                f.color = Some(c.clone());
+        let wait = Duration::from_secs_f64(self.settings.pair_tolerance_s.max(0.05));
+        let mut out = Vec::new();
+        while let Some(p) = self.pending.front_mut() {
+            let stamp = p.frame.stamp_ns;
+            let color = self
+                .colors
+                .iter()
+                .filter(|(s, _)| (nanos(s) - stamp).abs() <= tolerance)
+                .min_by_key(|(s, _)| (nanos(s) - stamp).abs())
+                .map(|(_, c)| c.clone());
+            if color.is_none() && p.received.elapsed() < wait {
+                break;
             }
+            let mut p = self.pending.pop_front().expect("a front");
+            p.frame.color = color;
+            let frame = Arc::new(p.frame);
+            self.recent.push_back((frame.clone(), p.received));
+            while self.recent.len() > self.settings.frames {
+                self.recent.pop_front();
+            }
+            out.push(frame);
         }
+        out
     }
 
-    /// The window's frames no older than `window.max_age_s`, oldest first.
-    pub fn fresh(&mut self) -> Vec<&RgbdFrame> {
-        let max_age = self.settings.max_age_s;
-        self.window.retain(|f| f.received.elapsed().as_secs_f64() <= max_age);
-        self.window.iter().collect()
+    /// The newest complete frame no older than `max_age_s`.
+    pub fn newest(&self) -> Option<&RgbdFrame> {
+        self.recent.back().filter(|(_, at)| at.elapsed().as_secs_f64() <= self.settings.max_age_s).map(|(f, _)| &**f)
     }
 
-    /// Forgets every frame (after the robot moved, say).
-    pub fn clear(&mut self) {
-        self.window.clear();
+    /// The newest complete frames (at most `window.frames`, no older than `max_age_s`) that
+    /// came after `since`, oldest first: what the camera saw while the robot stood still.
+    pub fn recent_since(&self, since: Instant) -> Vec<Arc<RgbdFrame>> {
+        self.recent
+            .iter()
+            .filter(|(_, at)| *at >= since && at.elapsed().as_secs_f64() <= self.settings.max_age_s)
+            .map(|(f, _)| f.clone())
+            .collect()
     }
 }
 
@@ -162,7 +150,12 @@ pub enum Pointing {
     /// `(u, v)`: column, row.
     Pixel(f64, f64),
     /// A point in `frame` (odom, base or the optical frame).
-    Point { frame: String, point: Point3<f64> },
+    Point {
+        /// The point's frame id.
+        frame: String,
+        /// The point (m).
+        point: Point3<f64>,
+    },
 }
 
 impl Pointing {
@@ -176,8 +169,8 @@ impl Pointing {
         Pointing::Pixel(msg.point.x, msg.point.y)
     }
 
-    /// The representative pixel in `frame`: a clicked point transformed to the optical frame
-    /// (through odom with the frame's camera pose, or through the camera mount) and projected.
+    /// The pixel in `frame`: a clicked point transformed to the optical frame (through odom
+    /// with the frame's camera pose, or through the camera mount) and projected.
     pub fn pixel_in(
         &self,
         frame: &RgbdFrame,
@@ -212,47 +205,34 @@ impl Pointing {
     }
 }
 
-/// The robot's state from `/odom` and `/joint_states`.
+/// The robot's state from `/odom` and `/joint_states`, with the wheel travel integrated from
+/// successive odometry poses.
 #[derive(Debug, Clone, Default)]
 pub struct RobotInput {
+    /// The latest odometry pose.
     pub odom: Option<Pose2>,
+    /// The latest arm joint positions (chain order).
     pub arm: Option<Vec<f64>>,
+    /// The wheels' travel since the node started (m).
+    pub travelled_m: f64,
 }
 
 impl RobotInput {
-    /// The optical frame in odom (odom's origin until `/odom` arrives).
-    pub fn camera_odom(&self, stack: &TrialRunner) -> Isometry3<f64> {
-        rung_sim::camera_in_odom(&self.odom.unwrap_or(Pose2::new(0.0, 0.0, 0.0)), &stack.camera_in_base)
+    /// A new odometry pose; the travel grows by the arc from the last one.
+    pub fn on_odom(&mut self, pose: Pose2, stack: &RobotStack) {
+        if let Some(last) = self.odom {
+            self.travelled_m += stack.wheel_travel(&last, &pose);
+        }
+        self.odom = Some(pose);
     }
-}
 
-/// The rung's estimate as `rung_msgs/RungEstimate` in the optical frame of `camera_odom`.
-pub fn estimate_msg(
-    estimate: &RungEstimate,
-    fusion: &rung_cylinder::Fusion,
-    camera_odom: &Isometry3<f64>,
-    header: rung_msgs::std_msgs::Header,
-    frames_fused: usize,
-) -> rung_msgs::RungEstimate {
-    let centre = camera_odom.inverse_transform_point(&estimate.centre);
-    let axis = camera_odom.inverse_transform_vector(&estimate.axis);
-    let rotation = UnitQuaternion::rotation_between(&Vector3::x(), &axis).unwrap_or_else(UnitQuaternion::identity);
-    let pose = Isometry3::from_parts(centre.coords.into(), rotation);
-    let stats =
-        |m: &Option<rung_cylinder::MethodStats>| m.as_ref().map_or((f64::NAN, f64::NAN), |m| (m.mean_m, m.std_m));
-    let (point_mean_m, point_std_m) = stats(&fusion.point);
-    let (edge_mean_m, edge_std_m) = stats(&fusion.edge);
-    rung_msgs::RungEstimate {
-        header,
-        pose: crate::convert::pose_msg(&pose),
-        diameter_m: estimate.diameter_m,
-        point_mean_m,
-        point_std_m,
-        edge_mean_m,
-        edge_std_m,
-        weight_point: fusion.weight_point,
-        weight_edge: fusion.weight_edge,
-        frames_fused: frames_fused as u32,
-        method: "fused".into(),
+    /// The optical frame in odom (odom's origin until `/odom` arrives).
+    pub fn camera_odom(&self, stack: &RobotStack) -> Isometry3<f64> {
+        stack.camera_in_odom(&self.odom.unwrap_or(Pose2::new(0.0, 0.0, 0.0)))
+    }
+
+    /// The state as the mission takes it, once both odometry and the joints have come.
+    pub fn snapshot(&self) -> Option<RobotSnapshot> {
+        Some(RobotSnapshot { base_odom: self.odom?, arm: self.arm.clone()?, travelled_m: self.travelled_m })
     }
 }

@@ -2,14 +2,15 @@
 //! time per trial gives trials per minute (`rung trials` runs them in parallel on every core).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rung_robot::{RobotConfig, RobotModel};
+use rung_hook::{StackConfig, StackPaths};
 use rung_sim::TrialRunner;
 
 fn trial(c: &mut Criterion) {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-    let model = RobotModel::from_urdf_file(format!("{root}/urdf/rung_robot.urdf")).unwrap();
-    let robot = RobotConfig::from_file(format!("{root}/config/robot.toml")).unwrap();
-    let runner = TrialRunner::with_defaults(&model, &robot).unwrap();
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let paths =
+        StackPaths { config_dir: root.join("config"), urdf: root.join("urdf/rung_robot.urdf"), ..Default::default() };
+    let stack = StackConfig::load(&paths).unwrap();
+    let runner = TrialRunner::new(Default::default(), Default::default(), &stack).unwrap();
     let mut group = c.benchmark_group("trial");
     group.sample_size(10);
     let mut seed = 90_000;

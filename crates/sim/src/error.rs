@@ -26,4 +26,12 @@ pub enum SimError {
     OutputIo { path: PathBuf, error: std::io::Error },
     #[error(transparent)]
     Dataset(#[from] RgbdError),
+    #[error("{what}: {message}")]
+    Config { what: String, message: String },
+    #[error(transparent)]
+    Hook(#[from] rung_hook::HookError),
+    #[error(transparent)]
+    Robot(#[from] rung_robot::RobotError),
+    #[error(transparent)]
+    Plan(#[from] rung_plan::PlanError),
 }

@@ -1,22 +1,29 @@
 //! The judge of "a successful hook" (docs/robot.md), against the true geometry only:
 //!
-//! 1. the claw enters with the rung inside its throat and touches no tine, rail or other rung;
+//! 1. the claw enters with the rung inside its throat, between the ladder's rails, and touches
+//!    no tine, rail, other rung or the floor;
 //! 2. at the end of insertion the rung axis lies inside the throat more than one radius past the
 //!    tine tips, and the throat bottom presses into the rung by at most 2 mm;
-//! 3. the 10 mm lift brings the lower tine to the rung: the robot holds it;
-//! 4. every joint within its limits, every link clear of the ladder, the world and the robot
-//!    itself, and the base never touching the ladder.
+//! 3. through the lift the claw rises at least 10 mm and the rung, free to rise but not to move
+//!    sideways (the ladder stands on the floor against the wall), comes to rest on the lower tine
+//!    and stays on it: the robot holds it;
+//! 4. every joint within its limits, every link clear of the ladder, the world, the floor and
+//!    the robot itself, and the base never touching the ladder.
+//!
+//! The criteria ([`JudgeCriteria`]) are the facts' own numbers, not the planner's settings:
+//! loosening the planner never loosens the judge.
+//!
 //!
 //! Motion is checked at every logged control period where a joint moved at least
 //! [`JOINT_CHECK_STEP_RAD`] or the base [`BASE_CHECK_STEP_M`] since the last check, and at the end
-//! of each phase.
+//! of each phase; the lift at every logged period.
 
 use nalgebra::{Isometry3, Point3};
-use rung_plan::{ClawGeometry, ClawPart, PlannerConfig};
+use rung_plan::{ClawConfig, ClawGeometry, ClawPart, Phase};
 use rung_robot::{Chain, CollisionModel, Obstacle, RobotConfig, RobotModel};
 use serde::{Deserialize, Serialize};
 
-use crate::{MotionSample, TrialWorld};
+use crate::{MotionSample, RungGeometry, SimError, TrialWorld};
 
 /// Joint travel (rad) between two collision checks of executed motion at most.
 pub const JOINT_CHECK_STEP_RAD: f64 = 0.01;
@@ -47,15 +54,17 @@ pub enum FailureReason {
     JointLimit,
     /// At the end of insertion the rung was not deep enough in the throat (or not in it).
     NotDeep,
+    /// The claw crossed the rung's axis beyond the ladder's rails, not on the rung.
+    OutsideRails,
     /// The throat bottom pressed into the rung more than allowed.
     BottomInterference,
-    /// After the lift the rung does not rest on the lower tine.
+    /// Through the lift the rung did not come to rest on the lower tine, or slipped off it.
     NotHeld,
 }
 
 impl FailureReason {
     /// Every reason, in report order.
-    pub const ALL: [FailureReason; 11] = [
+    pub const ALL: [FailureReason; 12] = [
         FailureReason::NoRungDetected,
         FailureReason::RungLost,
         FailureReason::WrongTarget,
@@ -65,6 +74,7 @@ impl FailureReason {
         FailureReason::SelfCollision,
         FailureReason::JointLimit,
         FailureReason::NotDeep,
+        FailureReason::OutsideRails,
         FailureReason::BottomInterference,
         FailureReason::NotHeld,
     ];
@@ -81,6 +91,7 @@ impl FailureReason {
             FailureReason::SelfCollision => "self-collision",
             FailureReason::JointLimit => "joint-limit",
             FailureReason::NotDeep => "not-deep",
+            FailureReason::OutsideRails => "outside-rails",
             FailureReason::BottomInterference => "bottom-interference",
             FailureReason::NotHeld => "not-held",
         }
@@ -95,7 +106,7 @@ pub struct Failure {
 }
 
 /// Where the true rung sat in the claw at the end of insertion (m; TCP frame, at the claw's
-/// middle plane).
+/// middle plane), and how the lift carried it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HookFigures {
     /// Index of the rung in the throat.
@@ -108,6 +119,14 @@ pub struct HookFigures {
     pub axis_past_tips_m: f64,
     /// How far the throat bottom's face lies inside the rung (negative: a gap).
     pub bottom_interference_m: f64,
+    /// Where the claw's middle plane crosses the rung, from the rung's middle along its axis.
+    pub along_rung_m: f64,
+    /// How far the claw rose through the lift (world z of the TCP).
+    #[serde(default)]
+    pub lift_m: f64,
+    /// How far the lower tine lifted the rung by the end of the lift (0: it never reached it).
+    #[serde(default)]
+    pub rung_raised_m: f64,
 }
 
 /// The verdict on one executed hook.
@@ -119,45 +138,92 @@ pub struct Verdict {
     pub figures: Option<HookFigures>,
 }
 
+/// What a hook must achieve: the facts' numbers (docs/robot.md, "A successful hook"), fixed
+/// here rather than read from any config the robot's side owns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JudgeCriteria {
+    /// The claw must rise at least this much through the lift (m).
+    pub lift_m: f64,
+    /// The throat bottom may press into the rung by at most this much (m).
+    pub max_bottom_interference_m: f64,
+}
+
+impl JudgeCriteria {
+    /// The criteria of a successful hook: a 10 mm lift, at most 2 mm of throat-bottom
+    /// interference.
+    pub const FACTS: JudgeCriteria = JudgeCriteria { lift_m: 0.010, max_bottom_interference_m: 0.002 };
+}
+
 /// The judge: the robot's true geometry.
 #[derive(Debug, Clone)]
 pub struct Judge {
     model: RobotModel,
     chain: Chain,
     arm_slots: Vec<usize>,
+    /// Links that move with the arm: what can reach the floor.
+    arm_links: Vec<usize>,
     collisions: CollisionModel,
     claw: ClawGeometry,
     claw_link: usize,
     tcp_link: usize,
-    lift_m: f64,
-    max_bottom_interference_m: f64,
+    criteria: JudgeCriteria,
+    floor: Obstacle,
 }
 
 fn fail<T>(reason: FailureReason, detail: String) -> Result<T, Failure> {
     Err(Failure { reason, detail })
 }
 
+/// The floor as an obstacle: a slab whose top face is z = 0.
+fn floor() -> Obstacle {
+    Obstacle {
+        name: "floor".into(),
+        shape: rung_robot::Shape::Box { half_extents: nalgebra::Vector3::new(50.0, 50.0, 0.5) },
+        pose: Isometry3::translation(0.0, 0.0, -0.5),
+    }
+}
+
 impl Judge {
-    /// A judge for `model` with the frames of `robot` and the claw and hook rules of `planner`
-    /// (the lift and the allowed throat-bottom interference).
-    pub fn new(model: &RobotModel, robot: &RobotConfig, planner: &PlannerConfig) -> Result<Self, String> {
-        let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link).map_err(|e| e.to_string())?;
+    /// A judge for the true robot `model` with the frames of `robot`, its claw's boxes named as
+    /// in `claw`, judging by `criteria`.
+    pub fn new(
+        model: &RobotModel,
+        robot: &RobotConfig,
+        claw: &ClawConfig,
+        criteria: JudgeCriteria,
+    ) -> Result<Self, SimError> {
+        let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link)?;
         let arm_slots = chain
             .model_joints()
             .iter()
-            .map(|&j| model.slot_of(j).ok_or_else(|| "an arm joint has no slot".to_string()))
+            .map(|&j| {
+                model.slot_of(j).ok_or_else(|| SimError::InvalidScene { message: "an arm joint has no slot".into() })
+            })
             .collect::<Result<_, _>>()?;
-        let claw = ClawGeometry::from_model(model, &planner.claw, &robot.frames.tcp_link).map_err(|e| e.to_string())?;
+        let arm_links = (0..model.links().len())
+            .filter(|&l| {
+                let mut link = l;
+                while let Some(j) = model.links()[link].parent_joint {
+                    if chain.model_joints().contains(&j) {
+                        return true;
+                    }
+                    link = model.joints()[j].parent;
+                }
+                false
+            })
+            .collect();
+        let claw = ClawGeometry::from_model(model, claw, &robot.frames.tcp_link)?;
         Ok(Judge {
             claw_link: claw.claw_link,
-            tcp_link: model.link_index(&robot.frames.tcp_link).map_err(|e| e.to_string())?,
+            tcp_link: model.link_index(&robot.frames.tcp_link)?,
             collisions: CollisionModel::new(model),
             model: model.clone(),
             chain,
             arm_slots,
+            arm_links,
             claw,
-            lift_m: planner.hook.lift_m,
-            max_bottom_interference_m: planner.uncertainty.max_bottom_interference_m,
+            criteria,
+            floor: floor(),
         })
     }
 
@@ -177,9 +243,9 @@ impl Judge {
         poses.iter().map(|p| base * p).collect()
     }
 
-    /// Judges an executed hook (the log of every execution of the trial, in order) in `world`.
+    /// Judges an executed hook (the log of every motion of the trial, in order) in `world`.
     pub fn judge(&self, log: &[MotionSample], world: &TrialWorld) -> Verdict {
-        let Some(end) = log.iter().rposition(|s| s.phase == "insertion") else {
+        let Some(end) = log.iter().rposition(|s| s.phase == Phase::Insertion) else {
             return Verdict {
                 failure: Some(Failure { reason: FailureReason::NotDeep, detail: "no insertion was executed".into() }),
                 figures: None,
@@ -190,30 +256,38 @@ impl Judge {
         let c = &self.claw;
         let mouth =
             tcp * Point3::from(c.insert_axis * (0.5 * (c.bottom_face_m + c.tips_m)) + c.open_axis * c.open_centre_m);
-        let figures = world.nearest_rung(&mouth).and_then(|(rung, _)| self.figures(&tcp, rung));
+        let mut figures = world.nearest_rung(&mouth).and_then(|(rung, _)| self.figures(&tcp, rung));
         let hooked = figures.map(|f| f.rung);
-        let failure = self.check_motion(log, world, hooked).err().or_else(|| match figures {
+        let failure = self.check_motion(log, world, hooked).err().or_else(|| match &mut figures {
             None => Some(Failure {
                 reason: FailureReason::NotDeep,
                 detail: "no rung lies across the throat at the end of insertion".into(),
             }),
-            Some(f) => self.check_seat(&f, world, log).err(),
+            Some(f) => self.check_seat(f, world).and_then(|()| self.check_lift(f, world, &log[end..])).err(),
         });
         Verdict { failure, figures }
     }
 
-    /// Where `rung` crosses the claw's middle plane, in the TCP frame.
-    fn figures(&self, tcp: &Isometry3<f64>, rung: &crate::RungGeometry) -> Option<HookFigures> {
+    /// The claw's middle plane against `rung` with the rung's axis at `centre`, in the TCP
+    /// frame: (along the insert axis, along the open axis, along the rung from its middle).
+    fn crossing(&self, tcp: &Isometry3<f64>, rung: &RungGeometry, centre: &Point3<f64>) -> Option<(f64, f64, f64)> {
         let c = &self.claw;
-        let centre = tcp.inverse_transform_point(&rung.centre).coords;
+        let local = tcp.inverse_transform_point(centre).coords;
         let axis = tcp.inverse_transform_vector(&rung.axis);
         let across = axis.dot(&c.rung_axis);
         if across.abs() < 0.5 {
             return None;
         }
-        let p = centre - axis * (centre.dot(&c.rung_axis) / across);
+        let t = local.dot(&c.rung_axis) / across;
+        let p = local - axis * t;
+        Some((p.dot(&c.insert_axis), p.dot(&c.open_axis), -t))
+    }
+
+    /// Where `rung` crosses the claw's middle plane, if near the throat.
+    fn figures(&self, tcp: &Isometry3<f64>, rung: &RungGeometry) -> Option<HookFigures> {
+        let c = &self.claw;
+        let (x, z, along) = self.crossing(tcp, rung, &rung.centre)?;
         let r = 0.5 * rung.diameter_m;
-        let (x, z) = (p.dot(&c.insert_axis), p.dot(&c.open_axis));
         if x < c.bottom_face_m - r || x > c.tips_m + r || z < c.lower_face_m() - r || z > c.upper_face_m() + r {
             return None;
         }
@@ -223,12 +297,29 @@ impl Judge {
             upper_gap_m: c.upper_face_m() - (z + r),
             axis_past_tips_m: c.tips_m - x,
             bottom_interference_m: c.bottom_face_m + r - x,
+            along_rung_m: along,
+            lift_m: 0.0,
+            rung_raised_m: 0.0,
         })
     }
 
-    /// Criteria 2 and 3 from the seat at the end of insertion.
-    fn check_seat(&self, f: &HookFigures, world: &TrialWorld, log: &[MotionSample]) -> Result<(), Failure> {
-        let r = 0.5 * world.rungs[f.rung].diameter_m;
+    /// Criterion 1's rails and criterion 2 from the seat at the end of insertion.
+    fn check_seat(&self, f: &HookFigures, world: &TrialWorld) -> Result<(), Failure> {
+        let rung = &world.rungs[f.rung];
+        let r = 0.5 * rung.diameter_m;
+        let free = rung.free_half_length_m - self.claw.half_width_m;
+        if f.along_rung_m.abs() > free {
+            return fail(
+                FailureReason::OutsideRails,
+                format!(
+                    "the claw crossed rung {} {:.0} mm from its middle; its {:.0} mm wide fork fits only within {:.0} mm between the rails",
+                    f.rung,
+                    f.along_rung_m.abs() * 1e3,
+                    2.0 * self.claw.half_width_m * 1e3,
+                    free.max(0.0) * 1e3
+                ),
+            );
+        }
         if f.axis_past_tips_m <= r {
             return fail(
                 FailureReason::NotDeep,
@@ -240,28 +331,98 @@ impl Judge {
                 ),
             );
         }
-        if f.bottom_interference_m > self.max_bottom_interference_m + TOUCH_TOLERANCE_M {
+        let allowed = self.criteria.max_bottom_interference_m;
+        if f.bottom_interference_m > allowed + TOUCH_TOLERANCE_M {
             return fail(
                 FailureReason::BottomInterference,
                 format!(
                     "the throat bottom pressed {:.1} mm into rung {} (at most {:.1} mm)",
                     f.bottom_interference_m * 1e3,
                     f.rung,
-                    self.max_bottom_interference_m * 1e3
+                    allowed * 1e3
                 ),
             );
         }
-        if !log.iter().any(|s| s.phase == "lift") {
+        Ok(())
+    }
+
+    /// Criterion 3, the lift simulated: the ladder rests on the floor against the wall, so the
+    /// rung can rise (carried by the lower tine) but not move sideways. At each logged period
+    /// of the lift the rung sits at its true place raised just enough not to pass through the
+    /// lower tine; once carried, its axis must stay over the tine. `log` starts at the end of
+    /// insertion.
+    fn check_lift(&self, f: &mut HookFigures, world: &TrialWorld, log: &[MotionSample]) -> Result<(), Failure> {
+        let rung = &world.rungs[f.rung];
+        let r = 0.5 * rung.diameter_m;
+        let c = &self.claw;
+        let tcp_z = |s: &MotionSample| self.link_poses(s)[self.tcp_link].translation.vector.z;
+        let start_z = log.first().map(tcp_z).unwrap_or_default();
+        let lift: Vec<&MotionSample> = log.iter().filter(|s| s.phase == Phase::Lift).collect();
+        if lift.is_empty() {
             return fail(FailureReason::NotHeld, "no lift was executed".into());
         }
-        if f.lower_gap_m > self.lift_m {
+        let mut raised = 0.0_f64;
+        let mut carried = false;
+        for s in &lift {
+            let tcp = self.link_poses(s)[self.tcp_link];
+            // The lower gap of the rung at rest, and how fast raising it opens the gap.
+            let Some((_, z0, _)) = self.crossing(&tcp, rung, &rung.centre) else {
+                return fail(FailureReason::NotHeld, format!("rung {} turned out of the claw during the lift", f.rung));
+            };
+            let gap = z0 - r - c.lower_face_m();
+            let up = tcp.inverse_transform_vector(&nalgebra::Vector3::z()).dot(&c.open_axis);
+            raised = if gap >= 0.0 {
+                0.0
+            } else if up > 0.3 {
+                -gap / up
+            } else {
+                return fail(
+                    FailureReason::NotHeld,
+                    format!(
+                        "the lower tine pressed on rung {} tilted {:.0} deg from level: it cannot carry it",
+                        f.rung,
+                        up.acos().to_degrees()
+                    ),
+                );
+            };
+            if raised <= 0.0 {
+                continue;
+            }
+            carried = true;
+            let centre = rung.centre + nalgebra::Vector3::z() * raised;
+            let Some((x, _, _)) = self.crossing(&tcp, rung, &centre) else { continue };
+            if x > c.tips_m {
+                return fail(
+                    FailureReason::NotHeld,
+                    format!(
+                        "rung {} slipped off the lower tine during the lift at t = {:.2} s: its axis {:.1} mm beyond the tine tips",
+                        f.rung,
+                        s.t_s,
+                        (x - c.tips_m) * 1e3
+                    ),
+                );
+            }
+        }
+        f.lift_m = lift.last().map_or(0.0, |s| tcp_z(s) - start_z);
+        f.rung_raised_m = raised;
+        if f.lift_m < self.criteria.lift_m - TOUCH_TOLERANCE_M {
             return fail(
                 FailureReason::NotHeld,
                 format!(
-                    "rung {} sat {:.1} mm above the lower tine: the {:.0} mm lift does not reach it",
+                    "the claw rose {:.1} mm through the lift, less than {:.0} mm",
+                    f.lift_m * 1e3,
+                    self.criteria.lift_m * 1e3
+                ),
+            );
+        }
+        if !carried || raised <= 0.0 {
+            return fail(
+                FailureReason::NotHeld,
+                format!(
+                    "rung {} sat {:.1} mm above the lower tine: the {:.1} mm lift does not reach it",
                     f.rung,
                     f.lower_gap_m * 1e3,
-                    self.lift_m * 1e3
+                    f.lift_m * 1e3
                 ),
             );
         }
@@ -312,6 +473,16 @@ impl Judge {
         if let Some(contact) = self.collisions.obstacle_contacts(&poses, others).map_err(touching)?.first() {
             return fail(FailureReason::Collision, at(format!("{} touched {}", contact.first, contact.second)));
         }
+        let floor = self.collisions.distance_to(&poses, &self.arm_links, &self.floor).map_err(touching)?;
+        if floor < TOUCH_TOLERANCE_M {
+            let lowest = self
+                .arm_links
+                .iter()
+                .map(|&l| (l, self.collisions.distance_to(&poses, &[l], &self.floor).unwrap_or(f64::INFINITY)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or("the arm", |(l, _)| self.model.links()[l].name.as_str());
+            return fail(FailureReason::Collision, at(format!("{lowest} touched the floor")));
+        }
         let Some(target) = target else { return Ok(()) };
         for contact in self.collisions.obstacle_contacts(&poses, std::slice::from_ref(target)).map_err(touching)? {
             if contact.first != self.model.links()[self.claw_link].name {
@@ -320,8 +491,8 @@ impl Judge {
         }
         for (part, depth) in self.claw.part_penetrations(&poses[self.claw_link], target) {
             let allowed = match part {
-                ClawPart::LowerTine if s.phase == "lift" => f64::INFINITY,
-                ClawPart::ThroatBottom => self.max_bottom_interference_m,
+                ClawPart::LowerTine if s.phase == Phase::Lift => f64::INFINITY,
+                ClawPart::ThroatBottom => self.criteria.max_bottom_interference_m,
                 _ => 0.0,
             };
             if depth > allowed + TOUCH_TOLERANCE_M {

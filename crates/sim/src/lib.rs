@@ -1,5 +1,8 @@
-//! The simulated RGB-D sensor: scenes of primitives ray-cast into Xtion-like colour + depth
-//! frames, and the paper's measurement protocol written as dataset folders.
+//! The simulated world, and only the world: scenes of primitives ray-cast into Xtion-like
+//! colour + depth frames, the paper's measurement protocol written as dataset folders, ladder
+//! scenes, the simulated robot executing commands (slipping wheels, lagging servos), the judge
+//! of a hook and the trials' summary. The robot's own logic is `rung-hook`'s: a trial is the
+//! world, a simulated robot answering the robot's mission, and the judge.
 //!
 //! Frames are in the camera's optical frame (REP-103: x right, y down, z forward); depth is z in
 //! metres, 0 = no reading. Every sensor effect is a named parameter of [`SensorConfig`]
@@ -21,16 +24,15 @@
 mod config;
 mod depth_model;
 mod error;
-mod execute;
 mod filter;
 mod judge;
 mod ladder;
 mod noise_report;
-mod perception;
 mod presets;
 mod primitive;
 mod ray;
 mod render;
+mod robot;
 mod scene;
 mod seed;
 mod shading;
@@ -41,25 +43,25 @@ mod world;
 pub use config::{CameraConfig, ColorConfig, DepthConfig, ProjectorSide, SensorConfig};
 pub use depth_model::grazing_dropout_probability;
 pub use error::SimError;
-pub use execute::{execute, MotionConfig, MotionSample, RobotState, Through};
-pub use judge::{Failure, FailureReason, HookFigures, Judge, Verdict, BASE_CHECK_STEP_M, JOINT_CHECK_STEP_RAD};
+pub use judge::{
+    Failure, FailureReason, HookFigures, Judge, JudgeCriteria, Verdict, BASE_CHECK_STEP_M, JOINT_CHECK_STEP_RAD,
+};
 pub use ladder::{
     mast_camera_pose, write_ladder_dataset, DistractorTruth, LadderProtocol, LadderScene, LadderSummary, LadderTruth,
     RungTruth, LADDER_COLUMNS, URDF_CAMERA_HEIGHT_M, URDF_CAMERA_PITCH_DOWN_RAD, VISIBLE_BORDER_PX,
 };
 pub use noise_report::{noise_report, NoiseReportRow, PAPER_REPEATABILITY};
-pub use perception::{
-    camera_in_odom, candidate_obstacles, occupancy_obstacles, Measured, OccupancySettings, Perception,
-    PerceptionConfig, SeenFrame, Sighting,
-};
 pub use presets::{
     write_dataset, Clutter, DatasetSummary, Orientation, Placement, Preset, Protocol, SECOND_PIPE_MIN_GAP_M,
 };
 pub use primitive::{Primitive, Shape};
 pub use ray::{Hit, Ray};
 pub use render::{render, trace, Frame, Trace};
+pub use robot::{MotionConfig, MotionSample, SimRobot};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
-pub use trial::{Evidence, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner};
+pub use trial::{
+    Evidence, FaultConfig, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
+};
 pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, TrialSummary};
 pub use world::{RungGeometry, TrialWorld};

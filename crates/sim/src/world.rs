@@ -21,9 +21,12 @@ pub struct RungGeometry {
     pub centre: Point3<f64>,
     /// Unit axis.
     pub axis: Unit<Vector3<f64>>,
+    /// Diameter (m).
     pub diameter_m: f64,
     /// Half its length (rail centre to rail centre).
     pub half_length_m: f64,
+    /// Half its free length between the rails' inner faces: where a claw can hold it.
+    pub free_half_length_m: f64,
 }
 
 impl RungGeometry {
@@ -129,14 +132,16 @@ impl TrialWorld {
         let rungs = ladder
             .rung_primitives
             .iter()
+            .zip(&ladder.truth.rungs)
             .enumerate()
-            .filter_map(|(index, &id)| match ladder.scene.primitives[id].shape {
+            .filter_map(|(index, (&id, truth))| match ladder.scene.primitives[id].shape {
                 Shape::Cylinder { center, axis, radius, half_length } => Some(RungGeometry {
                     index,
                     centre: center,
                     axis,
                     diameter_m: 2.0 * radius,
                     half_length_m: half_length,
+                    free_half_length_m: 0.5 * (Vector3::from(truth.end_b_m) - Vector3::from(truth.end_a_m)).norm(),
                 }),
                 _ => None,
             })
@@ -181,6 +186,8 @@ mod tests {
             );
             let (nearest, d) = world.nearest_rung(&r.centre).unwrap();
             assert_eq!((nearest.index, d), (r.index, 0.0));
+            // Between the rails' inner faces: shorter than rail centre to rail centre by a rail.
+            assert!(r.free_half_length_m < r.half_length_m && r.free_half_length_m > r.half_length_m - 0.05);
         }
         // The wall box's front face is the rendered plane.
         let wall = world.obstacles.iter().find(|o| o.name == "wall").unwrap();

@@ -3,12 +3,11 @@
 //! against true rungs placed where the estimate is, or off it.
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rung_plan::{HookPlanner, PlanRequest, PlannerConfig, RungEstimate};
+use rung_plan::{HookPlanner, Phase, PlanRequest, PlannerConfig, RungEstimate};
 use rung_robot::{DiffDriveGeometry, Obstacle, Pose2, RobotConfig, RobotModel, Shape};
 use rung_sim::{
-    execute, FailureReason, Judge, LadderProtocol, LadderScene, MotionConfig, MotionSample, RobotState, RungGeometry,
-    Through, TrialWorld,
+    FailureReason, Judge, JudgeCriteria, LadderProtocol, LadderScene, MotionConfig, MotionSample, RungGeometry,
+    SimRobot, TrialWorld,
 };
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -27,7 +26,7 @@ fn setup() -> Setup {
     let config = PlannerConfig::default();
     Setup {
         planner: HookPlanner::new(&model, &robot, config.clone()).unwrap(),
-        judge: Judge::new(&model, &robot, &config).unwrap(),
+        judge: Judge::new(&model, &robot, &config.claw, JudgeCriteria::FACTS).unwrap(),
         wheels: DiffDriveGeometry::from_model(&model).unwrap(),
     }
 }
@@ -48,7 +47,14 @@ fn exact() -> MotionConfig {
 /// behind its axis.
 fn world(centre: Point3<f64>, diameter: f64, wall_behind_m: Option<f64>) -> TrialWorld {
     let ladder = LadderScene::generate(&LadderProtocol::default(), 1, 0).unwrap();
-    let rung = RungGeometry { index: 0, centre, axis: Vector3::y_axis(), diameter_m: diameter, half_length_m: 0.2 };
+    let rung = RungGeometry {
+        index: 0,
+        centre,
+        axis: Vector3::y_axis(),
+        diameter_m: diameter,
+        half_length_m: 0.2,
+        free_half_length_m: 0.18,
+    };
     let mut obstacles = vec![Obstacle {
         name: "rung 0".into(),
         shape: Shape::Cylinder { radius: 0.5 * diameter, half_length: 0.2 },
@@ -73,12 +79,25 @@ fn plan(s: &Setup, estimate: RungEstimate) -> rung_plan::HookPlan {
         .unwrap()
 }
 
-/// `plan` executed from the origin with `motion`; the log and the final state.
-fn run(s: &Setup, plan: &rung_plan::HookPlan, motion: &MotionConfig, seed: u64) -> (Vec<MotionSample>, RobotState) {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut state = RobotState::new(Pose2::new(0.0, 0.0, 0.0), STOWED.to_vec(), motion, &mut rng);
-    let log = execute(plan, Through::Lift, &mut state, motion, &s.wheels, &mut rng, |_| {});
-    (log, state)
+/// The robot at the origin, arm stowed, moving as `motion` says.
+fn robot(s: &Setup, motion: &MotionConfig, seed: u64) -> SimRobot {
+    SimRobot::new(Pose2::new(0.0, 0.0, 0.0), STOWED.to_vec(), *motion, s.wheels.clone(), seed)
+}
+
+/// Every phase of `plan` executed by `robot`, in the plan's order.
+fn execute(robot: &mut SimRobot, plan: &rung_plan::HookPlan) {
+    robot.drive(&plan.base_path, &[], |_| {});
+    for phase in Phase::ARM {
+        let t = plan.phase(phase).unwrap();
+        robot.run_arm(&plan.arm, phase, t.start_s, t.end_s);
+    }
+}
+
+/// `plan` executed from the origin with `motion`; the log and the final robot.
+fn run(s: &Setup, plan: &rung_plan::HookPlan, motion: &MotionConfig, seed: u64) -> (Vec<MotionSample>, SimRobot) {
+    let mut state = robot(s, motion, seed);
+    execute(&mut state, plan);
+    (state.log.clone(), state)
 }
 
 /// The plan for `estimate` from the origin, executed exactly.
@@ -101,13 +120,13 @@ fn an_exact_robot_ends_where_it_was_planned_to() {
         assert!((q - planned).abs() < 1e-6, "{q} vs {planned}");
     }
     // The phases come in the plan's order, on a rising clock.
-    let phases: Vec<&str> = log.iter().map(|m| m.phase).fold(Vec::new(), |mut v, p| {
+    let phases: Vec<Phase> = log.iter().map(|m| m.phase).fold(Vec::new(), |mut v, p| {
         if v.last() != Some(&p) {
             v.push(p);
         }
         v
     });
-    assert_eq!(phases, ["base path", "move to pre-insert", "insertion", "lift"]);
+    assert_eq!(phases, Phase::ALL);
     assert!(log.windows(2).all(|w| w[1].t_s > w[0].t_s));
 }
 
@@ -118,10 +137,9 @@ fn slipping_wheels_drift_the_true_pose_from_odometry() {
     // Both wheels 2 % long, no noise: the base goes 2 % farther than odometry says, straight.
     let mut motion = exact();
     motion.wheel_slip_std_fraction = 1e-12;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-    let mut state = RobotState::new(Pose2::new(0.0, 0.0, 0.0), STOWED.to_vec(), &motion, &mut rng);
+    let mut state = robot(&s, &motion, 3);
     state.slip = (0.02, 0.02);
-    execute(&p, Through::BasePath, &mut state, &motion, &s.wheels, &mut rng, |_| {});
+    state.drive(&p.base_path, &[], |_| {});
     let travelled = p.base_goal.x_m;
     assert!(travelled > 0.5, "{travelled}");
     assert!((state.base_true.x - 1.02 * travelled).abs() < 1e-6, "{:?}", state.base_true);
@@ -150,10 +168,12 @@ fn servos_lag_their_command_and_joint_offsets_shift_the_true_arm() {
     }
     assert!(state.joint_offsets.iter().any(|o| o.abs() > 1e-5));
     // Mid-insertion the servos trail the command.
-    let insertion = p.phase("insertion").unwrap();
-    let base_end = p.phase("base path").unwrap().end_s;
-    let mid =
-        log.iter().find(|m| m.phase == "insertion" && m.t_s > base_end + 0.5 * (insertion.end_s - base_end)).unwrap();
+    let insertion = p.phase(Phase::Insertion).unwrap();
+    let base_end = p.phase(Phase::BasePath).unwrap().end_s;
+    let mid = log
+        .iter()
+        .find(|m| m.phase == Phase::Insertion && m.t_s > base_end + 0.5 * (insertion.end_s - base_end))
+        .unwrap();
     let commanded = p.arm.positions_at(mid.t_s);
     let lag: f64 = mid
         .arm_true
@@ -263,4 +283,116 @@ fn the_travel_pose_stays_clear_of_the_robot_under_joint_errors() {
             assert!(free(&q), "joint {} {d:+} rad", j + 1);
         }
     }
+}
+
+#[test]
+fn a_claw_that_hooks_outside_the_rails_fails() {
+    let s = setup();
+    // The rung's free length between the rails' inner faces is +-180 mm; the fork is 40 mm wide.
+    let truth = Point3::new(1.0, 0.0, 0.6);
+    let at = |y: f64| {
+        let estimate = RungEstimate::horizontal_across([1.0, y, 0.6], 0.032, 0.0003, 0.0005);
+        s.judge.judge(&executed(&s, estimate), &world(truth, 0.032, None))
+    };
+    let inside = at(0.15);
+    assert!(inside.failure.is_none(), "{:?}", inside.failure);
+    assert!((inside.figures.unwrap().along_rung_m - 0.15).abs() < 1e-3);
+    let outside = at(0.17).failure.expect("the fork reaches past the rail");
+    assert_eq!(outside.reason, FailureReason::OutsideRails, "{}", outside.detail);
+    assert!(outside.detail.contains("170 mm"), "{}", outside.detail);
+}
+
+#[test]
+fn the_lift_carries_the_rung_on_the_lower_tine() {
+    let s = setup();
+    let centre = Point3::new(1.0, 0.0, 0.6);
+    let verdict = s.judge.judge(
+        &executed(&s, RungEstimate::horizontal_across(centre.into(), 0.032, 0.0005, 0.001)),
+        &world(centre, 0.032, None),
+    );
+    assert!(verdict.failure.is_none(), "{:?}", verdict.failure);
+    let f = verdict.figures.unwrap();
+    // Seated 5 mm above the lower tine, lifted 10 mm: the tine raised the rung by 5 mm.
+    assert!((f.lift_m - 0.010).abs() < 2e-4, "{f:?}");
+    assert!((f.rung_raised_m - 0.005).abs() < 2e-4, "{f:?}");
+}
+
+#[test]
+fn a_rung_that_slips_off_during_the_lift_is_not_held() {
+    let s = setup();
+    let centre = Point3::new(1.0, 0.0, 0.6);
+    let mut log = executed(&s, RungEstimate::horizontal_across(centre.into(), 0.032, 0.0005, 0.001));
+    // The base rolls back 100 mm while the claw lifts: the rung, which the ladder keeps where it
+    // is but for rising, leaves the lower tine past its tips (its axis sat 79 mm inside).
+    let lift: Vec<usize> = (0..log.len()).filter(|&i| log[i].phase == Phase::Lift).collect();
+    for (k, &i) in lift.iter().enumerate() {
+        log[i].base_true.x -= 0.1 * (k + 1) as f64 / lift.len() as f64;
+    }
+    let failure = s.judge.judge(&log, &world(centre, 0.032, None)).failure.expect("the rung slipped off");
+    assert_eq!(failure.reason, FailureReason::NotHeld, "{}", failure.detail);
+    assert!(failure.detail.contains("slipped off the lower tine"), "{}", failure.detail);
+}
+
+#[test]
+fn a_claw_that_touches_the_floor_fails() {
+    let s = setup();
+    let centre = Point3::new(1.0, 0.0, 0.6);
+    let mut log = executed(&s, RungEstimate::horizontal_across(centre.into(), 0.032, 0.0005, 0.001));
+    // The arm reaching down in front of the base: the lowest of shoulder, elbow and wrist
+    // pitched either way to near their limits.
+    let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
+    let tcp_link = model.link_index("claw_tcp").unwrap();
+    let mut sample = log[0].clone();
+    sample.phase = Phase::ToPreInsert;
+    let mut lowest = (f64::INFINITY, vec![]);
+    for q2 in [-1.5, 0.0, 1.5] {
+        for q3 in [-1.5, 0.0, 1.5] {
+            for q5 in [-1.5, 0.0, 1.5] {
+                sample.arm_true = vec![0.0, q2, q3, 0.0, q5, 0.0];
+                let z = s.judge.link_poses(&sample)[tcp_link].translation.vector.z;
+                if z < lowest.0 {
+                    lowest = (z, sample.arm_true.clone());
+                }
+            }
+        }
+    }
+    sample.arm_true = lowest.1;
+    assert!(lowest.0 < -0.02, "the pose reaches below the floor: {}", lowest.0);
+    log.insert(1, sample);
+    let failure = s.judge.judge(&log, &world(centre, 0.032, None)).failure.expect("the arm hit the floor");
+    assert_eq!(failure.reason, FailureReason::Collision, "{}", failure.detail);
+    assert!(failure.detail.contains("touched the floor"), "{}", failure.detail);
+}
+
+#[test]
+fn the_judge_holds_the_facts_not_the_planner() {
+    // A planner loosened to a 5 mm lift and 5 mm of bottom interference plans a hook the judge
+    // still measures against 10 mm and 2 mm.
+    let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
+    let robot = RobotConfig::from_file(format!("{ROOT}/config/robot.toml")).unwrap();
+    let mut loose = PlannerConfig::default();
+    loose.hook.lift_m = 0.005;
+    loose.hook.lower_tine_gap_m = 0.002;
+    let planner = HookPlanner::new(&model, &robot, loose.clone()).unwrap();
+    let judge = Judge::new(&model, &robot, &loose.claw, JudgeCriteria::FACTS).unwrap();
+    let centre = Point3::new(1.0, 0.0, 0.6);
+    let plan = planner
+        .plan(&PlanRequest {
+            estimate: RungEstimate::horizontal_across(centre.into(), 0.032, 0.0003, 0.0005),
+            base: Pose2::new(0.0, 0.0, 0.0),
+            arm: STOWED.to_vec(),
+            obstacles: vec![],
+        })
+        .unwrap();
+    let mut state = SimRobot::new(
+        Pose2::new(0.0, 0.0, 0.0),
+        STOWED.to_vec(),
+        exact(),
+        DiffDriveGeometry::from_model(&model).unwrap(),
+        1,
+    );
+    execute(&mut state, &plan);
+    let failure = judge.judge(&state.log, &world(centre, 0.032, None)).failure.expect("a 5 mm lift is too little");
+    assert_eq!(failure.reason, FailureReason::NotHeld, "{}", failure.detail);
+    assert!(failure.detail.contains("less than 10 mm"), "{}", failure.detail);
 }

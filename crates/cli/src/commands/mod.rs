@@ -8,6 +8,7 @@ pub mod node;
 pub mod plan;
 pub mod robot;
 pub mod simulate;
+pub mod stack_args;
 pub mod trials;
 mod trials_report;
 
@@ -16,7 +17,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_cylinder::{Calibration, DiameterModel, EstimatorConfig, PointCountMeasurement, PointCounter};
+use rung_cylinder::{DiameterModel, EstimatorConfig, PointCountMeasurement, PointCounter};
 use rung_rgbd::Dataset;
 
 /// Settings: `load(path)` when a path is given, else `load(default)` when that file exists
@@ -24,13 +25,13 @@ use rung_rgbd::Dataset;
 /// values).
 pub fn config_or_default<T>(
     path: Option<&Path>,
-    default: &str,
+    default: impl AsRef<Path>,
     load: impl Fn(&Path) -> anyhow::Result<T>,
     builtin: impl Fn() -> T,
 ) -> anyhow::Result<T> {
     match path {
         Some(p) => load(p),
-        None if Path::new(default).exists() => load(Path::new(default)),
+        None if default.as_ref().exists() => load(default.as_ref()),
         None => Ok(builtin()),
     }
 }
@@ -40,44 +41,10 @@ pub fn estimator_config(path: Option<&Path>) -> anyhow::Result<EstimatorConfig> 
     config_or_default(path, "config/estimator.toml", |p| Ok(EstimatorConfig::load(p)?), EstimatorConfig::default)
 }
 
-/// The planner settings (`config/planner.toml`).
-pub fn planner_config(path: Option<&Path>) -> anyhow::Result<rung_plan::PlannerConfig> {
-    config_or_default(
-        path,
-        "config/planner.toml",
-        |p| Ok(rung_plan::PlannerConfig::from_file(p)?),
-        rung_plan::PlannerConfig::default,
-    )
-}
-
-/// The trial settings (`config/trials.toml`).
-pub fn trials_config(path: Option<&Path>) -> anyhow::Result<rung_sim::TrialConfig> {
-    config_or_default(
-        path,
-        "config/trials.toml",
-        |p| rung_sim::TrialConfig::from_file(p).map_err(anyhow::Error::msg),
-        rung_sim::TrialConfig::default,
-    )
-}
-
 /// The count-to-diameter model: the calibration at `path` (whose sphere and inclination setting
-/// then override `config`'s, since its counts were taken with them), else the camera model alone.
+/// then override `config`'s), else the camera model alone.
 pub fn diameter_model(path: Option<&Path>, config: &mut EstimatorConfig) -> anyhow::Result<DiameterModel> {
-    let Some(path) = path else {
-        return Ok(config.intrinsics_model());
-    };
-    let calibration = Calibration::load(path)?;
-    if calibration.sphere_diameter_m != config.point_count.sphere_diameter_m {
-        tracing::warn!(
-            "{}: calibrated with a {:.0} mm sphere; using it instead of the configured {:.0} mm",
-            path.display(),
-            calibration.sphere_diameter_m * 1e3,
-            config.point_count.sphere_diameter_m * 1e3
-        );
-        config.point_count.sphere_diameter_m = calibration.sphere_diameter_m;
-    }
-    config.point_count.correct_inclination = calibration.inclination_corrected;
-    Ok(DiameterModel::Calibrated(calibration))
+    Ok(rung_hook::diameter_model(path, config)?)
 }
 
 /// One frame's point count (or why it failed) and the time the count took.

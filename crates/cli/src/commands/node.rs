@@ -1,20 +1,21 @@
-//! `rung node --mode assist|auto|sim`: the ROS 2 nodes (crates/ros) with the stack built from
-//! config/ as `rung trials` builds it, and settings from config/node.toml.
+//! `rung node --mode assist|auto|sim`: the ROS 2 nodes. Assist and auto run the robot's stack
+//! (crates/ros) built from the same files as `rung trials`; sim runs the trials' simulated
+//! robot on the robot's topics (crates/ros-sim). Topics, frames and rates: config/node.toml.
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
-use rung_ros::{NodeConfig, RosArgs};
+use rung_ros::{MissionOutcome, NodeConfig, RosArgs};
 
-use super::trials::TrialsArgs;
+use super::stack_args::{SimArgs, StackArgs};
 
 /// Which node runs.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
-    /// Teleop assist: estimate and plan at an operator's click; move after /rung/confirm.
+    /// Teleop assist: measure and plan at an operator's click; each motion after /rung/confirm.
     Assist,
-    /// Detect, estimate, plan and hook on its own.
+    /// Detect, measure, plan and hook on its own.
     Auto,
     /// The simulated robot of the trials on the robot's topics.
     Sim,
@@ -25,9 +26,13 @@ pub struct NodeArgs {
     /// Which node.
     #[arg(long, value_enum)]
     pub mode: Mode,
-    /// Topics, frames, QoS and rates (default config/node.toml, else the built-in defaults).
+    /// Topics, frames, QoS and rates (default CONFIG_DIR/node.toml, else the built-in defaults).
     #[arg(long)]
     pub node_config: Option<PathBuf>,
+    /// The camera's intrinsics as a ROS camera_info YAML file (default: the first camera_info
+    /// message the driver publishes).
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
     /// Rename a topic: `--remap /camera/color/image_raw:=/camera/rgb/image_raw` (repeatable).
     #[arg(long = "remap", value_name = "FROM:=TO")]
     pub remaps: Vec<String>,
@@ -35,38 +40,52 @@ pub struct NodeArgs {
     /// Without it the node refuses: DDS discovery is multicast.
     #[arg(long)]
     pub allow_network: bool,
+    /// The sim's trial world: that of `rung trials --seed S --count 1`.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// ROS arguments, last: `--ros-args -r from:=to -p use_sim_time:=true`.
     #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARGS")]
     pub ros_args: Vec<String>,
-    /// The stack's settings as `rung trials` takes them; `--seed S` picks the sim's trial world
-    /// (that of `rung trials --seed S --count 1`).
     #[command(flatten)]
-    pub stack: TrialsArgs,
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub stack: StackArgs,
 }
 
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     if !args.allow_network {
         rung_ros::ensure_private_network()?;
     }
-    let mut config = match &args.node_config {
-        Some(p) => NodeConfig::from_file(p)?,
-        None if std::path::Path::new("config/node.toml").exists() => {
-            NodeConfig::from_file("config/node.toml".as_ref())?
-        }
-        None => NodeConfig::default(),
-    };
+    let default_node = args.stack.config_dir.join("node.toml");
+    let mut config = super::config_or_default(
+        args.node_config.as_deref(),
+        &default_node,
+        |p| Ok(NodeConfig::from_file(p)?),
+        NodeConfig::default,
+    )?;
     let mut ros = RosArgs::parse(&args.ros_args)?;
     ros.remaps.extend(RosArgs::parse(&args.remaps)?.remaps);
     config.remap(&ros.remaps)?;
-    let stack = super::trials::runner(&args.stack).context("building the stack from config/")?;
+    let stack = args.stack.load()?;
+    let camera = match &args.camera {
+        Some(p) => Some(
+            rung_rgbd::read_camera_info(p)
+                .with_context(|| format!("reading the camera's intrinsics from {}", p.display()))?,
+        ),
+        None => None,
+    };
     let stop = AtomicBool::new(false);
     match args.mode {
-        Mode::Sim => rung_ros::sim::run(&config, &ros, &stack, args.stack.seed, &stop)?,
-        Mode::Assist => rung_ros::assist::run(&config, &ros, &stack, &stop)?,
+        Mode::Sim => {
+            let (trials, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
+            let sim = rung_sim::Simulator::new(trials, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
+            rung_ros_sim::run(&config, &ros, &sim, args.seed, &stop)?
+        }
+        Mode::Assist => rung_ros::assist::run(&config, &ros, &stack, camera, &stop)?,
         Mode::Auto => {
-            let outcome = rung_ros::auto::run(&config, &ros, &stack, &stop)?;
+            let outcome = rung_ros::auto::run(&config, &ros, &stack, camera, &stop)?;
             println!("auto: {outcome:?}");
-            if let rung_ros::auto::AutoOutcome::Failed(why) = outcome {
+            if let MissionOutcome::Refused(why) = outcome {
                 anyhow::bail!("auto mode: {why}");
             }
         }

@@ -8,9 +8,10 @@ use nalgebra::{Point3, Unit, Vector3};
 use rung_detect::{frame_mounting, Detector};
 use rung_plan::{check_plan, read_scene, HookPlan, HookPlanner, PlanRequest, RungEstimate};
 use rung_rgbd::Dataset;
-use rung_robot::{Pose2, RobotConfig, RobotModel};
+use rung_robot::{Pose2, RobotModel};
 
-use super::robot::RobotFiles;
+use super::stack_args::StackArgs;
+use rung_hook::StackConfig;
 
 /// `A,B,C`: three numbers.
 fn parse_triple(text: &str) -> Result<[f64; 3], String> {
@@ -68,14 +69,8 @@ pub struct PlanArgs {
     /// Output folder for plan.json and trajectory.csv.
     #[arg(short, long, default_value = "out/plan")]
     pub output: PathBuf,
-    /// Planner settings (default config/planner.toml, else the built-in defaults).
-    #[arg(long)]
-    pub planner_config: Option<PathBuf>,
-    /// A calibration from `rung calibrate` for --dataset (default: the camera model alone).
-    #[arg(long)]
-    pub calibration: Option<PathBuf>,
     #[command(flatten)]
-    pub robot: RobotFiles,
+    pub stack: StackArgs,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -92,28 +87,26 @@ pub struct CheckArgs {
 }
 
 /// The rung detected in one dataset frame, in base_link of a robot at the odom origin.
-fn rung_from_dataset(
-    args: &PlanArgs,
-    dir: &Path,
-    model: &RobotModel,
-    robot: &RobotConfig,
-) -> anyhow::Result<RungEstimate> {
+fn rung_from_dataset(args: &PlanArgs, dir: &Path, stack: &StackConfig) -> anyhow::Result<RungEstimate> {
     let dataset = Dataset::open(dir)?;
     let row = dataset.rows.get(args.row).ok_or_else(|| {
         anyhow::anyhow!("{}: --row {} but frames.csv has {} rows", dir.display(), args.row, dataset.rows.len())
     })?;
-    let mut estimator = super::estimator_config(None)?;
-    let diameters = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
-    let detection = super::detect::detection_config(None)?;
-    let detector = Detector::new(dataset.camera.clone(), detection, estimator.point_count.clone(), diameters)?;
+    let detector = Detector::new(
+        dataset.camera.clone(),
+        stack.detection.clone(),
+        stack.estimator.point_count.clone(),
+        stack.model.clone(),
+    )?;
     let depth = dataset.depth(row).with_context(|| format!("frames.csv line {}", row.line))?;
     let mounting = frame_mounting(&dataset, row, &detector.config.mounting);
     let found = detector.detect(&depth, &mounting)?;
     let target = found
         .target_candidate()
         .ok_or_else(|| anyhow::anyhow!("{}: no rung detected in frames.csv line {}", dir.display(), row.line))?;
+    let model = &stack.robot_model;
     let zero = model.link_poses(&vec![0.0; model.dof()])?;
-    let camera = zero[model.link_index(&robot.frames.camera_link)?];
+    let camera = zero[model.link_index(&stack.robot.frames.camera_link)?];
     let base = Pose2::new(args.base[0], args.base[1], args.base[2]).isometry() * camera;
     Ok(RungEstimate {
         centre: base * target.center_m,
@@ -125,11 +118,9 @@ fn rung_from_dataset(
 }
 
 pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
-    let model = RobotModel::from_urdf_file(&args.robot.urdf)
-        .with_context(|| format!("loading the robot from {}", args.robot.urdf.display()))?;
-    let robot = RobotConfig::from_file(&args.robot.config)?;
+    let stack = args.stack.load()?;
     let estimate = match (&args.dataset, args.rung, args.diameter_mm) {
-        (Some(dir), _, _) => rung_from_dataset(&args, dir, &model, &robot)?,
+        (Some(dir), _, _) => rung_from_dataset(&args, dir, &stack)?,
         (None, Some(c), Some(d)) => {
             let axis = Vector3::from(args.axis);
             if !(axis.norm() > 1e-9) {
@@ -147,13 +138,23 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
     };
     let arm = match &args.arm {
         Some(arm) => arm.clone(),
-        None => super::trials_config(None)?.start.arm_rad,
+        None => {
+            let trials = args.stack.config_dir.join("trials.toml");
+            super::config_or_default(
+                None,
+                &trials,
+                |p| Ok(rung_sim::TrialConfig::from_file(p)?),
+                rung_sim::TrialConfig::default,
+            )?
+            .start
+            .arm_rad
+        }
     };
     let obstacles = match &args.scene {
         Some(p) => read_scene(p)?,
         None => Vec::new(),
     };
-    let planner = HookPlanner::new(&model, &robot, super::planner_config(args.planner_config.as_deref())?)?;
+    let planner = HookPlanner::new(&stack.robot_model, &stack.robot, stack.planner.clone())?;
     let request = PlanRequest { estimate, base: Pose2::new(args.base[0], args.base[1], args.base[2]), arm, obstacles };
     let plan = planner.plan(&request)?;
     std::fs::create_dir_all(&args.output).with_context(|| format!("creating {}", args.output.display()))?;
@@ -191,7 +192,7 @@ fn print_plan(plan: &HookPlan) {
         c.lower_tine_gap_after_lift_m * 1e3
     );
     for phase in &plan.timings.phases {
-        println!("  {:>20}: {:6.2} .. {:6.2} s", phase.name, phase.start_s, phase.end_s);
+        println!("  {:>20}: {:6.2} .. {:6.2} s", phase.phase, phase.start_s, phase.end_s);
     }
     println!(
         "planned in {:.1} ms, {} configurations checked, {} trajectory points",

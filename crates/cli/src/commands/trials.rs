@@ -1,16 +1,15 @@
-//! `rung trials`: autonomous ladder hooking trials in simulation (the main job): detect,
-//! estimate, plan, execute, judge, many times in parallel; a summary and a report folder.
+//! `rung trials`: autonomous ladder hooking trials in simulation (the main job): the robot's
+//! mission against the simulated world, judged against the truth, many times in parallel; a
+//! summary and a report folder.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::Context;
 use rayon::prelude::*;
-use rung_robot::{RobotConfig, RobotModel};
-use rung_sim::{Perception, TrialOutcome, TrialRunner, TrialSummary};
+use rung_sim::{TrialOutcome, TrialRunner, TrialSummary};
 
-use super::robot::RobotFiles;
+use super::stack_args::{SimArgs, StackArgs};
 
 #[derive(clap::Args, Clone, Debug)]
 pub struct TrialsArgs {
@@ -24,48 +23,28 @@ pub struct TrialsArgs {
     /// failure its overlay image, plan and scene.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Add this much (mm) to every diameter estimate: the judge must notice.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub diameter_bias_mm: f64,
-    /// Trial settings (default config/trials.toml, else the built-in defaults, the same values).
-    #[arg(long)]
-    pub trials_config: Option<PathBuf>,
-    /// Planner settings (default config/planner.toml, else the built-in defaults).
-    #[arg(long)]
-    pub planner_config: Option<PathBuf>,
-    /// A calibration from `rung calibrate` (default: the camera model alone).
-    #[arg(long)]
-    pub calibration: Option<PathBuf>,
-    /// Sensor settings (default config/sensor.toml).
-    #[arg(long)]
-    pub sensor_config: Option<PathBuf>,
-    /// Estimator settings (default config/estimator.toml).
-    #[arg(long)]
-    pub estimator_config: Option<PathBuf>,
-    /// Detection settings (default config/detection.toml).
-    #[arg(long)]
-    pub detection_config: Option<PathBuf>,
     #[command(flatten)]
-    pub robot: RobotFiles,
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub stack: StackArgs,
+}
+
+impl TrialsArgs {
+    /// The command that replays trial `seed` alone with the same settings.
+    pub fn replay_command(&self, seed: u64) -> String {
+        let mut words =
+            vec!["rung".to_string(), "trials".into(), "--seed".into(), seed.to_string(), "--count".into(), "1".into()];
+        words.extend(self.sim.replay_flags());
+        words.extend(self.stack.replay_flags());
+        words.join(" ")
+    }
 }
 
 /// The trial runner the arguments describe.
 pub fn runner(args: &TrialsArgs) -> anyhow::Result<TrialRunner> {
-    if !args.diameter_bias_mm.is_finite() || args.diameter_bias_mm.abs() >= 50.0 {
-        anyhow::bail!("--diameter-bias-mm {}: give a bias under 50 mm", args.diameter_bias_mm);
-    }
-    let mut config = super::trials_config(args.trials_config.as_deref())?;
-    config.perception.diameter_bias_m = args.diameter_bias_mm * 1e-3;
-    let planner = super::planner_config(args.planner_config.as_deref())?;
-    let sensor = super::simulate::sensor_config(args.sensor_config.as_deref())?;
-    let mut estimator = super::estimator_config(args.estimator_config.as_deref())?;
-    let model = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
-    let detection = super::detect::detection_config(args.detection_config.as_deref())?;
-    let perception = Perception::new(&sensor.camera_model(), detection, &estimator, model, config.perception)?;
-    let robot_model = RobotModel::from_urdf_file(&args.robot.urdf)
-        .with_context(|| format!("loading the robot from {}", args.robot.urdf.display()))?;
-    let robot = RobotConfig::from_file(&args.robot.config)?;
-    TrialRunner::new(config, sensor, perception, &robot_model, &robot, planner).map_err(anyhow::Error::msg)
+    let (config, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
+    let stack = args.stack.load()?;
+    Ok(TrialRunner::new(config, sensor, &stack)?)
 }
 
 pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
@@ -97,7 +76,7 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
         "{} trials from seed {} (diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads",
         args.count,
         args.seed,
-        args.diameter_bias_mm,
+        runner.sim.config.faults.diameter_bias_m * 1e3,
         seconds,
         60.0 * args.count as f64 / seconds,
         rayon::current_num_threads()
@@ -109,7 +88,7 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(dir) = &args.report {
-        super::trials_report::write(dir, &args, &runner.sensor.camera_model(), &summary, &outcomes, seconds)?;
+        super::trials_report::write(dir, &args, &runner.sim.camera(), &summary, &outcomes, seconds)?;
         println!("report in {}", dir.join("index.html").display());
     }
     Ok(())

@@ -32,7 +32,8 @@ pub fn write(
     let header = serde_json::json!({
         "first_seed": args.seed,
         "count": args.count,
-        "diameter_bias_mm": args.diameter_bias_mm,
+        "diameter_bias_mm": args.sim.diameter_bias_mm,
+        "replay": args.replay_command(args.seed),
         "wall_s": seconds,
         "trials_per_minute": 60.0 * args.count as f64 / seconds,
         "summary": summary,
@@ -47,7 +48,7 @@ pub fn write(
         let Some(failure) = &o.failure else { continue };
         let sub = dir.join("failures").join(o.seed.to_string());
         std::fs::create_dir_all(&sub).with_context(|| format!("creating {}", sub.display()))?;
-        let replay = format!("rung trials --seed {} --count 1 --diameter-bias-mm {}", o.seed, args.diameter_bias_mm);
+        let replay = args.replay_command(o.seed);
         write_file(
             &sub.join("failure.txt"),
             format!("{}: {}\nreplay: {replay}\n", failure.reason.name(), failure.detail),
@@ -128,7 +129,7 @@ pub fn write(
 "#,
         seed = args.seed,
         count = summary.trials,
-        bias = args.diameter_bias_mm,
+        bias = args.sim.diameter_bias_mm,
         tpm = 60.0 * args.count as f64 / seconds,
         succ = summary.successes,
         rate = 100.0 * summary.success_rate,

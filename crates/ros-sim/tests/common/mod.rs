@@ -11,23 +11,38 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use nalgebra::Point3;
-use rung_ros::{NodeConfig, RosArgs};
-use rung_sim::{TrialRunner, TrialWorld};
+use rung_hook::{StackConfig, StackPaths};
+use rung_ros::{MissionOutcome, NodeConfig, RosArgs};
+use rung_sim::{Simulator, TrialWorld};
 
 /// Refuses to go on outside a private network namespace.
 pub fn guard() {
     if let Err(e) = rung_ros::ensure_private_network() {
-        panic!("refusing to run a DDS test: {e}\nrun: scripts/netns-run.sh cargo test -p rung-ros --test dds -- --ignored --test-threads=1");
+        panic!("refusing to run a DDS test: {e}\nrun: scripts/netns-run.sh cargo test -p rung-ros-sim --test dds -- --ignored --test-threads=1");
     }
 }
 
-/// The stack at its defaults, built once.
-pub fn stack() -> &'static TrialRunner {
-    static STACK: OnceLock<TrialRunner> = OnceLock::new();
+/// The robot's stack config at the repository's defaults, read once.
+pub fn stack() -> &'static StackConfig {
+    static STACK: OnceLock<StackConfig> = OnceLock::new();
     STACK.get_or_init(|| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        rung_ros::stack::default_runner(&root.join("urdf/rung_robot.urdf"), &root.join("config/robot.toml"))
-            .expect("the stack builds")
+        let paths = StackPaths {
+            config_dir: root.join("config"),
+            urdf: root.join("urdf/rung_robot.urdf"),
+            ..Default::default()
+        };
+        StackConfig::load(&paths).expect("the stack's files load")
+    })
+}
+
+/// The trials' simulator at the repository's defaults, built once.
+pub fn sim() -> &'static Simulator {
+    static SIM: OnceLock<Simulator> = OnceLock::new();
+    SIM.get_or_init(|| {
+        let s = stack();
+        Simulator::new(Default::default(), Default::default(), &s.robot_model, &s.robot, &s.planner.claw)
+            .expect("the simulator builds")
     })
 }
 
@@ -86,23 +101,23 @@ impl Nodes {
     pub fn sim(&mut self, config: &NodeConfig, seed: u64) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros::sim::run(&c, &RosArgs::default(), stack(), seed, &stop).expect("the sim node runs")
+            rung_ros_sim::run(&c, &RosArgs::default(), sim(), seed, &stop).expect("the sim node runs")
         }));
     }
 
     pub fn assist(&mut self, config: &NodeConfig) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), &stop).expect("the assist node runs")
+            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).expect("the assist node runs")
         }));
     }
 
-    pub fn auto(&mut self, config: &NodeConfig) -> Arc<Mutex<Option<rung_ros::auto::AutoOutcome>>> {
+    pub fn auto(&mut self, config: &NodeConfig) -> Arc<Mutex<Option<MissionOutcome>>> {
         let (c, stop) = (config.clone(), self.stop.clone());
         let outcome = Arc::new(Mutex::new(None));
         let out = outcome.clone();
         self.handles.push(std::thread::spawn(move || {
-            let o = rung_ros::auto::run(&c, &RosArgs::default(), stack(), &stop).expect("the auto node runs");
+            let o = rung_ros::auto::run(&c, &RosArgs::default(), stack(), None, &stop).expect("the auto node runs");
             *out.lock().unwrap() = Some(o);
         }));
         outcome
@@ -134,9 +149,9 @@ impl Drop for Nodes {
 /// The trial world of `seed` and its target rung (the one nearest the perception's target
 /// height), with the point of its surface facing the start camera (world = odom at the start).
 pub fn target(seed: u64) -> (TrialWorld, usize, Point3<f64>) {
-    let s = stack();
-    let world = TrialWorld::generate(&s.config.ladder_protocol(), &s.camera_in_base, seed, 0).unwrap();
-    let h = s.config.perception.target_height_m;
+    let s = sim();
+    let world = s.world(seed).unwrap();
+    let h = stack().hook.perception.target_height_m;
     let (index, rung) = world
         .rungs
         .iter()

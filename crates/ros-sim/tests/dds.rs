@@ -1,13 +1,13 @@
 //! The nodes over DDS, in one process: the sim, assist and auto nodes on threads, this test as
 //! a further participant. Each test refuses to run outside a private network namespace:
 //!
-//!     scripts/netns-run.sh cargo test -p rung-ros --test dds -- --ignored --test-threads=1
+//!     scripts/netns-run.sh cargo test -p rung-ros-sim --test dds -- --ignored --test-threads=1
 
 mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{config, guard, logged, logs, stack, target, wait_for, Nodes};
+use common::{config, guard, logged, logs, sim, stack, target, wait_for, Nodes};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::PointStamped;
 use rung_msgs::nav_msgs::Odometry;
@@ -73,7 +73,7 @@ fn auto_mode_hooks_the_sim_rung() {
     let verdict_sub = bus.subscription::<StringMsg>(&c.topics.verdict, TopicKind::Command).unwrap();
     let verdict = wait_for(Duration::from_secs(120), || {
         if let Some(o) = outcome.lock().unwrap().as_ref() {
-            if *o != rung_ros::auto::AutoOutcome::Executed {
+            if *o != rung_ros::MissionOutcome::Hooked {
                 panic!("auto mode stopped: {o:?}");
             }
         }
@@ -88,11 +88,9 @@ fn auto_mode_hooks_the_sim_rung() {
 
 /// A frame of the trial world of `seed` from the start pose, as the sim renders it.
 fn frame(seed: u64) -> rung_sim::Frame {
-    let s = stack();
+    let s = sim();
     let (world, _, _) = target(seed);
-    let mut scene = world.ladder.scene.clone();
-    scene.camera_pose = world.start.isometry() * s.camera_in_base;
-    rung_sim::trace(&scene, &s.sensor).unwrap().sense(seed, 0)
+    s.trace(&world, &s.robot(&world, seed)).unwrap().sense(seed, 0)
 }
 
 #[test]
@@ -114,29 +112,35 @@ fn a_malformed_image_is_rejected_and_the_node_answers_a_later_good_frame() {
     let pixel_pub = bus.publisher::<PointStamped>(&t.pixel, TopicKind::Command).unwrap();
     let click_pub = bus.publisher::<PointStamped>(&t.clicked_point, TopicKind::Command).unwrap();
     let estimate_sub = bus.subscription::<RungEstimate>(&t.estimate, TopicKind::Command).unwrap();
-    let camera = stack().sensor.camera_model();
+    let camera = sim().camera();
     let header = |k: i32| convert::header(Time { sec: 100 + k, nanosec: 0 }, &c.frames.camera_optical);
-    std::thread::sleep(Duration::from_secs(2));
+    // The node builds its stack for the camera its driver reports.
+    let start = logged().len();
+    let built = wait_for(Duration::from_secs(20), || {
+        send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, header(0)));
+        std::thread::sleep(Duration::from_millis(100));
+        logged()[start..].contains("rung_assist: camera 640x480").then_some(())
+    });
+    assert!(built.is_some(), "the node did not take the camera_info");
     // Bad encoding, then a size mismatch (data for fewer rows than height says).
     let mut bad = convert::depth_msg(&good.depth, header(0));
     bad.encoding = "mono8".into();
     let mut short = convert::depth_msg(&good.depth, header(1));
     short.data.truncate(short.data.len() / 2);
-    for _ in 0..3 {
+    // A pixel on the malformed frames alone gives no estimate.
+    send(&pixel_pub, &t.pixel, PointStamped { header: header(1), point: Default::default() });
+    let before = logged().len();
+    let seen = wait_for(Duration::from_secs(10), || {
         send(&depth_pub, &t.depth_image, bad.clone());
         send(&depth_pub, &t.depth_image, short.clone());
         std::thread::sleep(Duration::from_millis(50));
-    }
-    // A pixel on the malformed frames alone gives no estimate.
-    send(&pixel_pub, &t.pixel, PointStamped { header: header(1), point: Default::default() });
-    let seen = wait_for(Duration::from_secs(5), || {
-        let l = logged();
+        let l = &logged()[before..];
         (l.contains("rejected a depth image") && l.contains("\"mono8\"") && l.contains("data holds")).then_some(())
     });
     assert!(seen.is_some(), "the rejections were not logged with their reasons:\n{}", logged());
     assert!(drain(&estimate_sub, &t.estimate).is_empty(), "an estimate from malformed frames");
     // Good frames next: the node still answers (a click in the optical frame).
-    let local = (stack().camera_in_base.inverse() * target(seed).0.start.isometry().inverse()) * surface;
+    let local = (sim().camera_in_base.inverse() * target(seed).0.start.isometry().inverse()) * surface;
     let click = PointStamped { header: header(9), point: convert::point_msg(&local) };
     let mut k = 2;
     let estimate = wait_for(Duration::from_secs(30), || {
@@ -171,8 +175,16 @@ fn a_depth_stream_that_stops_does_not_hang_the_node() {
     let color_pub = bus.publisher::<Image>(&t.color_image, TopicKind::Sensor).unwrap();
     let odom_pub = bus.publisher::<Odometry>(&t.odom, TopicKind::Command).unwrap();
     let joints_pub = bus.publisher::<JointState>(&t.joint_states, TopicKind::Command).unwrap();
-    std::thread::sleep(Duration::from_secs(2));
-    let names: Vec<String> = stack().planner.chain().joints().iter().map(|j| j.name.clone()).collect();
+    let info_pub = bus.publisher::<CameraInfo>(&t.camera_info, TopicKind::Sensor).unwrap();
+    let camera = sim().camera();
+    let start = logged().len();
+    let built = wait_for(Duration::from_secs(20), || {
+        send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, convert::header(convert::now(), "x")));
+        std::thread::sleep(Duration::from_millis(100));
+        logged()[start..].contains("rung_auto: camera 640x480").then_some(())
+    });
+    assert!(built.is_some(), "the node did not take the camera_info");
+    let names = sim().joint_names.clone();
     // Two frames (fewer than the detector's window), robot state, then nothing.
     let before = logged().len();
     for k in 0..2 {
@@ -205,5 +217,5 @@ fn a_depth_stream_that_stops_does_not_hang_the_node() {
     let asked = Instant::now();
     nodes.stop_within(Duration::from_secs(3));
     println!("stopped {:.0} ms after asked", asked.elapsed().as_secs_f64() * 1e3);
-    assert_eq!(*outcome.lock().unwrap(), Some(rung_ros::auto::AutoOutcome::Stopped));
+    assert_eq!(*outcome.lock().unwrap(), Some(rung_ros::MissionOutcome::Stopped));
 }

@@ -1,13 +1,14 @@
-//! `rung node --mode sim`: the simulated robot of the trials speaking the robot's topics. It
+//! `rung node --mode sim`: the simulated robot of the trials speaking the robot's topics, apart
+//! from the robot's own nodes (as Nav2 keeps its loopback simulator apart from its planners). It
 //! renders the mast camera (rgb8 colour, 16UC1 depth, camera_info) at the rate the renderer
 //! reaches (at most `sim.frame_rate_hz`), publishes `/odom` (what the wheel encoders believe)
 //! and `/joint_states` (what the servo encoders read), drives the base by `/cmd_vel` with the
 //! trials' wheel slip (the true pose drifts from odometry), and executes each
 //! `JointTrajectory` with the trials' servo lag.
 //!
-//! The judge needs to know which phase of a hook each arm motion is: the sim labels the first
-//! trajectory it receives `move to pre-insert`, the second `insertion` and the third (and any
-//! later one) `lift`, and base motion `base path`. When the lift has settled it judges the
+//! The judge needs to know which phase of a hook each arm motion is: the sim labels the
+//! trajectories it receives in the order of [`Phase::ARM`] (pre-insert, insertion, then lift
+//! for the third and any later one), and base motion [`Phase::BasePath`]. When the lift has settled it judges the
 //! whole motion against the true world and publishes the verdict as JSON on `topics.verdict`
 //! (`std_msgs/String`), again every second.
 
@@ -17,35 +18,28 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::Twist;
 use rung_msgs::nav_msgs::Odometry;
 use rung_msgs::sensor_msgs::{CameraInfo, Image, JointState};
 use rung_msgs::std_msgs::StringMsg;
 use rung_msgs::trajectory_msgs::JointTrajectory;
-use rung_robot::{Odometry as WheelOdometry, Pose2};
-use rung_sim::{trace, Frame, MotionSample, RobotState, Trace, TrialRunner, TrialWorld};
+use rung_plan::Phase;
+use rung_robot::Pose2;
+use rung_ros::{convert, drain, send, Bus, NodeConfig, NodeError, RosArgs, TopicKind};
+use rung_sim::{trace, Frame, SimRobot, Simulator, Trace, TrialWorld};
 use serde::Serialize;
-
-use crate::bus::{drain, send, Bus, TopicKind};
-use crate::config::{NodeConfig, RosArgs};
-use crate::convert;
-use crate::NodeError;
-
-/// The arm phases in the order the sim labels the trajectories it receives.
-const ARM_PHASES: [&str; 3] = ["move to pre-insert", "insertion", "lift"];
 
 /// The verdict the sim publishes.
 #[derive(Debug, Clone, Serialize)]
 pub struct SimVerdict {
     /// The world's seed.
     pub seed: u64,
+    /// Whether the judge found a successful hook.
     pub success: bool,
+    /// Why not.
     pub failure: Option<rung_sim::Failure>,
+    /// Where the rung sat in the claw.
     pub figures: Option<rung_sim::HookFigures>,
     /// Odometry's error at the end (m).
     pub odometry_error_m: f64,
@@ -55,16 +49,12 @@ pub struct SimVerdict {
 struct ArmMotion {
     trajectory: rung_plan::JointTrajectory,
     started_s: f64,
-    phase: &'static str,
+    phase: Phase,
 }
 
-/// The simulated robot between control steps.
-struct Robot<'a> {
-    stack: &'a TrialRunner,
-    state: RobotState,
-    rng: ChaCha8Rng,
-    clock_s: f64,
-    log: Vec<MotionSample>,
+/// The simulated robot between control steps: the trials' robot, the commands it got last.
+struct Robot {
+    body: SimRobot,
     twist: (f64, f64),
     twist_at_s: f64,
     arm: Option<ArmMotion>,
@@ -72,61 +62,31 @@ struct Robot<'a> {
     lifted: bool,
 }
 
-impl Robot<'_> {
+impl Robot {
     /// One control period: the base by the last twist (unless stale), the servos toward the
     /// trajectory.
     fn step(&mut self, dt: f64, cmd_vel_timeout_s: f64) {
-        let motion = &self.stack.config.motion;
-        self.clock_s += dt;
-        let (v, omega) = if self.clock_s - self.twist_at_s <= cmd_vel_timeout_s { self.twist } else { (0.0, 0.0) };
-        let mut phase = None;
-        if v != 0.0 || omega != 0.0 {
-            let w = &self.stack.wheels;
-            let half = 0.5 * w.tread_m * omega * dt;
-            let (left, right) = (v * dt - half, v * dt + half);
-            let noise = Normal::new(0.0, 1.0).expect("unit normal");
-            let rng = &mut self.rng;
-            let mut walk = |d: f64| motion.wheel_slip_noise_std_per_sqrt_m * d.abs().sqrt() * noise.sample(rng);
-            let left_true = left * (1.0 + self.state.slip.0) + walk(left);
-            let right_true = right * (1.0 + self.state.slip.1) + walk(right);
-            let mut truth = WheelOdometry::new(w.clone(), self.state.base_true);
-            truth.update(left_true / w.wheel_radius_m, right_true / w.wheel_radius_m);
-            self.state.base_true = truth.pose;
-            let mut believed = WheelOdometry::new(w.clone(), self.state.base_odom);
-            believed.update(left / w.wheel_radius_m, right / w.wheel_radius_m);
-            self.state.base_odom = believed.pose;
-            self.state.travelled_m += 0.5 * (left.abs() + right.abs());
-            phase = Some("base path");
-        }
+        let clock = self.body.clock_s + dt;
+        let twist = if clock - self.twist_at_s <= cmd_vel_timeout_s { self.twist } else { (0.0, 0.0) };
+        let target = self.arm.as_ref().map(|arm| {
+            let t = clock - arm.started_s;
+            (arm.trajectory.positions_at(t.min(arm.trajectory.duration_s())), arm.phase)
+        });
+        self.body.step(dt, twist, target.as_ref().map(|(q, p)| (q.as_slice(), *p)));
         if let Some(arm) = &self.arm {
-            let alpha =
-                if motion.servo_time_constant_s > 0.0 { 1.0 - (-dt / motion.servo_time_constant_s).exp() } else { 1.0 };
-            let t = self.clock_s - arm.started_s;
+            let t = self.body.clock_s - arm.started_s;
             let duration = arm.trajectory.duration_s();
-            let target = arm.trajectory.positions_at(t.min(duration));
-            for (q, r) in self.state.arm_encoders.iter_mut().zip(&target) {
-                *q += alpha * (r - *q);
-            }
-            phase = Some(arm.phase);
             let end = arm.trajectory.positions_at(duration);
-            let error = DVector::from_row_slice(&self.state.arm_encoders) - DVector::from_row_slice(&end);
+            let error = self.body.arm_encoders.iter().zip(&end).map(|(q, r)| (q - r).abs()).fold(0.0, f64::max);
+            let motion = self.body.motion();
             let timed_out = t > duration + 100.0 * motion.servo_time_constant_s.max(dt);
-            if t >= duration && (error.amax() <= motion.settle_tolerance_rad || timed_out) {
-                if arm.phase == "lift" {
+            if t >= duration && (error <= motion.settle_tolerance_rad || timed_out) {
+                if arm.phase == Phase::Lift {
                     self.lifted = true;
                 }
                 tracing::info!("sim: {} done after {:.2} s", arm.phase, t);
                 self.arm = None;
             }
-        }
-        if let Some(phase) = phase {
-            self.log.push(MotionSample {
-                t_s: self.clock_s,
-                phase,
-                base_true: self.state.base_true,
-                base_odom: self.state.base_odom,
-                arm_true: self.state.arm_true(),
-            });
         }
     }
 
@@ -142,21 +102,21 @@ impl Robot<'_> {
         };
         if trajectory.points[0].time_from_start_s > 0.0 {
             let here = rung_plan::TrajectoryPoint {
-                positions: self.state.arm_encoders.clone(),
+                positions: self.body.arm_encoders.clone(),
                 velocities: vec![0.0; names.len()],
                 accelerations: vec![0.0; names.len()],
                 time_from_start_s: 0.0,
             };
             trajectory.points.insert(0, here);
         }
-        let phase = ARM_PHASES[self.trajectories.min(ARM_PHASES.len() - 1)];
+        let phase = Phase::ARM[self.trajectories.min(Phase::ARM.len() - 1)];
         self.trajectories += 1;
         tracing::info!(
             "sim: executing a {}-point trajectory as {phase} ({:.2} s)",
             trajectory.points.len(),
             trajectory.duration_s()
         );
-        self.arm = Some(ArmMotion { trajectory, started_s: self.clock_s, phase });
+        self.arm = Some(ArmMotion { trajectory, started_s: self.body.clock_s, phase });
     }
 }
 
@@ -170,7 +130,7 @@ struct Rendered {
 /// kept while the base stands still, so frames at rest only add sensor noise.
 fn render_loop(
     world: &TrialWorld,
-    stack: &TrialRunner,
+    sim: &Simulator,
     seed: u64,
     rate_hz: f64,
     pose: &Mutex<Pose2>,
@@ -187,8 +147,8 @@ fn render_loop(
         let fresh = cached.as_ref().is_none_or(|(p, _)| p != &base);
         if fresh {
             let mut scene = world.ladder.scene.clone();
-            scene.camera_pose = base.isometry() * stack.camera_in_base;
-            match trace(&scene, &stack.sensor) {
+            scene.camera_pose = base.isometry() * sim.camera_in_base;
+            match trace(&scene, &sim.sensor) {
                 Ok(t) => cached = Some((base, t)),
                 Err(e) => {
                     tracing::warn!("sim: rendering failed: {e}");
@@ -213,12 +173,11 @@ fn render_loop(
 pub fn run(
     config: &NodeConfig,
     args: &RosArgs,
-    stack: &TrialRunner,
+    sim: &Simulator,
     seed: u64,
     stop: &AtomicBool,
 ) -> Result<(), NodeError> {
-    let world = TrialWorld::generate(&stack.config.ladder_protocol(), &stack.camera_in_base, seed, 0)
-        .map_err(|e| NodeError::Stack(format!("trial world of seed {seed}: {e}")))?;
+    let world = sim.world(seed).map_err(|e| NodeError::Stack(format!("trial world of seed {seed}: {e}")))?;
     let mut bus = Bus::new("rung_sim", &config.qos, args)?;
     let t = &config.topics;
     let color_pub = bus.publisher::<Image>(&t.color_image, TopicKind::Sensor)?;
@@ -229,58 +188,52 @@ pub fn run(
     let verdict_pub = bus.publisher::<StringMsg>(&t.verdict, TopicKind::Command)?;
     let cmd_sub = bus.subscription::<Twist>(&t.cmd_vel, TopicKind::Command)?;
     let traj_sub = bus.subscription::<JointTrajectory>(&t.joint_trajectory, TopicKind::Command)?;
-    let names: Vec<String> = stack.planner.chain().joints().iter().map(|j| j.name.clone()).collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_7a1a);
-    let state = RobotState::new(world.start, stack.config.start.arm_rad.clone(), &stack.config.motion, &mut rng);
+    let names = sim.joint_names.clone();
     let mut robot = Robot {
-        stack,
-        state,
-        rng,
-        clock_s: 0.0,
-        log: Vec::new(),
+        body: sim.robot(&world, seed),
         twist: (0.0, 0.0),
         twist_at_s: f64::NEG_INFINITY,
         arm: None,
         trajectories: 0,
         lifted: false,
     };
-    let camera = stack.sensor.camera_model();
+    let camera = sim.camera();
     let frames = &config.frames;
     let pose = Arc::new(Mutex::new(world.start));
     let render_stop = Arc::new(AtomicBool::new(false));
     let (tx, rx) = mpsc::sync_channel::<Rendered>(1);
-    let dt = stack.config.motion.control_period_s;
+    let dt = sim.config.motion.control_period_s;
     let state_period = 1.0 / config.sim.state_rate_hz;
     let mut verdict: Option<(String, f64)> = None;
     tracing::info!("sim: trial world of seed {seed}, {} rungs; robot at {:?}", world.rungs.len(), world.start);
     thread::scope(|scope| {
         let (pose_r, stop_r, world_r) = (pose.clone(), render_stop.clone(), &world);
-        scope.spawn(move || render_loop(world_r, stack, seed, config.sim.frame_rate_hz, &pose_r, &stop_r, tx));
+        scope.spawn(move || render_loop(world_r, sim, seed, config.sim.frame_rate_hz, &pose_r, &stop_r, tx));
         let started = Instant::now();
         let mut next_state_s = 0.0;
         while !stop.load(Ordering::Relaxed) {
             let now_s = started.elapsed().as_secs_f64();
             for twist in drain(&cmd_sub, &t.cmd_vel) {
                 robot.twist = (twist.linear.x, twist.angular.z);
-                robot.twist_at_s = robot.clock_s;
+                robot.twist_at_s = robot.body.clock_s;
             }
             for msg in drain(&traj_sub, &t.joint_trajectory) {
                 robot.accept(&msg, &names);
             }
-            while robot.clock_s + dt <= now_s {
+            while robot.body.clock_s + dt <= now_s {
                 robot.step(dt, config.sim.cmd_vel_timeout_s);
             }
-            *pose.lock().unwrap_or_else(|e| e.into_inner()) = robot.state.base_true;
+            *pose.lock().unwrap_or_else(|e| e.into_inner()) = robot.body.base_true;
             if now_s >= next_state_s {
                 next_state_s = now_s + state_period;
                 let stamp = convert::now();
-                let (v, omega) = if robot.clock_s - robot.twist_at_s <= config.sim.cmd_vel_timeout_s {
+                let (v, omega) = if robot.body.clock_s - robot.twist_at_s <= config.sim.cmd_vel_timeout_s {
                     robot.twist
                 } else {
                     (0.0, 0.0)
                 };
                 let odom = convert::odometry_msg(
-                    &robot.state.base_odom,
+                    &robot.body.base_odom,
                     v,
                     omega,
                     convert::header(stamp, &frames.odom),
@@ -288,7 +241,7 @@ pub fn run(
                 );
                 send(&odom_pub, &t.odom, odom);
                 let joints =
-                    convert::joint_state_msg(&names, &robot.state.arm_encoders, convert::header(stamp, &frames.base));
+                    convert::joint_state_msg(&names, &robot.body.arm_encoders, convert::header(stamp, &frames.base));
                 send(&joints_pub, &t.joint_states, joints);
             }
             if let Ok(r) = rx.try_recv() {
@@ -298,14 +251,13 @@ pub fn run(
                 send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, header));
             }
             if robot.lifted && verdict.is_none() {
-                let v = stack.judge.judge(&robot.log, &world);
-                let s = &robot.state;
+                let v = sim.judge.judge(&robot.body.log, &world);
                 let out = SimVerdict {
                     seed,
                     success: v.failure.is_none(),
                     failure: v.failure,
                     figures: v.figures,
-                    odometry_error_m: (s.base_odom.x - s.base_true.x).hypot(s.base_odom.y - s.base_true.y),
+                    odometry_error_m: robot.body.odometry_error_m(),
                 };
                 let json = serde_json::to_string(&out).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"));
                 tracing::info!("sim: verdict {json}");

@@ -1,5 +1,5 @@
 //! The assist node's figures over DDS (in the private namespace; run with
-//! `scripts/netns-run.sh cargo test --release -p rung-ros --test dds_bench -- --ignored --nocapture`):
+//! `scripts/netns-run.sh cargo test --release -p rung-ros-sim --test dds_bench -- --ignored --nocapture`):
 //! latency from a frame to its estimate (a pixel after every frame, 100 frames), and the CPU
 //! the node uses while frames arrive at 30 Hz without clicks.
 
@@ -8,7 +8,7 @@ mod common;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use common::{config, guard, logs, stack, target};
+use common::{config, guard, logs, sim, stack, target};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::{Point, PointStamped};
 use rung_msgs::sensor_msgs::{CameraInfo, Image};
@@ -35,14 +35,14 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
     logs();
     let c = config("bench");
     let seed = 3;
-    let s = stack();
+    let s = sim();
     let (world, _, surface) = target(seed);
-    let mut scene = world.ladder.scene.clone();
-    scene.camera_pose = world.start.isometry() * s.camera_in_base;
-    let traced = rung_sim::trace(&scene, &s.sensor).unwrap();
+    let robot = s.robot(&world, seed);
+    let traced = s.trace(&world, &robot).unwrap();
     let frames: Vec<rung_sim::Frame> = (0..10).map(|k| traced.sense(seed, k)).collect();
-    let camera = s.sensor.camera_model();
-    let pixel = camera.project(&(scene.camera_pose.inverse() * surface)).unwrap();
+    let camera = s.camera();
+    let camera_pose = world.start.isometry() * s.camera_in_base;
+    let pixel = camera.project(&(camera_pose.inverse() * surface)).unwrap();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let (tid_tx, tid_rx) = std::sync::mpsc::channel();
     let node = {
@@ -50,7 +50,7 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
         std::thread::spawn(move || {
             let me = std::fs::read_link("/proc/thread-self").unwrap();
             tid_tx.send(me.file_name().unwrap().to_string_lossy().into_owned()).unwrap();
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), &stop).unwrap()
+            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).unwrap()
         })
     };
     let tid = tid_rx.recv().unwrap();

@@ -1,0 +1,653 @@
+//! The hooking mission as a state machine: events in (frames with their camera pose, the
+//! robot's state, a finished motion, the operator's target, confirmation or cancel), commands
+//! out (measure N frames at rest, show a plan for confirmation, drive, run an arm phase,
+//! finish). The same mission runs in the simulated trials and on the robot over ROS.
+//!
+//! The course of a hook, as the paper's robot trial with what the trials showed it needs:
+//!
+//! 1. **Measure at rest**: `frames_at_start` frames; the rung is the detector's target (auto)
+//!    or the one the operator pointed at (assist); the diameter is fused over the frames
+//!    (eq. 3), the centre averaged; the depth of the first frame becomes the planner's
+//!    obstacles.
+//! 2. **Plan the approach**. A plan refused as too uncertain makes the robot **look again**:
+//!    `frames_on_refusal` more frames at rest, fused in (never below the accuracy floors),
+//!    then it plans once more.
+//! 3. **Drive** to the base goal with the arm stowed; at the plan's observation poses the
+//!    camera **measures the rung again**.
+//! 4. **Re-plan** from where odometry says the robot stands, with the approach measurements
+//!    fused with the start estimate carried over the drive (odometry's drift added); a second
+//!    look again if too uncertain.
+//! 5. **Hook**: any base correction, then the arm to pre-insert, insertion, lift.
+//!
+//! In assist mode the operator's confirmation gates each motion: the approach and the hook.
+//!
+//! ```
+//! use rung_hook::{Command, Event, Mission, MissionMode, RobotStack, StackConfig, StackPaths, TargetChoice};
+//! let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+//! let paths = StackPaths { config_dir: root.join("config"), urdf: root.join("urdf/rung_robot.urdf"), ..Default::default() };
+//! let camera = rung_rgbd::CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5);
+//! let stack = RobotStack::new(&camera, &StackConfig::load(&paths).unwrap()).unwrap();
+//! let mut mission = Mission::new(&stack, MissionMode::Auto);
+//! // Told to hook the detected rung, the mission asks for frames at rest.
+//! let command = mission.handle(Event::Target(TargetChoice::Detected));
+//! assert!(matches!(command, Some(Command::Measure { frames: 5, .. })));
+//! mission.handle(Event::Cancel);
+//! assert!(mission.is_finished());
+//! ```
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use nalgebra::Point3;
+use rung_detect::Detection;
+use rung_plan::{HookPlan, Phase, PlanError, PlanRequest, RungEstimate};
+use rung_robot::Obstacle;
+
+use crate::{Measured, RgbdFrame, RobotSnapshot, RobotStack, Sighting};
+
+/// Who chooses the rung and whether each motion waits for a confirmation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MissionMode {
+    /// The robot detects, measures and hooks on its own.
+    Auto,
+    /// An operator points at the rung and confirms each motion (the approach, the hook).
+    Assist,
+}
+
+/// Which rung to hook.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TargetChoice {
+    /// The detector's target (the reachable rung nearest `target_height_m`).
+    Detected,
+    /// The rung at this pixel (column, row) of the frames at rest: the operator's click.
+    Pixel(f64, f64),
+}
+
+/// What the mission is told.
+#[derive(Debug, Clone)]
+pub enum Event {
+    /// The robot's state (odometry, arm encoders, wheel travel).
+    Robot(RobotSnapshot),
+    /// A camera frame, with the camera's pose in odom at its stamp.
+    Frame(Arc<RgbdFrame>),
+    /// Hook this rung: starts the mission (or, before any motion, starts it again).
+    Target(TargetChoice),
+    /// The motion commanded last (a drive or an arm phase) is complete.
+    MotionDone,
+    /// The robot could not complete the motion commanded last.
+    MotionFailed(String),
+    /// The operator confirms the plan shown (assist mode).
+    Confirm,
+    /// Stop now.
+    Cancel,
+}
+
+/// Why the mission measures at rest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Look {
+    /// The first measurement of the rung.
+    Start,
+    /// The planner found the estimate too uncertain: a second look before planning again.
+    Again,
+}
+
+/// Which motion a plan is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// The drive to the base goal, measuring the rung on the way.
+    Approach,
+    /// The hook from where the robot stands: any base correction, pre-insert, insertion, lift.
+    Hook,
+}
+
+/// What the mission asks of the robot. A new command replaces the previous one.
+#[derive(Debug, Clone)]
+pub enum Command {
+    /// Hold still and send `frames` frames (more are ignored).
+    Measure {
+        /// How many.
+        frames: usize,
+        /// Why.
+        look: Look,
+    },
+    /// Show `plan` (assist mode) and wait for [`Event::Confirm`] before `motion`.
+    Confirm {
+        /// The plan to show.
+        plan: Arc<HookPlan>,
+        /// What it moves.
+        motion: Motion,
+    },
+    /// Drive `plan`'s base path with the arm held, then report [`Event::MotionDone`]; on the
+    /// approach keep sending frames (the mission keeps those at the plan's observation poses).
+    Drive {
+        /// The plan whose base path to follow.
+        plan: Arc<HookPlan>,
+        /// Which motion this drive is.
+        motion: Motion,
+    },
+    /// Run `phase` of `plan`'s arm trajectory, then report [`Event::MotionDone`].
+    Arm {
+        /// The plan.
+        plan: Arc<HookPlan>,
+        /// The arm phase.
+        phase: Phase,
+    },
+    /// Stop the base and cancel any arm goal: the mission has ended ([`Mission::ending`]).
+    Finish,
+}
+
+/// Why the robot gave up.
+#[derive(Debug)]
+pub enum Refusal {
+    /// No rung was found in the frames at rest.
+    NoRungDetected(String),
+    /// The rung was found but its diameter could not be measured.
+    NotMeasured(String),
+    /// The planner refused the estimate.
+    PlanRefused(PlanError),
+    /// The rung was not seen on the approach and the estimate carried over the drive is too
+    /// uncertain to hook.
+    RungLost(PlanError),
+    /// The robot could not execute a motion.
+    MotionFailed {
+        /// What it was doing.
+        doing: String,
+        /// What the robot reported.
+        detail: String,
+    },
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::NoRungDetected(d) | Refusal::NotMeasured(d) => f.write_str(d),
+            Refusal::PlanRefused(e) => write!(f, "no hook plan: {e}"),
+            Refusal::RungLost(e) => write!(f, "the rung was not seen on the approach: {e}"),
+            Refusal::MotionFailed { doing, detail } => write!(f, "{doing} failed: {detail}"),
+        }
+    }
+}
+
+/// How a mission ended.
+#[derive(Debug)]
+pub enum Ending {
+    /// The lift was executed: the claw holds the rung, as far as the robot can tell.
+    Hooked,
+    /// The robot gave up, and why.
+    Refused(Refusal),
+    /// Cancelled by the operator or the robot.
+    Cancelled,
+}
+
+/// Wall time the mission spent on each of its stages (ms).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MissionTimes {
+    /// Rung detection in every frame it looked at.
+    pub detect_ms: f64,
+    /// Diameter fusion.
+    pub estimate_ms: f64,
+    /// Planning.
+    pub plan_ms: f64,
+}
+
+/// What the mission saw and decided, for reports and logs.
+#[derive(Debug, Clone, Default)]
+pub struct MissionRecord {
+    /// The detection in the first frame at rest.
+    pub first_detection: Option<Detection>,
+    /// The first measurement of the rung, at rest.
+    pub start: Option<Measured>,
+    /// The estimate the hook was planned with (after the approach).
+    pub hook_estimate: Option<RungEstimate>,
+    /// Frames in which the rung was seen at the start.
+    pub sightings_at_start: usize,
+    /// Frames taken on the approach, and those in which the rung was seen.
+    pub approach_frames: usize,
+    /// Of those, the ones that saw the rung.
+    pub sightings_on_approach: usize,
+    /// Times the planner found the estimate too uncertain and the robot looked again at rest.
+    pub second_looks: usize,
+    /// The last plan made.
+    pub plan: Option<Arc<HookPlan>>,
+    /// Time per stage.
+    pub times: MissionTimes,
+}
+
+/// The mission's stage.
+#[derive(Debug)]
+enum Stage {
+    /// Waiting for a target.
+    Idle,
+    /// Measuring at rest.
+    Measuring { look: Look, wanted: usize, frames: Vec<Arc<RgbdFrame>> },
+    /// The measurement is done; planning waits for the robot's state.
+    AwaitingState,
+    /// A plan shown, waiting for the operator.
+    Confirming { plan: Arc<HookPlan>, motion: Motion },
+    /// Driving a plan's base path.
+    Driving { plan: Arc<HookPlan>, motion: Motion, taken: Vec<bool> },
+    /// Running an arm phase.
+    Arm { plan: Arc<HookPlan>, phase: Phase },
+    /// Over.
+    Finished(Ending),
+}
+
+/// A frame of the approach in which the rung was seen, and the wheel travel when it was taken.
+#[derive(Debug, Clone)]
+struct ApproachSighting {
+    frame: Arc<RgbdFrame>,
+    sighting: Sighting,
+    travelled_m: f64,
+}
+
+/// One hooking mission of the robot.
+#[derive(Debug)]
+pub struct Mission<'a> {
+    stack: &'a RobotStack,
+    mode: MissionMode,
+    target: TargetChoice,
+    stage: Stage,
+    robot: Option<RobotSnapshot>,
+    /// The current estimate (odom) and the motion it is to be planned for next.
+    estimate: Option<RungEstimate>,
+    next: Motion,
+    obstacles: Vec<Obstacle>,
+    looked_again: [bool; 2],
+    approach: Vec<ApproachSighting>,
+    record: MissionRecord,
+}
+
+fn leg(motion: Motion) -> usize {
+    match motion {
+        Motion::Approach => 0,
+        Motion::Hook => 1,
+    }
+}
+
+impl<'a> Mission<'a> {
+    /// A mission of `stack`'s robot, idle until [`Event::Target`].
+    pub fn new(stack: &'a RobotStack, mode: MissionMode) -> Self {
+        Mission {
+            stack,
+            mode,
+            target: TargetChoice::Detected,
+            stage: Stage::Idle,
+            robot: None,
+            estimate: None,
+            next: Motion::Approach,
+            obstacles: Vec::new(),
+            looked_again: [false; 2],
+            approach: Vec::new(),
+            record: MissionRecord::default(),
+        }
+    }
+
+    /// What the mission saw and decided so far.
+    pub fn record(&self) -> &MissionRecord {
+        &self.record
+    }
+
+    /// The current estimate of the rung (odom), once measured.
+    pub fn estimate(&self) -> Option<&RungEstimate> {
+        self.estimate.as_ref()
+    }
+
+    /// Whether the mission has ended.
+    pub fn is_finished(&self) -> bool {
+        matches!(self.stage, Stage::Finished(_))
+    }
+
+    /// How it ended, once it has.
+    pub fn ending(&self) -> Option<&Ending> {
+        match &self.stage {
+            Stage::Finished(e) => Some(e),
+            _ => None,
+        }
+    }
+
+    /// Whether the robot is moving on the mission's command (a drive or an arm phase).
+    pub fn is_moving(&self) -> bool {
+        matches!(self.stage, Stage::Driving { .. } | Stage::Arm { .. })
+    }
+
+    /// Takes one event; returns the new command when the mission wants something new.
+    pub fn handle(&mut self, event: Event) -> Option<Command> {
+        if self.is_finished() {
+            return None;
+        }
+        match event {
+            Event::Robot(snapshot) => {
+                self.robot = Some(snapshot);
+                if matches!(self.stage, Stage::AwaitingState) {
+                    return self.plan_next();
+                }
+                None
+            }
+            Event::Target(choice) => {
+                if self.is_moving() {
+                    tracing::warn!("mission: a new target while the robot moves is ignored; cancel first");
+                    return None;
+                }
+                self.start(choice)
+            }
+            Event::Frame(frame) => self.on_frame(frame),
+            Event::MotionDone => self.on_motion_done(),
+            Event::MotionFailed(detail) => {
+                let doing = match &self.stage {
+                    Stage::Driving { motion, .. } => format!("the base path of the {motion:?} plan").to_lowercase(),
+                    Stage::Arm { phase, .. } => format!("the arm's {phase}"),
+                    _ => "the last motion".into(),
+                };
+                Some(self.finish(Ending::Refused(Refusal::MotionFailed { doing, detail })))
+            }
+            Event::Confirm => match std::mem::replace(&mut self.stage, Stage::Idle) {
+                Stage::Confirming { plan, motion } => {
+                    tracing::info!("mission: {motion:?} confirmed");
+                    Some(self.start_motion(plan, motion))
+                }
+                other => {
+                    self.stage = other;
+                    tracing::warn!("mission: a confirmation with no plan shown is ignored");
+                    None
+                }
+            },
+            Event::Cancel => {
+                tracing::info!("mission: cancelled");
+                Some(self.finish(Ending::Cancelled))
+            }
+        }
+    }
+
+    fn start(&mut self, choice: TargetChoice) -> Option<Command> {
+        let frames = self.stack.config.perception.frames_at_start;
+        *self = Mission { robot: self.robot.take(), ..Mission::new(self.stack, self.mode) };
+        self.target = choice;
+        self.stage = Stage::Measuring { look: Look::Start, wanted: frames, frames: Vec::new() };
+        tracing::info!("mission: measuring {choice:?} in {frames} frames at rest");
+        Some(Command::Measure { frames, look: Look::Start })
+    }
+
+    fn finish(&mut self, ending: Ending) -> Command {
+        match &ending {
+            Ending::Hooked => tracing::info!("mission: hooked"),
+            Ending::Refused(r) => tracing::info!("mission: refused: {r}"),
+            Ending::Cancelled => {}
+        }
+        self.stage = Stage::Finished(ending);
+        Command::Finish
+    }
+
+    fn timed<T>(stage: fn(&mut MissionTimes) -> &mut f64, times: &mut MissionTimes, f: impl FnOnce() -> T) -> T {
+        let t = Instant::now();
+        let out = f();
+        *stage(times) += t.elapsed().as_secs_f64() * 1e3;
+        out
+    }
+
+    fn on_frame(&mut self, frame: Arc<RgbdFrame>) -> Option<Command> {
+        match &mut self.stage {
+            Stage::Measuring { wanted, frames, look } => {
+                frames.push(frame);
+                if frames.len() < *wanted {
+                    return None;
+                }
+                let (look, frames) = (*look, std::mem::take(frames));
+                match look {
+                    Look::Start => self.measure_start(&frames),
+                    Look::Again => self.measure_again(&frames),
+                }
+            }
+            Stage::Driving { plan, motion: Motion::Approach, taken } => {
+                let base = self.stack.base_of(&frame.camera_odom);
+                let gate = self.stack.config.mission.observation_gate_m;
+                let due = plan
+                    .observation_poses
+                    .iter()
+                    .zip(taken.iter_mut())
+                    .find(|(o, taken)| !**taken && (o.base.x_m - base.x).hypot(o.base.y_m - base.y) <= gate);
+                let Some((_, taken)) = due else { return None };
+                *taken = true;
+                self.record.approach_frames += 1;
+                let known = self.estimate.as_ref().map(|e| e.centre);
+                let seen = Self::timed(
+                    |t| &mut t.detect_ms,
+                    &mut self.record.times,
+                    || self.stack.perception.sight(&frame, known.as_ref()),
+                );
+                match seen {
+                    Ok((_, Some(sighting))) => {
+                        let travelled_m = self.robot.as_ref().map_or(0.0, |r| r.travelled_m);
+                        tracing::info!(
+                            "mission: approach frame {}: rung seen {:.0} mm away",
+                            self.record.approach_frames,
+                            (sighting.centre_odom.coords - frame.camera_odom.translation.vector).norm() * 1e3
+                        );
+                        self.approach.push(ApproachSighting { frame, sighting, travelled_m });
+                        self.record.sightings_on_approach = self.approach.len();
+                    }
+                    Ok((_, None)) => tracing::info!(
+                        "mission: approach frame {}: the rung is not in view",
+                        self.record.approach_frames
+                    ),
+                    Err(e) => tracing::warn!("mission: approach frame {}: {e}", self.record.approach_frames),
+                }
+                None
+            }
+            _ => None,
+        }
+    }
+
+    fn measure_start(&mut self, frames: &[Arc<RgbdFrame>]) -> Option<Command> {
+        let perception = &self.stack.perception;
+        let times = &mut self.record.times;
+        let mut known: Option<Point3<f64>> = None;
+        let mut sightings: Vec<(usize, Sighting)> = Vec::new();
+        let mut first_detection = None;
+        for (k, frame) in frames.iter().enumerate() {
+            match Self::timed(|t| &mut t.detect_ms, times, || perception.sight(frame, known.as_ref())) {
+                Ok((found, sighting)) => {
+                    if let Some(s) = sighting {
+                        known.get_or_insert(s.centre_odom);
+                        sightings.push((k, s));
+                    }
+                    first_detection.get_or_insert(found);
+                }
+                Err(e) => tracing::warn!("mission: frame {k} at rest: {e}"),
+            }
+        }
+        let candidates = first_detection.as_ref().map(|d| d.candidates.clone()).unwrap_or_default();
+        self.record.first_detection = first_detection;
+        let measured = match self.target {
+            TargetChoice::Detected => {
+                if sightings.is_empty() {
+                    return Some(self.finish(Ending::Refused(Refusal::NoRungDetected(format!(
+                        "no rung found in {} frames from the start pose",
+                        frames.len()
+                    )))));
+                }
+                self.record.sightings_at_start = sightings.len();
+                let pairs: Vec<(&RgbdFrame, &Sighting)> = sightings.iter().map(|(k, s)| (&*frames[*k], s)).collect();
+                Self::timed(|t| &mut t.estimate_ms, times, || perception.estimate(&pairs))
+                    .ok_or_else(|| "the diameter could not be measured in any frame at rest".to_string())
+            }
+            TargetChoice::Pixel(u, v) => {
+                let refs: Vec<&RgbdFrame> = frames.iter().map(|f| &**f).collect();
+                let pixels = vec![(u, v); refs.len()];
+                let m = Self::timed(|t| &mut t.estimate_ms, times, || perception.at_pixels(&refs, &pixels));
+                self.record.sightings_at_start = m.as_ref().map_or(0, |m| m.frames);
+                m.map_err(|e| format!("no measurement at pixel ({u:.1}, {v:.1}): {e}"))
+            }
+        };
+        let measured = match measured {
+            Ok(m) => m,
+            Err(detail) => return Some(self.finish(Ending::Refused(Refusal::NotMeasured(detail)))),
+        };
+        let e = &measured.estimate;
+        tracing::info!(
+            "mission: measured at rest: {:.1} mm (std {:.2} mm) at {:.3} {:.3} {:.3} m in odom from {} frames",
+            e.diameter_m * 1e3,
+            e.diameter_std_m * 1e3,
+            e.centre.x,
+            e.centre.y,
+            e.centre.z,
+            measured.frames
+        );
+        self.obstacles = self.stack.planner_obstacles(&frames[0], &candidates, &e.centre);
+        self.estimate = Some(e.clone());
+        self.record.start = Some(measured);
+        self.next = Motion::Approach;
+        self.plan_next()
+    }
+
+    fn measure_again(&mut self, frames: &[Arc<RgbdFrame>]) -> Option<Command> {
+        let perception = &self.stack.perception;
+        let Some(estimate) = self.estimate.clone() else { return self.plan_next() };
+        let times = &mut self.record.times;
+        let sightings: Vec<(usize, Sighting)> = frames
+            .iter()
+            .enumerate()
+            .filter_map(|(k, f)| {
+                match Self::timed(|t| &mut t.detect_ms, times, || perception.sight(f, Some(&estimate.centre))) {
+                    Ok((_, Some(s))) => Some((k, s)),
+                    _ => None,
+                }
+            })
+            .collect();
+        let pairs: Vec<(&RgbdFrame, &Sighting)> = sightings.iter().map(|(k, s)| (&*frames[*k], s)).collect();
+        let fresh = Self::timed(|t| &mut t.estimate_ms, times, || perception.estimate(&pairs));
+        tracing::info!("mission: second look at rest: the rung seen in {} of {} frames", sightings.len(), frames.len());
+        if let Some(fresh) = fresh {
+            // The floors are accuracies that looking again does not average away (the
+            // detector's centre error shared by the frames of one pose, the estimator's).
+            let floors = &self.stack.config.perception;
+            match RungEstimate::fuse(&[estimate, fresh.estimate]) {
+                Ok(mut fused) => {
+                    fused.centre_std_m = fused.centre_std_m.max(floors.centre_std_floor_m);
+                    fused.diameter_std_m = fused.diameter_std_m.max(floors.diameter_std_floor_m);
+                    self.estimate = Some(fused);
+                }
+                Err(e) => tracing::warn!("mission: the second look does not fuse: {e}"),
+            }
+        }
+        self.plan_next()
+    }
+
+    /// Plans the next motion from the current estimate and the robot's state.
+    /// `None` while the robot's state has not come yet.
+    fn plan_next(&mut self) -> Option<Command> {
+        let (Some(robot), Some(estimate)) = (self.robot.clone(), self.estimate.clone()) else {
+            tracing::info!("mission: waiting for the robot's state to plan");
+            self.stage = Stage::AwaitingState;
+            return None;
+        };
+        let motion = self.next;
+        if motion == Motion::Hook {
+            self.record.hook_estimate = Some(estimate.clone());
+        }
+        let request =
+            PlanRequest { estimate, base: robot.base_odom, arm: robot.arm.clone(), obstacles: self.obstacles.clone() };
+        let planned = Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan(&request));
+        Some(match planned {
+            Ok(plan) => {
+                tracing::info!(
+                    "mission: {motion:?} planned: base goal {:.3} {:.3} m, {:.1} s of motion, lateral margin {:.1} mm",
+                    plan.base_goal.x_m,
+                    plan.base_goal.y_m,
+                    plan.timings.total_s,
+                    plan.clearances.lateral_margin_m * 1e3
+                );
+                let plan = Arc::new(plan);
+                self.record.plan = Some(plan.clone());
+                match self.mode {
+                    MissionMode::Assist => {
+                        self.stage = Stage::Confirming { plan: plan.clone(), motion };
+                        Command::Confirm { plan, motion }
+                    }
+                    MissionMode::Auto => self.start_motion(plan, motion),
+                }
+            }
+            Err(e @ PlanError::TooUncertain { .. })
+                if self.stack.config.perception.frames_on_refusal > 0 && !self.looked_again[leg(motion)] =>
+            {
+                self.looked_again[leg(motion)] = true;
+                self.record.second_looks += 1;
+                let frames = self.stack.config.perception.frames_on_refusal;
+                tracing::info!("mission: {e}; looking again in {frames} frames at rest");
+                self.stage = Stage::Measuring { look: Look::Again, wanted: frames, frames: Vec::new() };
+                Command::Measure { frames, look: Look::Again }
+            }
+            Err(e @ PlanError::TooUncertain { .. }) if motion == Motion::Hook && self.approach.is_empty() => {
+                self.finish(Ending::Refused(Refusal::RungLost(e)))
+            }
+            Err(e) => self.finish(Ending::Refused(Refusal::PlanRefused(e))),
+        })
+    }
+
+    fn start_motion(&mut self, plan: Arc<HookPlan>, motion: Motion) -> Command {
+        if motion == Motion::Approach || plan.base_path.len() >= 2 {
+            let taken = vec![false; plan.observation_poses.len()];
+            self.stage = Stage::Driving { plan: plan.clone(), motion, taken };
+            return Command::Drive { plan, motion };
+        }
+        self.stage = Stage::Arm { plan: plan.clone(), phase: Phase::ToPreInsert };
+        Command::Arm { plan, phase: Phase::ToPreInsert }
+    }
+
+    fn on_motion_done(&mut self) -> Option<Command> {
+        match std::mem::replace(&mut self.stage, Stage::Idle) {
+            Stage::Driving { motion: Motion::Approach, .. } => {
+                self.fuse_approach();
+                self.next = Motion::Hook;
+                self.plan_next()
+            }
+            Stage::Driving { plan, motion: Motion::Hook, .. } => {
+                self.stage = Stage::Arm { plan: plan.clone(), phase: Phase::ToPreInsert };
+                Some(Command::Arm { plan, phase: Phase::ToPreInsert })
+            }
+            Stage::Arm { plan, phase } => match phase.next_arm() {
+                Some(next) => {
+                    tracing::info!("mission: {phase} done");
+                    self.stage = Stage::Arm { plan: plan.clone(), phase: next };
+                    Some(Command::Arm { plan, phase: next })
+                }
+                None => Some(self.finish(Ending::Hooked)),
+            },
+            other => {
+                self.stage = other;
+                None
+            }
+        }
+    }
+
+    /// The estimate after the approach: the start estimate carried over the whole drive, fused
+    /// with the approach's sightings carried from where they were last seen.
+    fn fuse_approach(&mut self) {
+        let Some(start) = self.estimate.clone() else { return };
+        let perception = &self.stack.perception;
+        let travelled = self.robot.as_ref().map_or(0.0, |r| r.travelled_m);
+        let carried = perception.carried(&start, travelled);
+        let pairs: Vec<(&RgbdFrame, &Sighting)> = self.approach.iter().map(|a| (&*a.frame, &a.sighting)).collect();
+        let fresh = Self::timed(|t| &mut t.estimate_ms, &mut self.record.times, || perception.estimate(&pairs));
+        let last_seen_at = self.approach.iter().map(|a| a.travelled_m).fold(0.0, f64::max);
+        self.estimate = Some(match fresh {
+            Some(m) => {
+                tracing::info!(
+                    "mission: approach: the rung seen in {} of {} frames, {:.1} mm; re-planning",
+                    self.approach.len(),
+                    self.record.approach_frames,
+                    m.estimate.diameter_m * 1e3
+                );
+                let fresh = perception.carried(&m.estimate, travelled - last_seen_at);
+                RungEstimate::fuse(&[carried.clone(), fresh]).unwrap_or(carried)
+            }
+            None => {
+                tracing::info!(
+                    "mission: approach: the rung was not seen in {} frames; re-planning with the start estimate carried {:.2} m",
+                    self.record.approach_frames,
+                    travelled
+                );
+                carried
+            }
+        });
+    }
+}

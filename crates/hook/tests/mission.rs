@@ -1,0 +1,319 @@
+//! The mission driven step by step by a fake robot (no simulator): a robot that moves exactly
+//! as commanded and whose camera sees one pipe, painted exactly into its depth images (no
+//! colour: the point count alone). Each test follows the mission through its commands:
+//! refusal, second look, approach, re-plan, hook, cancel, a failed motion, assist mode.
+
+use std::sync::Arc;
+
+use nalgebra::{Point3, Vector3};
+use rung_hook::{
+    Command, Ending, Event, Look, Mission, MissionMode, Motion, Refusal, RgbdFrame, RobotSnapshot, RobotStack,
+    StackConfig, StackPaths, TargetChoice,
+};
+use rung_plan::{HookPlan, Phase, PlanError};
+use rung_rgbd::{CameraModel, DepthImage};
+use rung_robot::Pose2;
+
+const STOWED: [f64; 6] = [0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
+
+fn stack_with(edit: impl FnOnce(&mut StackConfig)) -> RobotStack {
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let paths =
+        StackPaths { config_dir: root.join("config"), urdf: root.join("urdf/rung_robot.urdf"), ..Default::default() };
+    let mut config = StackConfig::load(&paths).unwrap();
+    edit(&mut config);
+    RobotStack::new(&CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5), &config).unwrap()
+}
+
+/// A robot that moves exactly as commanded, in front of one pipe across y.
+struct FakeRobot<'a> {
+    stack: &'a RobotStack,
+    base: Pose2,
+    arm: Vec<f64>,
+    travelled_m: f64,
+    rung: Point3<f64>,
+    diameter_m: f64,
+    /// Millimetres the painted pipe is moved, frame by frame (cycled): a shaky first look.
+    jitter_mm: Vec<f64>,
+    frames: usize,
+    /// Whether the camera sees the pipe at all.
+    visible: bool,
+    commands: Vec<String>,
+}
+
+impl<'a> FakeRobot<'a> {
+    fn new(stack: &'a RobotStack, rung: [f64; 3], diameter_m: f64) -> Self {
+        FakeRobot {
+            stack,
+            base: Pose2::new(0.0, 0.0, 0.0),
+            arm: STOWED.to_vec(),
+            travelled_m: 0.0,
+            rung: Point3::from(rung),
+            diameter_m,
+            jitter_mm: vec![0.0],
+            frames: 0,
+            visible: true,
+            commands: Vec::new(),
+        }
+    }
+
+    fn snapshot(&self) -> Event {
+        Event::Robot(RobotSnapshot { base_odom: self.base, arm: self.arm.clone(), travelled_m: self.travelled_m })
+    }
+
+    /// What the camera sees from where the base stands.
+    fn frame(&mut self) -> Arc<RgbdFrame> {
+        let camera_odom = self.stack.camera_in_odom(&self.base);
+        let camera = self.stack.perception.camera();
+        let mut depth = DepthImage::new(camera.width, camera.height);
+        if self.visible {
+            let dz = 1e-3 * self.jitter_mm[self.frames % self.jitter_mm.len()];
+            let centre = camera_odom.inverse_transform_point(&(self.rung + Vector3::z() * dz));
+            let axis = camera_odom.inverse_transform_vector(&Vector3::y());
+            rung_detect::paint_pipe(camera, &mut depth, &centre, &axis, self.diameter_m, 0.4);
+        }
+        self.frames += 1;
+        Arc::new(RgbdFrame { depth, color: None, camera_odom, stamp_ns: self.frames as i64 * 33_333_333 })
+    }
+
+    fn move_to(&mut self, pose: Pose2) {
+        self.travelled_m += self.stack.wheel_travel(&self.base, &pose);
+        self.base = pose;
+    }
+
+    /// Carries out `command` and returns the mission's next one.
+    fn answer(&mut self, mission: &mut Mission, command: Command) -> Option<Command> {
+        self.commands.push(describe(&command));
+        match command {
+            Command::Measure { frames, .. } => {
+                for _ in 0..frames {
+                    let frame = self.frame();
+                    if let Some(next) = mission.handle(Event::Frame(frame)) {
+                        return Some(next);
+                    }
+                }
+                None
+            }
+            Command::Confirm { .. } => mission.handle(Event::Confirm),
+            Command::Drive { plan, motion } => {
+                let mut observations = plan.observation_poses.iter().peekable();
+                for point in &plan.base_path {
+                    self.move_to(point.pose.into());
+                    while observations.next_if(|o| o.time_from_start_s <= point.time_from_start_s + 1e-9).is_some() {
+                        if motion == Motion::Approach {
+                            let frame = self.frame();
+                            mission.handle(self.snapshot());
+                            mission.handle(Event::Frame(frame));
+                        }
+                    }
+                }
+                mission.handle(self.snapshot());
+                mission.handle(Event::MotionDone)
+            }
+            Command::Arm { plan, phase } => {
+                self.arm = plan.arm.positions_at(plan.phase(phase).unwrap().end_s);
+                mission.handle(self.snapshot());
+                mission.handle(Event::MotionDone)
+            }
+            Command::Finish => None,
+        }
+    }
+
+    /// Runs a mission to its end from `target`; the commands it gave, in order.
+    fn play(&mut self, mission: &mut Mission, target: TargetChoice) {
+        mission.handle(self.snapshot());
+        let mut command = mission.handle(Event::Target(target));
+        while let Some(c) = command {
+            command = self.answer(mission, c);
+        }
+    }
+}
+
+fn describe(command: &Command) -> String {
+    match command {
+        Command::Measure { frames, look: Look::Start } => format!("measure {frames}"),
+        Command::Measure { frames, look: Look::Again } => format!("look again {frames}"),
+        Command::Confirm { motion, .. } => format!("confirm {motion:?}"),
+        Command::Drive { motion, .. } => format!("drive {motion:?}"),
+        Command::Arm { phase, .. } => format!("arm {phase}"),
+        Command::Finish => "finish".into(),
+    }
+}
+
+fn hook_commands(with_correction: bool) -> Vec<String> {
+    let mut out = vec!["measure 5".to_string(), "drive Approach".into()];
+    if with_correction {
+        out.push("drive Hook".into());
+    }
+    out.extend(Phase::ARM.iter().map(|p| format!("arm {p}")));
+    out.push("finish".into());
+    out
+}
+
+#[test]
+fn a_rung_in_front_is_measured_approached_re_planned_and_hooked() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.05, 0.6], 0.032);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    robot.play(&mut mission, TargetChoice::Detected);
+    assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
+    // Measure at rest, drive while measuring, then the re-planned hook: a base correction when
+    // the second plan moves the goal, then the arm's three phases.
+    let correction = robot.commands.contains(&"drive Hook".to_string());
+    assert_eq!(robot.commands, hook_commands(correction));
+    let r = mission.record();
+    assert_eq!(r.sightings_at_start, 5);
+    assert!(r.approach_frames >= 2, "{r:?}");
+    assert!(r.sightings_on_approach >= 1 && r.sightings_on_approach <= r.approach_frames, "{r:?}");
+    assert_eq!(r.second_looks, 0);
+    // The exact pipe: the estimate at the hook within 3 mm of the truth in diameter (the
+    // camera model's sensor losses are an Xtion's, not a noise-free camera's) and across the
+    // axis.
+    let e = r.hook_estimate.as_ref().unwrap();
+    assert!((e.diameter_m - 0.032).abs() < 3e-3, "{}", e.diameter_m);
+    let d = e.centre - robot.rung;
+    assert!((d - Vector3::y() * d.y).norm() < 3e-3, "{d:?}");
+    // The last plan is the hook's, from where the approach ended.
+    let plan: &HookPlan = r.plan.as_deref().unwrap();
+    assert!(plan.start.x_m > 0.2, "{:?}", plan.start);
+}
+
+#[test]
+fn a_rung_too_wide_for_the_claw_is_refused_before_any_motion() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.056);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    robot.play(&mut mission, TargetChoice::Detected);
+    match mission.ending() {
+        Some(Ending::Refused(Refusal::PlanRefused(PlanError::RungTooWide { diameter_mm, .. }))) => {
+            assert!((diameter_mm - 56.0).abs() < 1.5, "{diameter_mm}")
+        }
+        other => panic!("expected a too-wide refusal, got {other:?}"),
+    }
+    assert_eq!(robot.commands, ["measure 5", "finish"]);
+}
+
+#[test]
+fn no_rung_in_view_is_refused_with_its_reason() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.032);
+    robot.visible = false;
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    robot.play(&mut mission, TargetChoice::Detected);
+    assert!(
+        matches!(mission.ending(), Some(Ending::Refused(Refusal::NoRungDetected(d))) if d.contains("5 frames")),
+        "{:?}",
+        mission.ending()
+    );
+}
+
+#[test]
+fn a_shaky_first_look_is_followed_by_a_second_look_at_rest() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.048);
+    // The first five frames see the rung up to 8 mm off (a vibrating mast): too uncertain for a
+    // 48 mm rung's 4.5 mm of clearance. The ten frames of the second look are steady.
+    robot.jitter_mm = vec![8.0, -8.0, 6.0, -6.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    robot.play(&mut mission, TargetChoice::Detected);
+    assert_eq!(robot.commands[..2], ["measure 5".to_string(), "look again 10".into()]);
+    assert!(mission.record().second_looks >= 1);
+    assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?} after {:?}", mission.ending(), robot.commands);
+}
+
+#[test]
+fn a_rung_lost_on_the_approach_is_refused_as_lost() {
+    // A floor on the centre's std the carried estimate cannot meet once odometry's drift is
+    // added: without a sighting on the way, the hook is refused as lost.
+    let stack = stack_with(|c| c.hook.perception.odometry_drift_fraction = 0.05);
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.040);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    mission.handle(robot.snapshot());
+    let mut command = mission.handle(Event::Target(TargetChoice::Detected));
+    while let Some(c) = command {
+        // The camera goes blind once the base moves.
+        if matches!(c, Command::Drive { .. }) {
+            robot.visible = false;
+        }
+        command = robot.answer(&mut mission, c);
+    }
+    assert!(matches!(mission.ending(), Some(Ending::Refused(Refusal::RungLost(_)))), "{:?}", mission.ending());
+    assert_eq!(mission.record().sightings_on_approach, 0);
+    // It looked again at the goal before giving up.
+    assert_eq!(robot.commands[robot.commands.len() - 2..], ["look again 10".to_string(), "finish".into()]);
+}
+
+#[test]
+fn a_cancel_mid_drive_finishes_the_mission() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.032);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    mission.handle(robot.snapshot());
+    let mut command = mission.handle(Event::Target(TargetChoice::Detected));
+    loop {
+        match command {
+            Some(Command::Drive { .. }) => break,
+            Some(c) => command = robot.answer(&mut mission, c),
+            None => panic!("the mission never drove"),
+        }
+    }
+    assert!(mission.is_moving());
+    assert!(matches!(mission.handle(Event::Cancel), Some(Command::Finish)));
+    assert!(matches!(mission.ending(), Some(Ending::Cancelled)));
+    // Nothing moves it any more.
+    assert!(mission.handle(Event::MotionDone).is_none());
+}
+
+#[test]
+fn a_motion_the_robot_cannot_finish_ends_the_mission_with_the_reason() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.032);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    mission.handle(robot.snapshot());
+    let mut command = mission.handle(Event::Target(TargetChoice::Detected));
+    while let Some(c) = command {
+        if matches!(c, Command::Arm { phase: Phase::Insertion, .. }) {
+            command = mission.handle(Event::MotionFailed("the controller aborted the goal".into()));
+            assert!(matches!(command, Some(Command::Finish)));
+            break;
+        }
+        command = robot.answer(&mut mission, c);
+    }
+    match mission.ending() {
+        Some(Ending::Refused(r @ Refusal::MotionFailed { .. })) => {
+            assert_eq!(r.to_string(), "the arm's insertion failed: the controller aborted the goal")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn assist_mode_measures_at_the_click_and_waits_for_each_confirmation() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.0, 0.6], 0.026);
+    // The pixel where the rung's front surface images.
+    let camera_odom = stack.camera_in_odom(&robot.base);
+    let front = camera_odom.inverse_transform_point(&(robot.rung - Vector3::x() * 0.013));
+    let (u, v) = stack.perception.camera().project(&front).unwrap();
+    let mut mission = Mission::new(&stack, MissionMode::Assist);
+    // Nothing happens without a target.
+    assert!(mission.handle(robot.snapshot()).is_none());
+    assert!(mission.handle(Event::Confirm).is_none());
+    let mut command = mission.handle(Event::Target(TargetChoice::Pixel(u, v)));
+    let mut confirmations = Vec::new();
+    while let Some(c) = command {
+        if let Command::Confirm { motion, .. } = &c {
+            confirmations.push(*motion);
+            // Not moving until confirmed: frames and state change nothing.
+            let frame = robot.frame();
+            assert!(mission.handle(Event::Frame(frame)).is_none());
+            assert!(!mission.is_moving());
+        }
+        command = robot.answer(&mut mission, c);
+    }
+    assert_eq!(confirmations, [Motion::Approach, Motion::Hook]);
+    assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
+    let start = mission.record().start.as_ref().unwrap();
+    assert!((start.estimate.diameter_m - 0.026).abs() < 3e-3, "{}", start.estimate.diameter_m);
+    assert!(start.sphere.is_some(), "a measurement at a pixel carries its sphere");
+}
