@@ -230,12 +230,12 @@ impl DetectionConfig {
         let text = std::fs::read_to_string(path).map_err(|e| fail(format!("{e} (check the path)")))?;
         let config: DetectionConfig =
             toml::from_str(&text).map_err(|e| fail(e.to_string().split_whitespace().collect::<Vec<_>>().join(" ")))?;
-        config.validate().map_err(fail)?;
+        config.range_error().map_err(fail)?;
         Ok(config)
     }
 
-    /// `Err` with a one-line message when a setting is out of its range.
-    pub fn validate(&self) -> Result<(), String> {
+    /// The one-line message when a setting is out of its range.
+    fn range_error(&self) -> Result<(), String> {
         let g = &self.grid;
         if g.cell_width_px < 4 || g.cell_height_px < 4 {
             return Err(format!(
@@ -276,6 +276,17 @@ impl DetectionConfig {
             return Err("[target] needs min_height_m < max_height_m and a positive max_distance_m".into());
         }
         Ok(())
+    }
+
+    /// Checks every setting; the error names it and its range.
+    ///
+    /// ```
+    /// let mut c = rung_detect::DetectionConfig::default();
+    /// c.grid.cell_width_px = 2;
+    /// assert!(c.validate().unwrap_err().to_string().contains("[grid] cells of 2x32 px"));
+    /// ```
+    pub fn validate(&self) -> Result<(), DetectError> {
+        self.range_error().map_err(|message| DetectError::Config { path: "detection config".into(), message })
     }
 }
 

@@ -87,7 +87,7 @@ impl Detector {
         point_count: PointCountConfig,
         model: DiameterModel,
     ) -> Result<Self, DetectError> {
-        config.validate().map_err(|message| DetectError::Config { path: "detection config".into(), message })?;
+        config.validate()?;
         let rays = PixelRays::new(&camera);
         let counter = PointCounter::new(camera.clone(), point_count);
         Ok(Detector { camera, config, model, counter, rays })

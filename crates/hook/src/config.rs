@@ -119,7 +119,7 @@ impl HookConfig {
         let mut table: toml::Table = BUILTIN.parse().map_err(one_line)?;
         merge(&mut table, text.parse().map_err(one_line)?);
         let config: HookConfig = table.try_into().map_err(one_line)?;
-        config.validate()?;
+        config.range_error()?;
         Ok(config)
     }
 
@@ -130,8 +130,12 @@ impl HookConfig {
         Self::parse(&text).map_err(fail)
     }
 
-    /// Checks every value; the message names the field and the range.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every value; the error names the field and its range.
+    pub fn validate(&self) -> Result<(), HookError> {
+        self.range_error().map_err(|message| HookError::Config { path: "<hook config>".into(), message })
+    }
+
+    fn range_error(&self) -> Result<(), String> {
         let p = &self.perception;
         if !(1..=100).contains(&p.frames_at_start) {
             return Err(format!("`perception.frames_at_start` = {}: give 1 to 100", p.frames_at_start));

@@ -157,6 +157,19 @@ pub enum Refusal {
     },
 }
 
+impl Refusal {
+    /// A short kebab-case name of the kind of refusal, for reports and logs.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Refusal::NoRungDetected(_) => "no-rung-detected",
+            Refusal::NotMeasured(_) => "not-measured",
+            Refusal::PlanRefused(_) => "plan-refused",
+            Refusal::RungLost(_) => "rung-lost",
+            Refusal::MotionFailed { .. } => "motion-failed",
+        }
+    }
+}
+
 impl std::fmt::Display for Refusal {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -96,7 +96,7 @@ impl Robot {
         let mut trajectory = match convert::trajectory_from_msg(msg, names) {
             Ok(t) => t,
             Err(e) => {
-                tracing::warn!("sim: rejected a JointTrajectory: {e}");
+                tracing::warn!("sim: {e}");
                 return;
             }
         };

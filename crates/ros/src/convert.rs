@@ -16,6 +16,8 @@ use rung_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 use rung_robot::Pose2;
 
+use crate::NodeError;
+
 /// The wall clock as a ROS stamp.
 pub fn now() -> Time {
     let d = SystemTime::now().duration_since(UNIX_EPOCH).unwrap_or_default();
@@ -155,7 +157,11 @@ pub fn trajectory_msg(arm: &rung_plan::JointTrajectory, start_s: f64, end_s: f64
 
 /// A ROS trajectory as the plan's type, its joints reordered to `names`; refused (with the
 /// reason) when it lacks a joint, has ragged points or times that go back.
-pub fn trajectory_from_msg(msg: &JointTrajectory, names: &[String]) -> Result<rung_plan::JointTrajectory, String> {
+pub fn trajectory_from_msg(msg: &JointTrajectory, names: &[String]) -> Result<rung_plan::JointTrajectory, NodeError> {
+    trajectory_points(msg, names).map_err(|reason| NodeError::Rejected { what: "a JointTrajectory".into(), reason })
+}
+
+fn trajectory_points(msg: &JointTrajectory, names: &[String]) -> Result<rung_plan::JointTrajectory, String> {
     let index: Vec<usize> = names
         .iter()
         .map(|n| msg.joint_names.iter().position(|m| m == n).ok_or_else(|| format!("it has no joint {n}")))
@@ -234,7 +240,7 @@ mod tests {
         assert_eq!(msg.points[1].time_from_start.as_secs_f64(), 2.0);
         let back = trajectory_from_msg(&msg, &["b".into(), "a".into()]).unwrap();
         assert_eq!(back.points[1].positions, [4.0, 2.0]);
-        let err = trajectory_from_msg(&msg, &["c".into()]).unwrap_err();
+        let err = trajectory_from_msg(&msg, &["c".into()]).unwrap_err().to_string();
         assert!(err.contains("no joint c"), "{err}");
     }
 }

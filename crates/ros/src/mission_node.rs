@@ -33,8 +33,13 @@ use crate::{convert, NodeError};
 pub enum MissionOutcome {
     /// The hook was executed to the end of the lift.
     Hooked,
-    /// The mission gave up: why.
-    Refused(String),
+    /// The mission gave up: the kind of refusal ([`rung_hook::Refusal::name`]) and why.
+    Refused {
+        /// `no-rung-detected`, `not-measured`, `plan-refused`, `rung-lost` or `motion-failed`.
+        reason: &'static str,
+        /// The refusal in full.
+        detail: String,
+    },
     /// Cancelled, or `stop` was set first.
     Stopped,
 }
@@ -43,7 +48,7 @@ impl From<&Ending> for MissionOutcome {
     fn from(e: &Ending) -> Self {
         match e {
             Ending::Hooked => MissionOutcome::Hooked,
-            Ending::Refused(r) => MissionOutcome::Refused(r.to_string()),
+            Ending::Refused(r) => MissionOutcome::Refused { reason: r.name(), detail: r.to_string() },
             Ending::Cancelled => MissionOutcome::Stopped,
         }
     }
@@ -228,8 +233,8 @@ impl<'a> Node<'a> {
         let mut command: Option<Command> = None;
         while !stop.load(Ordering::Relaxed) {
             let mut robot_changed = false;
-            if let Some(o) = drain(&self.io.odom, &t.odom).pop() {
-                self.robot.on_odom(convert::odometry_pose(&o), self.stack);
+            for o in drain(&self.io.odom, &t.odom) {
+                self.robot.on_odom(&o.header.stamp, convert::odometry_pose(&o), self.stack);
                 robot_changed = true;
             }
             if let Some(j) = drain(&self.io.joints, &t.joint_states).pop() {
@@ -243,7 +248,8 @@ impl<'a> Node<'a> {
                 self.camera.on_color(&image);
             }
             for image in drain(&self.io.depth, &t.depth_image) {
-                if self.camera.on_depth(&image, self.robot.camera_odom(self.stack)) {
+                let camera_odom = self.robot.camera_odom_at(&image.header.stamp, self.stack);
+                if self.camera.on_depth(&image, camera_odom) {
                     last_frame = Instant::now();
                 }
             }

@@ -16,6 +16,7 @@ use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 use rung_robot::Pose2;
 
 use crate::config::{Frames, WindowSettings};
+use crate::NodeError;
 
 /// A depth image waiting for its colour image, and when it came.
 struct Pending {
@@ -177,7 +178,8 @@ impl Pointing {
         camera: &CameraModel,
         frames: &Frames,
         camera_in_base: &Isometry3<f64>,
-    ) -> Result<(f64, f64), String> {
+    ) -> Result<(f64, f64), NodeError> {
+        let rejected = |reason: String| NodeError::Rejected { what: "the click".into(), reason };
         let (u, v) = match self {
             Pointing::Pixel(u, v) => (*u, *v),
             Pointing::Point { frame: id, point } => {
@@ -188,25 +190,28 @@ impl Pointing {
                 } else if id == &frames.base {
                     camera_in_base.inverse_transform_point(point)
                 } else {
-                    return Err(format!(
+                    return Err(rejected(format!(
                         "the point is in frame {id:?}; give it in {:?}, {:?} or {:?} (set RViz's fixed frame to one of them)",
                         frames.odom, frames.base, frames.camera_optical
-                    ));
+                    )));
                 };
                 camera.project(&local).ok_or_else(|| {
-                    format!("the point {:.3} {:.3} {:.3} m lies behind the camera", local.x, local.y, local.z)
+                    rejected(format!("the point {:.3} {:.3} {:.3} m lies behind the camera", local.x, local.y, local.z))
                 })?
             }
         };
         if !camera.contains(u, v) {
-            return Err(format!("pixel ({u:.1}, {v:.1}) lies outside the {}x{} image", camera.width, camera.height));
+            return Err(rejected(format!(
+                "pixel ({u:.1}, {v:.1}) lies outside the {}x{} image",
+                camera.width, camera.height
+            )));
         }
         Ok((u, v))
     }
 }
 
 /// The robot's state from `/odom` and `/joint_states`, with the wheel travel integrated from
-/// successive odometry poses.
+/// successive odometry poses and the last second of poses by stamp.
 #[derive(Debug, Clone, Default)]
 pub struct RobotInput {
     /// The latest odometry pose.
@@ -215,20 +220,50 @@ pub struct RobotInput {
     pub arm: Option<Vec<f64>>,
     /// The wheels' travel since the node started (m).
     pub travelled_m: f64,
+    /// Recent odometry poses by stamp (ns), oldest first.
+    history: VecDeque<(i64, Pose2)>,
 }
 
+/// How much odometry history is kept (ns).
+const HISTORY_NS: i64 = 1_000_000_000;
+
 impl RobotInput {
-    /// A new odometry pose; the travel grows by the arc from the last one.
-    pub fn on_odom(&mut self, pose: Pose2, stack: &RobotStack) {
+    /// A new odometry pose stamped `stamp`; the travel grows by the arc from the last one.
+    pub fn on_odom(&mut self, stamp: &Time, pose: Pose2, stack: &RobotStack) {
         if let Some(last) = self.odom {
             self.travelled_m += stack.wheel_travel(&last, &pose);
         }
         self.odom = Some(pose);
+        let t = nanos(stamp);
+        if self.history.back().is_some_and(|(last, _)| *last > t) {
+            // A clock that went back (a restarted bag or sim): the old poses no longer apply.
+            self.history.clear();
+        }
+        self.history.push_back((t, pose));
+        while self.history.front().is_some_and(|(first, _)| t - first > HISTORY_NS) {
+            self.history.pop_front();
+        }
     }
 
-    /// The optical frame in odom (odom's origin until `/odom` arrives).
-    pub fn camera_odom(&self, stack: &RobotStack) -> Isometry3<f64> {
-        stack.camera_in_odom(&self.odom.unwrap_or(Pose2::new(0.0, 0.0, 0.0)))
+    /// The base pose at `stamp`: interpolated between the odometry poses around it, the
+    /// nearest one when it lies outside them (the latest when there is no history).
+    pub fn base_at(&self, stamp: &Time) -> Pose2 {
+        let t = nanos(stamp);
+        let Some(&(t1, p1)) = self.history.iter().find(|(s, _)| *s >= t) else {
+            return self.odom.unwrap_or(Pose2::new(0.0, 0.0, 0.0));
+        };
+        let Some(&(t0, p0)) = self.history.iter().rev().find(|(s, _)| *s <= t) else { return p1 };
+        if t1 == t0 {
+            return p1;
+        }
+        let s = (t - t0) as f64 / (t1 - t0) as f64;
+        let d = p0.relative(&p1);
+        Pose2::new(p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), p0.theta + s * d.theta)
+    }
+
+    /// The optical frame in odom at `stamp` (odom's origin until `/odom` arrives).
+    pub fn camera_odom_at(&self, stamp: &Time, stack: &RobotStack) -> Isometry3<f64> {
+        stack.camera_in_odom(&self.base_at(stamp))
     }
 
     /// The state as the mission takes it, once both odometry and the joints have come.

@@ -217,6 +217,31 @@ pub struct TrialOutcome {
     pub evidence: Option<Evidence>,
 }
 
+impl TrialOutcome {
+    /// A trial that has not run yet: no success, nothing measured.
+    pub fn unfinished(seed: u64) -> Self {
+        TrialOutcome {
+            seed,
+            success: false,
+            failure: None,
+            target: None,
+            estimate: None,
+            start_centre_error_mm: None,
+            diameter_error_mm: None,
+            centre_error_mm: None,
+            sightings_at_start: 0,
+            sightings_on_approach: 0,
+            remeasured_at_rest: 0,
+            figures: None,
+            odometry_error_m: 0.0,
+            base_true: Vec::new(),
+            base_odom: Vec::new(),
+            times: StageTimes::default(),
+            evidence: None,
+        }
+    }
+}
+
 /// What a failure report shows.
 #[derive(Debug, Clone)]
 pub struct Evidence {
@@ -335,25 +360,7 @@ impl TrialRunner {
             world,
             robot,
             seed,
-            outcome: TrialOutcome {
-                seed,
-                success: false,
-                failure: None,
-                target: None,
-                estimate: None,
-                start_centre_error_mm: None,
-                diameter_error_mm: None,
-                centre_error_mm: None,
-                sightings_at_start: 0,
-                sightings_on_approach: 0,
-                remeasured_at_rest: 0,
-                figures: None,
-                odometry_error_m: 0.0,
-                base_true: Vec::new(),
-                base_odom: Vec::new(),
-                times: Default::default(),
-                evidence: None,
-            },
+            outcome: TrialOutcome::unfinished(seed),
             color: None,
             rest_frames: 0,
             second_looks: 0,

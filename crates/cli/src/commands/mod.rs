@@ -10,6 +10,7 @@ pub mod robot;
 pub mod simulate;
 pub mod stack_args;
 pub mod trials;
+mod trials_dds;
 mod trials_report;
 
 use std::path::Path;

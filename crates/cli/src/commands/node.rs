@@ -85,8 +85,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         Mode::Auto => {
             let outcome = rung_ros::auto::run(&config, &ros, &stack, camera, &stop)?;
             println!("auto: {outcome:?}");
-            if let MissionOutcome::Refused(why) = outcome {
-                anyhow::bail!("auto mode: {why}");
+            if let MissionOutcome::Refused { detail, .. } = outcome {
+                anyhow::bail!("auto mode: {detail}");
             }
         }
     }

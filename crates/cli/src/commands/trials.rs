@@ -23,6 +23,11 @@ pub struct TrialsArgs {
     /// failure its overlay image, plan and scene.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Run each trial as the simulated robot node and the auto node over DDS (in real time,
+    /// one after the other), judged as in process. Only in a private network namespace:
+    /// `scripts/netns-run.sh rung trials --over-dds ...`.
+    #[arg(long)]
+    pub over_dds: bool,
     #[command(flatten)]
     pub sim: SimArgs,
     #[command(flatten)]
@@ -53,28 +58,34 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
     }
     let runner = runner(&args)?;
     let started = Instant::now();
-    let bar = crate::progress::bar(args.count, "trials");
-    let failed = AtomicUsize::new(0);
-    let keep = args.report.is_some();
-    let outcomes = (0..args.count as u64)
-        .into_par_iter()
-        .map(|k| {
-            let seed = args.seed.wrapping_add(k);
-            let outcome = runner.run(seed, keep).map_err(|e| anyhow::anyhow!("trial of seed {seed}: {e}"))?;
-            if !outcome.success {
-                let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
-                bar.set_message(format!("{n} failed"));
-            }
-            bar.inc(1);
-            Ok(outcome)
-        })
-        .collect::<anyhow::Result<Vec<TrialOutcome>>>()?;
-    bar.finish_and_clear();
+    let outcomes = if args.over_dds {
+        super::trials_dds::run(&args, &runner)?
+    } else {
+        let bar = crate::progress::bar(args.count, "trials");
+        let failed = AtomicUsize::new(0);
+        let keep = args.report.is_some();
+        let outcomes = (0..args.count as u64)
+            .into_par_iter()
+            .map(|k| {
+                let seed = args.seed.wrapping_add(k);
+                let outcome = runner.run(seed, keep).map_err(|e| anyhow::anyhow!("trial of seed {seed}: {e}"))?;
+                if !outcome.success {
+                    let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
+                    bar.set_message(format!("{n} failed"));
+                }
+                bar.inc(1);
+                Ok(outcome)
+            })
+            .collect::<anyhow::Result<Vec<TrialOutcome>>>()?;
+        bar.finish_and_clear();
+        outcomes
+    };
     let seconds = started.elapsed().as_secs_f64();
     let summary = TrialSummary::of(&outcomes);
     println!(
-        "{} trials from seed {} (diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads",
+        "{} trials{} from seed {} (diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads",
         args.count,
+        if args.over_dds { " over DDS" } else { "" },
         args.seed,
         runner.sim.config.faults.diameter_bias_m * 1e3,
         seconds,
