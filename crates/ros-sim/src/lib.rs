@@ -27,7 +27,7 @@ use rung_msgs::trajectory_msgs::JointTrajectory;
 use rung_plan::Phase;
 use rung_robot::Pose2;
 use rung_ros::{convert, drain, send, Bus, NodeConfig, NodeError, RosArgs, TopicKind};
-use rung_sim::{trace, Frame, SimRobot, Simulator, Trace, TrialWorld};
+use rung_sim::{Frame, SimRobot, Simulator, Trace, TrialWorld};
 use serde::Serialize;
 
 /// The verdict the sim publishes.
@@ -146,9 +146,7 @@ fn render_loop(
         let stamp = convert::now();
         let fresh = cached.as_ref().is_none_or(|(p, _)| p != &base);
         if fresh {
-            let mut scene = world.ladder.scene.clone();
-            scene.camera_pose = base.isometry() * sim.camera_in_base;
-            match trace(&scene, &sim.sensor) {
+            match sim.trace_from(world, &base) {
                 Ok(t) => cached = Some((base, t)),
                 Err(e) => {
                     tracing::warn!("sim: rendering failed: {e}");

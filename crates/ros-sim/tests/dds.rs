@@ -111,8 +111,10 @@ fn a_malformed_image_is_rejected_and_the_node_answers_a_later_good_frame() {
     let info_pub = bus.publisher::<CameraInfo>(&t.camera_info, TopicKind::Sensor).unwrap();
     let pixel_pub = bus.publisher::<PointStamped>(&t.pixel, TopicKind::Command).unwrap();
     let click_pub = bus.publisher::<PointStamped>(&t.clicked_point, TopicKind::Command).unwrap();
+    let odom_pub = bus.publisher::<Odometry>(&t.odom, TopicKind::Command).unwrap();
     let estimate_sub = bus.subscription::<RungEstimate>(&t.estimate, TopicKind::Command).unwrap();
     let camera = sim().camera();
+    let start_pose = target(seed).0.start;
     let header = |k: i32| convert::header(Time { sec: 100 + k, nanosec: 0 }, &c.frames.camera_optical);
     // The node builds its stack for the camera its driver reports.
     let start = logged().len();
@@ -148,6 +150,9 @@ fn a_malformed_image_is_rejected_and_the_node_answers_a_later_good_frame() {
         send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, header(k)));
         send(&color_pub, &t.color_image, convert::color_msg(&good.color, header(k)));
         send(&depth_pub, &t.depth_image, convert::depth_msg(&good.depth, header(k)));
+        // The robot at rest where the frame was rendered: its odometry covers each frame.
+        let odom_header = convert::header(header(k).stamp, &c.frames.odom);
+        send(&odom_pub, &t.odom, convert::odometry_msg(&start_pose, 0.0, 0.0, odom_header, &c.frames.base));
         std::thread::sleep(Duration::from_millis(100));
         if k % 5 == 0 {
             send(&click_pub, &t.clicked_point, click.clone());

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use common::{config, guard, logs, sim, stack, target};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::{Point, PointStamped};
+use rung_msgs::nav_msgs::Odometry;
 use rung_msgs::sensor_msgs::{CameraInfo, Image};
 use rung_msgs::RungEstimate;
 use rung_ros::{convert, drain, send, Bus, RosArgs, TopicKind};
@@ -61,6 +62,7 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
     let depth_pub = bus.publisher::<Image>(&t.depth_image, TopicKind::Sensor).unwrap();
     let info_pub = bus.publisher::<CameraInfo>(&t.camera_info, TopicKind::Sensor).unwrap();
     let pixel_pub = bus.publisher::<PointStamped>(&t.pixel, TopicKind::Command).unwrap();
+    let odom_pub = bus.publisher::<Odometry>(&t.odom, TopicKind::Command).unwrap();
     let estimate_sub = bus.subscription::<RungEstimate>(&t.estimate, TopicKind::Command).unwrap();
     let colors: Vec<Image> = frames.iter().map(|f| convert::color_msg(&f.color, Default::default())).collect();
     let depths: Vec<Image> = frames.iter().map(|f| convert::depth_msg(&f.depth, Default::default())).collect();
@@ -74,6 +76,9 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
         send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, h));
         send(&color_pub, &t.color_image, color);
         send(&depth_pub, &t.depth_image, depth);
+        // The robot at rest: its odometry covers every frame's stamp.
+        let odom_header = convert::header(stamp, &c.frames.odom);
+        send(&odom_pub, &t.odom, convert::odometry_msg(&world.start, 0.0, 0.0, odom_header, &c.frames.base));
         stamp
     };
     std::thread::sleep(Duration::from_secs(2));

@@ -123,6 +123,9 @@ pub struct WindowSettings {
     pub pair_tolerance_s: f64,
     /// Frames older than this are dropped (s, wall clock).
     pub max_age_s: f64,
+    /// A frame waits at most this long for the camera's pose at its stamp (s): longer, it is
+    /// dropped rather than given a guessed pose.
+    pub pose_timeout_s: f64,
 }
 
 /// The base and arm controllers of assist and auto mode.
@@ -201,6 +204,7 @@ impl NodeConfig {
         for (key, v) in [
             ("window.pair_tolerance_s", self.window.pair_tolerance_s),
             ("window.max_age_s", self.window.max_age_s),
+            ("window.pose_timeout_s", self.window.pose_timeout_s),
             ("control.rate_hz", self.control.rate_hz),
             ("control.arm_tolerance_rad", self.control.arm_tolerance_rad),
             ("control.arm_timeout_s", self.control.arm_timeout_s),

@@ -248,8 +248,7 @@ impl<'a> Node<'a> {
                 self.camera.on_color(&image);
             }
             for image in drain(&self.io.depth, &t.depth_image) {
-                let camera_odom = self.robot.camera_odom_at(&image.header.stamp, self.stack);
-                if self.camera.on_depth(&image, camera_odom) {
+                if self.camera.on_depth(&image) {
                     last_frame = Instant::now();
                 }
             }
@@ -259,7 +258,8 @@ impl<'a> Node<'a> {
                     events.push(Event::Robot(s));
                 }
             }
-            events.extend(self.camera.ready().into_iter().map(Event::Frame));
+            let (robot, stack) = (&self.robot, self.stack);
+            events.extend(self.camera.ready(|stamp| robot.camera_odom_at(stamp, stack)).into_iter().map(Event::Frame));
             // The operator: true on confirm goes ahead, false cancels; a click or pixel picks
             // the rung (a new mission, begun after this pass's frames went to the old one: the
             // frames at hand are queued for it).

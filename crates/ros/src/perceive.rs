@@ -18,9 +18,10 @@ use rung_robot::Pose2;
 use crate::config::{Frames, WindowSettings};
 use crate::NodeError;
 
-/// A depth image waiting for its colour image, and when it came.
+/// A depth image waiting for its colour image and its camera pose, and when it came.
 struct Pending {
-    frame: RgbdFrame,
+    depth: DepthImage,
+    stamp_ns: i64,
     received: Instant,
 }
 
@@ -74,10 +75,10 @@ impl CameraInput {
         }
     }
 
-    /// Takes a depth image seen from `camera_odom`; it becomes a frame once its colour image
-    /// comes (or `pair_tolerance_s` after it came, without colour). A malformed one is rejected
-    /// with the reason. Returns whether it was taken.
-    pub fn on_depth(&mut self, image: &Image, camera_odom: Isometry3<f64>) -> bool {
+    /// Takes a depth image; it becomes a frame once its colour image comes (or
+    /// `pair_tolerance_s` after it came, without colour) and the camera's pose at its stamp is
+    /// known. A malformed one is rejected with the reason. Returns whether it was taken.
+    pub fn on_depth(&mut self, image: &Image) -> bool {
         let depth = match DepthImage::from_msg(image) {
             Err(e) => {
                 tracing::warn!("rejected a depth image ({}): {e}", describe(image));
@@ -94,32 +95,44 @@ impl CameraInput {
             );
             return false;
         }
-        let frame = RgbdFrame { depth, color: None, camera_odom, stamp_ns: nanos(&image.header.stamp) };
-        self.pending.push_back(Pending { frame, received: Instant::now() });
+        self.pending.push_back(Pending { depth, stamp_ns: nanos(&image.header.stamp), received: Instant::now() });
         true
     }
 
     /// The frames complete since the last call, oldest first: depth paired with the colour
-    /// image nearest its stamp (within `pair_tolerance_s`), or without colour once that long has
-    /// passed with none.
-    pub fn ready(&mut self) -> Vec<Arc<RgbdFrame>> {
+    /// image nearest its stamp (within `pair_tolerance_s`, or without colour once that long has
+    /// passed with none), with the camera's pose at the stamp from `pose_at` (stamp in ns; `None`
+    /// while the pose is not known yet). A frame whose pose has not come within
+    /// `pose_timeout_s` is dropped with a logged reason: its pose is never guessed.
+    pub fn ready(&mut self, pose_at: impl Fn(i64) -> Option<Isometry3<f64>>) -> Vec<Arc<RgbdFrame>> {
         let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
         let wait = Duration::from_secs_f64(self.settings.pair_tolerance_s.max(0.05));
+        let pose_timeout = Duration::from_secs_f64(self.settings.pose_timeout_s);
         let mut out = Vec::new();
-        while let Some(p) = self.pending.front_mut() {
-            let stamp = p.frame.stamp_ns;
+        while let Some(p) = self.pending.front() {
             let color = self
                 .colors
                 .iter()
-                .filter(|(s, _)| (nanos(s) - stamp).abs() <= tolerance)
-                .min_by_key(|(s, _)| (nanos(s) - stamp).abs())
+                .filter(|(s, _)| (nanos(s) - p.stamp_ns).abs() <= tolerance)
+                .min_by_key(|(s, _)| (nanos(s) - p.stamp_ns).abs())
                 .map(|(_, c)| c.clone());
             if color.is_none() && p.received.elapsed() < wait {
                 break;
             }
-            let mut p = self.pending.pop_front().expect("a front");
-            p.frame.color = color;
-            let frame = Arc::new(p.frame);
+            let Some(camera_odom) = pose_at(p.stamp_ns) else {
+                if p.received.elapsed() < pose_timeout {
+                    break;
+                }
+                tracing::warn!(
+                    "dropped the frame stamped {:.3} s: no camera pose for its stamp within {:.2} s (is /odom, or the TF to the camera, published?)",
+                    p.stamp_ns as f64 * 1e-9,
+                    self.settings.pose_timeout_s
+                );
+                self.pending.pop_front();
+                continue;
+            };
+            let p = self.pending.pop_front().expect("a front");
+            let frame = Arc::new(RgbdFrame { depth: p.depth, color, camera_odom, stamp_ns: p.stamp_ns });
             self.recent.push_back((frame.clone(), p.received));
             while self.recent.len() > self.settings.frames {
                 self.recent.pop_front();
@@ -229,6 +242,8 @@ const HISTORY_NS: i64 = 1_000_000_000;
 
 impl RobotInput {
     /// A new odometry pose stamped `stamp`; the travel grows by the arc from the last one.
+    /// A robot at rest keeps publishing the same pose: the newest stamp then covers every
+    /// frame up to it.
     pub fn on_odom(&mut self, stamp: &Time, pose: Pose2, stack: &RobotStack) {
         if let Some(last) = self.odom {
             self.travelled_m += stack.wheel_travel(&last, &pose);
@@ -245,25 +260,22 @@ impl RobotInput {
         }
     }
 
-    /// The base pose at `stamp`: interpolated between the odometry poses around it, the
-    /// nearest one when it lies outside them (the latest when there is no history).
-    pub fn base_at(&self, stamp: &Time) -> Pose2 {
-        let t = nanos(stamp);
-        let Some(&(t1, p1)) = self.history.iter().find(|(s, _)| *s >= t) else {
-            return self.odom.unwrap_or(Pose2::new(0.0, 0.0, 0.0));
-        };
-        let Some(&(t0, p0)) = self.history.iter().rev().find(|(s, _)| *s <= t) else { return p1 };
+    /// The base pose at `stamp` (ns): interpolated between the odometry poses around it;
+    /// `None` while odometry has not reached the stamp yet, or when it lies before the history.
+    pub fn base_at(&self, stamp_ns: i64) -> Option<Pose2> {
+        let &(t1, p1) = self.history.iter().find(|(s, _)| *s >= stamp_ns)?;
+        let &(t0, p0) = self.history.iter().rev().find(|(s, _)| *s <= stamp_ns)?;
         if t1 == t0 {
-            return p1;
+            return Some(p1);
         }
-        let s = (t - t0) as f64 / (t1 - t0) as f64;
+        let s = (stamp_ns - t0) as f64 / (t1 - t0) as f64;
         let d = p0.relative(&p1);
-        Pose2::new(p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), p0.theta + s * d.theta)
+        Some(Pose2::new(p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), p0.theta + s * d.theta))
     }
 
-    /// The optical frame in odom at `stamp` (odom's origin until `/odom` arrives).
-    pub fn camera_odom_at(&self, stamp: &Time, stack: &RobotStack) -> Isometry3<f64> {
-        stack.camera_in_odom(&self.base_at(stamp))
+    /// The optical frame in odom at `stamp` (ns), once odometry covers it.
+    pub fn camera_odom_at(&self, stamp_ns: i64, stack: &RobotStack) -> Option<Isometry3<f64>> {
+        self.base_at(stamp_ns).map(|b| stack.camera_in_odom(&b))
     }
 
     /// The state as the mission takes it, once both odometry and the joints have come.

@@ -312,8 +312,13 @@ impl Simulator {
 
     /// The world traced from the camera of a robot whose base truly stands at `robot.base_true`.
     pub fn trace(&self, world: &TrialWorld, robot: &SimRobot) -> Result<Trace, SimError> {
+        self.trace_from(world, &robot.base_true)
+    }
+
+    /// The world traced from the camera of a base truly standing at `base`.
+    pub fn trace_from(&self, world: &TrialWorld, base: &rung_robot::Pose2) -> Result<Trace, SimError> {
         let mut scene = world.ladder.scene.clone();
-        scene.camera_pose = robot.base_true.isometry() * self.camera_in_base;
+        scene.camera_pose = base.isometry() * self.camera_in_base;
         trace(&scene, &self.sensor)
     }
 }
