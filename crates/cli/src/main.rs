@@ -48,6 +48,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
+        // A ROS node reports what it does as it goes (to the terminal and /rosout).
+        0 if matches!(cli.command, Command::Node(_)) => "info,rustdds=warn,ros2_client=warn",
         0 => "warn",
         1 => "info",
         _ => "debug",

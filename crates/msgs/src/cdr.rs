@@ -34,6 +34,18 @@ macro_rules! ros_message {
 }
 pub(crate) use ros_message;
 
+/// Implements [`RosMessage`] for `$ty` as the `$part` (`Goal`, `Result` or `Feedback`) of the
+/// action `$pkg/action/$name`.
+macro_rules! ros_action_part {
+    ($ty:ty, $pkg:literal, $name:literal, $part:literal) => {
+        impl $crate::RosMessage for $ty {
+            const ROS_TYPE: &'static str = concat!($pkg, "/action/", $name, "_", $part);
+            const DDS_TYPE: &'static str = concat!($pkg, "::action::dds_::", $name, "_", $part, "_");
+        }
+    };
+}
+pub(crate) use ros_action_part;
+
 /// Why a CDR buffer does not decode as the message type; each message is one line that names the
 /// type. A string without its NUL or with bad UTF-8, a `bool` other than 0 or 1, and the like
 /// are [`MsgError::Malformed`].

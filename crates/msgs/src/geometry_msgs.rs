@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::cdr::{ros_array, ros_message};
+use crate::cdr::{ros_array, ros_message, ros_string};
 use crate::std_msgs::Header;
 
 /// `geometry_msgs/msg/Point`.
@@ -101,3 +101,27 @@ impl Default for TwistWithCovariance {
         TwistWithCovariance { twist: Twist::default(), covariance: [0.0; 36] }
     }
 }
+
+/// `geometry_msgs/msg/Transform`: a translation, then a rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    /// Translation (m).
+    pub translation: Vector3,
+    /// Rotation (unit quaternion).
+    pub rotation: Quaternion,
+}
+ros_message!(Transform, "geometry_msgs", "Transform");
+
+/// `geometry_msgs/msg/TransformStamped`: the pose of `child_frame_id` in `header.frame_id` at
+/// `header.stamp` (it maps points from the child frame to the parent).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// The parent frame and the time the transform holds at.
+    pub header: Header,
+    /// The child frame.
+    #[serde(with = "ros_string")]
+    pub child_frame_id: String,
+    /// The child frame's pose in the parent.
+    pub transform: Transform,
+}
+ros_message!(TransformStamped, "geometry_msgs", "TransformStamped");

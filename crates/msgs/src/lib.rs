@@ -19,13 +19,19 @@
 mod cdr;
 
 pub mod builtin_interfaces;
+pub mod control_msgs;
+pub mod diagnostic_msgs;
 pub mod geometry_msgs;
 pub mod nav_msgs;
+pub mod rosgraph_msgs;
 mod rung_estimate;
+mod rung_hook_action;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod tf2_msgs;
 pub mod trajectory_msgs;
 pub mod visualization_msgs;
 
 pub use cdr::{from_cdr, to_cdr, MsgError, RosMessage};
 pub use rung_estimate::RungEstimate;
+pub use rung_hook_action::{HookFeedback, HookGoal, HookResult};

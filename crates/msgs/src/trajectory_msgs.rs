@@ -26,3 +26,32 @@ pub struct JointTrajectoryPoint {
     pub time_from_start: Duration,
 }
 ros_message!(JointTrajectoryPoint, "trajectory_msgs", "JointTrajectoryPoint");
+
+/// `trajectory_msgs/msg/MultiDOFJointTrajectory`: a trajectory of multi-degree-of-freedom joints
+/// (floating bases, planar joints); the stack sends none, but the controller's action carries
+/// the field.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MultiDOFJointTrajectory {
+    /// When the trajectory starts (0: now) and its frame.
+    pub header: Header,
+    /// The joints each point lists, in order.
+    #[serde(with = "ros_strings")]
+    pub joint_names: Vec<String>,
+    /// The points.
+    pub points: Vec<MultiDOFJointTrajectoryPoint>,
+}
+ros_message!(MultiDOFJointTrajectory, "trajectory_msgs", "MultiDOFJointTrajectory");
+
+/// `trajectory_msgs/msg/MultiDOFJointTrajectoryPoint`: each joint's transform and motion.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MultiDOFJointTrajectoryPoint {
+    /// One transform per joint.
+    pub transforms: Vec<crate::geometry_msgs::Transform>,
+    /// One velocity per joint (may be empty).
+    pub velocities: Vec<crate::geometry_msgs::Twist>,
+    /// One acceleration per joint (may be empty).
+    pub accelerations: Vec<crate::geometry_msgs::Twist>,
+    /// Time from the trajectory's start.
+    pub time_from_start: Duration,
+}
+ros_message!(MultiDOFJointTrajectoryPoint, "trajectory_msgs", "MultiDOFJointTrajectoryPoint");

@@ -6,11 +6,17 @@
 //! trials' wheel slip (the true pose drifts from odometry), and executes each
 //! `JointTrajectory` with the trials' servo lag.
 //!
+//! It serves the arm controller's `FollowJointTrajectory` action (as ros2_control's
+//! JointTrajectoryController does), publishes `odom -> base_link` on `/tf`, the camera's mount
+//! (the URDF's, as robot_state_publisher would) on `/tf_static`, and its time on `/clock`: a
+//! node started with `use_sim_time:=true` follows it. Its base stops when `/cmd_vel` goes quiet
+//! for `sim.cmd_vel_timeout_s` (the base driver's watchdog).
+//!
 //! The judge needs to know which phase of a hook each arm motion is: the sim labels the
 //! trajectories it receives in the order of [`Phase::ARM`] (pre-insert, insertion, then lift
-//! for the third and any later one), and base motion [`Phase::BasePath`]. When the lift has settled it judges the
-//! whole motion against the true world and publishes the verdict as JSON on `topics.verdict`
-//! (`std_msgs/String`), again every second.
+//! for the third and any later one), and base motion [`Phase::BasePath`]. When the lift has
+//! settled it judges the whole motion against the true world and publishes the verdict as JSON
+//! on `topics.verdict` (`std_msgs/String`), again every second.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -18,14 +24,19 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
+use ros2_client::action_msgs::GoalStatusEnum;
 use rung_msgs::builtin_interfaces::Time;
+use rung_msgs::control_msgs::{FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult};
 use rung_msgs::geometry_msgs::Twist;
 use rung_msgs::nav_msgs::Odometry;
+use rung_msgs::rosgraph_msgs::Clock;
 use rung_msgs::sensor_msgs::{CameraInfo, Image, JointState};
 use rung_msgs::std_msgs::StringMsg;
-use rung_msgs::trajectory_msgs::JointTrajectory;
+use rung_msgs::tf2_msgs::TFMessage;
+use rung_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use rung_plan::Phase;
 use rung_robot::Pose2;
+use rung_ros::actions::{GoalServer, ServerEvent};
 use rung_ros::{convert, drain, send, Bus, NodeConfig, NodeError, RosArgs, TopicKind};
 use rung_sim::{Frame, SimRobot, Simulator, Trace, TrialWorld};
 use serde::Serialize;
@@ -91,15 +102,10 @@ impl Robot {
     }
 
     /// Starts a received trajectory (replacing one under way); the robot starts from where
-    /// its encoders are when the first point lies in the future.
-    fn accept(&mut self, msg: &JointTrajectory, names: &[String]) {
-        let mut trajectory = match convert::trajectory_from_msg(msg, names) {
-            Ok(t) => t,
-            Err(e) => {
-                tracing::warn!("sim: {e}");
-                return;
-            }
-        };
+    /// its encoders are when the first point lies in the future. Refused, with the reason, when
+    /// it lacks a joint or is malformed.
+    fn accept(&mut self, msg: &JointTrajectory, names: &[String]) -> Result<(), String> {
+        let mut trajectory = convert::trajectory_from_msg(msg, names).map_err(|e| e.to_string())?;
         if trajectory.points[0].time_from_start_s > 0.0 {
             let here = rung_plan::TrajectoryPoint {
                 positions: self.body.arm_encoders.clone(),
@@ -117,6 +123,44 @@ impl Robot {
             trajectory.duration_s()
         );
         self.arm = Some(ArmMotion { trajectory, started_s: self.body.clock_s, phase });
+        Ok(())
+    }
+
+    /// The arm's command and state now, as the controller's feedback.
+    fn feedback(&self, names: &[String], header: rung_msgs::std_msgs::Header) -> FollowJointTrajectoryFeedback {
+        let actual = self.body.arm_encoders.clone();
+        let desired = self.arm.as_ref().map_or(actual.clone(), |arm| {
+            let t = (self.body.clock_s - arm.started_s).min(arm.trajectory.duration_s());
+            arm.trajectory.positions_at(t)
+        });
+        let error = desired.iter().zip(&actual).map(|(d, a)| d - a).collect();
+        let point = |positions: Vec<f64>| JointTrajectoryPoint { positions, ..Default::default() };
+        FollowJointTrajectoryFeedback {
+            header,
+            joint_names: names.to_vec(),
+            desired: point(desired),
+            actual: point(actual),
+            error: point(error),
+            ..Default::default()
+        }
+    }
+}
+
+/// The simulator's clock: the wall clock at its start plus the time since (ns), what it
+/// stamps everything with and publishes on `/clock`.
+#[derive(Clone, Copy)]
+struct SimClock {
+    epoch_ns: i64,
+    started: Instant,
+}
+
+impl SimClock {
+    fn start() -> Self {
+        SimClock { epoch_ns: convert::time_ns(&convert::now()), started: Instant::now() }
+    }
+
+    fn now(&self) -> Time {
+        convert::time_of_ns(self.epoch_ns + self.started.elapsed().as_nanos() as i64)
     }
 }
 
@@ -134,6 +178,7 @@ fn render_loop(
     seed: u64,
     rate_hz: f64,
     pose: &Mutex<Pose2>,
+    clock: SimClock,
     stop: &AtomicBool,
     out: mpsc::SyncSender<Rendered>,
 ) {
@@ -143,7 +188,7 @@ fn render_loop(
     while !stop.load(Ordering::Relaxed) {
         let started = Instant::now();
         let base = *pose.lock().unwrap_or_else(|e| e.into_inner());
-        let stamp = convert::now();
+        let stamp = clock.now();
         let fresh = cached.as_ref().is_none_or(|(p, _)| p != &base);
         if fresh {
             match sim.trace_from(world, &base) {
@@ -167,6 +212,21 @@ fn render_loop(
     }
 }
 
+/// The QoS of `/tf_static`: reliable and transient-local, as ROS 2 publishes it.
+fn static_qos() -> ros2_client::QosProfile {
+    ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(100)))
+        .durability(ros2_client::qos::Durability::TransientLocal)
+        .history(ros2_client::qos::History::KeepLast { depth: 100 })
+}
+
+/// The QoS of `/tf`: reliable, volatile.
+fn tf_qos() -> ros2_client::QosProfile {
+    ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(10)))
+        .history(ros2_client::qos::History::KeepLast { depth: 100 })
+}
+
 /// Runs the simulated robot of trial world `seed` until `stop` is set.
 pub fn run(
     config: &NodeConfig,
@@ -185,7 +245,14 @@ pub fn run(
     let joints_pub = bus.publisher::<JointState>(&t.joint_states, TopicKind::Command)?;
     let verdict_pub = bus.publisher::<StringMsg>(&t.verdict, TopicKind::Command)?;
     let cmd_sub = bus.subscription::<Twist>(&t.cmd_vel, TopicKind::Command)?;
-    let traj_sub = bus.subscription::<JointTrajectory>(&t.joint_trajectory, TopicKind::Command)?;
+    let tf_pub = bus.publisher_with::<TFMessage>(&t.tf, tf_qos())?;
+    let tf_static_pub = bus.publisher_with::<TFMessage>(&t.tf_static, static_qos())?;
+    let clock_pub = bus.publisher::<Clock>(&t.clock, TopicKind::Command)?;
+    let mut arm_server: GoalServer<
+        FollowJointTrajectoryGoal,
+        FollowJointTrajectoryResult,
+        FollowJointTrajectoryFeedback,
+    > = GoalServer::new(&mut bus, &t.follow_joint_trajectory)?;
     let names = sim.joint_names.clone();
     let mut robot = Robot {
         body: sim.robot(&world, seed),
@@ -203,10 +270,18 @@ pub fn run(
     let dt = sim.config.motion.control_period_s;
     let state_period = 1.0 / config.sim.state_rate_hz;
     let mut verdict: Option<(String, f64)> = None;
+    let clock = SimClock::start();
+    // The camera's mount as the URDF gives it (robot_state_publisher's part on a robot).
+    let mount = convert::transform_stamped(
+        &sim.camera_in_base,
+        convert::header(clock.now(), &frames.base),
+        &frames.camera_optical,
+    );
+    let mut mount_sent_s = f64::NEG_INFINITY;
     tracing::info!("sim: trial world of seed {seed}, {} rungs; robot at {:?}", world.rungs.len(), world.start);
     thread::scope(|scope| {
         let (pose_r, stop_r, world_r) = (pose.clone(), render_stop.clone(), &world);
-        scope.spawn(move || render_loop(world_r, sim, seed, config.sim.frame_rate_hz, &pose_r, &stop_r, tx));
+        scope.spawn(move || render_loop(world_r, sim, seed, config.sim.frame_rate_hz, &pose_r, clock, &stop_r, tx));
         let started = Instant::now();
         let mut next_state_s = 0.0;
         while !stop.load(Ordering::Relaxed) {
@@ -215,16 +290,52 @@ pub fn run(
                 robot.twist = (twist.linear.x, twist.angular.z);
                 robot.twist_at_s = robot.body.clock_s;
             }
-            for msg in drain(&traj_sub, &t.joint_trajectory) {
-                robot.accept(&msg, &names);
+            for event in arm_server.poll(clock.now()) {
+                match event {
+                    ServerEvent::Goal(g) => {
+                        if let Err(why) = robot.accept(&g.goal.trajectory, &names) {
+                            tracing::warn!("sim: aborted a FollowJointTrajectory goal: {why}");
+                            let result = FollowJointTrajectoryResult {
+                                error_code: FollowJointTrajectoryResult::INVALID_JOINTS,
+                                error_string: why,
+                            };
+                            arm_server.finish(GoalStatusEnum::Aborted, result);
+                        }
+                    }
+                    ServerEvent::Cancel => {
+                        tracing::info!("sim: the arm's goal was cancelled; holding where it is");
+                        robot.arm = None;
+                        arm_server.finish(GoalStatusEnum::Canceled, FollowJointTrajectoryResult::default());
+                    }
+                }
             }
+            let moving = robot.arm.is_some();
             while robot.body.clock_s + dt <= now_s {
                 robot.step(dt, config.sim.cmd_vel_timeout_s);
+            }
+            if moving && robot.arm.is_none() && arm_server.current().is_some() {
+                arm_server.finish(GoalStatusEnum::Succeeded, FollowJointTrajectoryResult::default());
             }
             *pose.lock().unwrap_or_else(|e| e.into_inner()) = robot.body.base_true;
             if now_s >= next_state_s {
                 next_state_s = now_s + state_period;
-                let stamp = convert::now();
+                let stamp = clock.now();
+                if config.sim.publish_clock {
+                    send(&clock_pub, &t.clock, Clock { clock: stamp });
+                }
+                let base = convert::transform_stamped(
+                    &robot.body.base_odom.isometry(),
+                    convert::header(stamp, &frames.odom),
+                    &frames.base,
+                );
+                send(&tf_pub, &t.tf, TFMessage { transforms: vec![base] });
+                if now_s - mount_sent_s >= 1.0 {
+                    mount_sent_s = now_s;
+                    send(&tf_static_pub, &t.tf_static, TFMessage { transforms: vec![mount.clone()] });
+                }
+                if arm_server.current().is_some() {
+                    arm_server.feedback(robot.feedback(&names, convert::header(stamp, &frames.base)));
+                }
                 let (v, omega) = if robot.body.clock_s - robot.twist_at_s <= config.sim.cmd_vel_timeout_s {
                     robot.twist
                 } else {

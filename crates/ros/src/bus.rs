@@ -21,12 +21,23 @@ pub enum TopicKind {
     Command,
 }
 
-/// A node and its DDS participant.
+/// A node and its DDS participant, with its background tasks (parameter services, `/clock`)
+/// running on a thread of their own.
 pub struct Bus {
     node: Node,
     qos: QosSettings,
     // The context owns the participant; it must outlive the node's readers and writers.
     _context: Context,
+}
+
+/// The parameters a node declares and serves, and what a change does.
+pub struct NodeParameters {
+    /// Every parameter with its value at start.
+    pub declared: Vec<(String, ParameterValue)>,
+    /// Checks a change before it is made (`ros2 param set` shows the error).
+    pub validate: Box<dyn Fn(&str, &ParameterValue) -> Result<(), String> + Send + Sync>,
+    /// Makes a checked change.
+    pub on_set: Box<dyn Fn(&str, &ParameterValue) -> Result<(), String> + Send + Sync>,
 }
 
 fn dds(what: impl Into<String>) -> impl FnOnce(ros2_client::CreateError) -> NodeError {
@@ -43,21 +54,79 @@ fn type_name<M: RosMessage>() -> MessageTypeName {
 }
 
 impl Bus {
-    /// A node `/name` (no namespace) on DDS domain 0 (or `ROS_DOMAIN_ID`).
+    /// A node `name` (in the namespace `args` give, else `/`) on DDS domain 0 (or
+    /// `ROS_DOMAIN_ID`), serving no parameters but `use_sim_time`.
     pub fn new(name: &str, qos: &QosSettings, args: &RosArgs) -> Result<Self, NodeError> {
+        Self::with_parameters(name, qos, args, None)
+    }
+
+    /// A node as [`Bus::new`] makes it, serving `parameters` over the ROS 2 parameter
+    /// services (`ros2 param list|get|set`).
+    pub fn with_parameters(
+        name: &str,
+        qos: &QosSettings,
+        args: &RosArgs,
+        parameters: Option<NodeParameters>,
+    ) -> Result<Self, NodeError> {
         let domain = std::env::var("ROS_DOMAIN_ID").ok().and_then(|d| d.parse::<u16>().ok()).unwrap_or(0);
         let context = Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))
             .map_err(dds("creating the DDS participant"))?;
-        let node_name = NodeName::new("/", name)
-            .map_err(|e| NodeError::Config { what: format!("node name {name:?}"), message: format!("{e:?}") })?;
-        let node = context
-            .new_node(node_name, NodeOptions::new().enable_rosout(false))
+        let name = args.node_name.as_deref().unwrap_or(name);
+        let namespace = args.namespace.as_deref().unwrap_or("/");
+        let node_name = NodeName::new(namespace, name).map_err(|e| NodeError::Config {
+            what: format!("node name {name:?} in namespace {namespace:?}"),
+            message: format!("{e:?}"),
+        })?;
+        let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+        if let Some(p) = parameters {
+            for (n, v) in p.declared {
+                options = options.declare_parameter(&n, v);
+            }
+            options = options.parameter_validator(p.validate).parameter_set_action(p.on_set);
+        }
+        let mut node = context
+            .new_node(node_name, options)
             .map_err(|e| NodeError::Dds { what: format!("creating node {name}"), message: format!("{e:?}") })?;
         if args.use_sim_time {
             node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
                 .map_err(|message| NodeError::Config { what: "use_sim_time".into(), message })?;
         }
+        // The parameter services and the simulated clock run in the node's spinner.
+        let spinner = node.spinner().map_err(dds(format!("starting the spinner of {name}")))?;
+        std::thread::Builder::new()
+            .name(format!("{name} spinner"))
+            .spawn(move || {
+                if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                    tracing::warn!("the node's background tasks stopped: {e:?}");
+                }
+            })
+            .map_err(|e| NodeError::Dds { what: format!("starting the spinner of {name}"), message: e.to_string() })?;
         Ok(Bus { node, qos: qos.clone(), _context: context })
+    }
+
+    /// The node's clock (ns since the epoch): `/clock` with `use_sim_time`, else the wall
+    /// clock. Every timeout and rate of the nodes runs on it.
+    pub fn now_ns(&self) -> i64 {
+        self.node.time_now().to_nanos()
+    }
+
+    /// The node's clock as a ROS stamp.
+    pub fn now(&self) -> rung_msgs::builtin_interfaces::Time {
+        let ns = self.now_ns();
+        rung_msgs::builtin_interfaces::Time {
+            sec: ns.div_euclid(1_000_000_000) as i32,
+            nanosec: ns.rem_euclid(1_000_000_000) as u32,
+        }
+    }
+
+    /// The node's fully qualified name.
+    pub fn name(&self) -> String {
+        self.node.fully_qualified_name()
+    }
+
+    /// The underlying ros2-client node, for services and actions.
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
     }
 
     /// The QoS of a topic of `kind`, for a publisher (`publishing`) or a subscription.
@@ -79,9 +148,24 @@ impl Bus {
         name: &str,
         qos: &QosProfile,
     ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
-        let parsed = Name::parse(name)
-            .map_err(|e| NodeError::Config { what: format!("topic {name:?}"), message: format!("{e:?}") })?;
+        let parsed = parse_name(name)?;
         self.node.create_topic(&parsed, type_name::<M>(), qos).map_err(dds(format!("topic {name}")))
+    }
+
+    /// A publisher of `M` on `topic` with exactly `qos`.
+    pub fn publisher_with<M: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Publisher<M>, NodeError> {
+        let t = self.topic::<M>(topic, &qos)?;
+        self.node.create_publisher(&t, Some(qos)).map_err(dds(format!("publisher on {topic}")))
+    }
+
+    /// A subscription to `M` on `topic` with exactly `qos`.
+    pub fn subscription_with<M: RosMessage + 'static>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, NodeError> {
+        let t = self.topic::<M>(topic, &qos)?;
+        self.node.create_subscription(&t, Some(qos)).map_err(dds(format!("subscription to {topic}")))
     }
 
     /// A publisher of `M` on `topic`.
@@ -101,6 +185,11 @@ impl Bus {
         let t = self.topic::<M>(topic, &qos)?;
         self.node.create_subscription(&t, Some(qos)).map_err(dds(format!("subscription to {topic}")))
     }
+}
+
+/// A ROS name (absolute, or relative to the node's namespace).
+pub(crate) fn parse_name(name: &str) -> Result<Name, NodeError> {
+    Name::parse(name).map_err(|e| NodeError::Config { what: format!("ROS name {name:?}"), message: format!("{e:?}") })
 }
 
 /// Takes every message waiting on `sub` (never blocks); an undecodable one is logged with its

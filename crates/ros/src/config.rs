@@ -46,15 +46,25 @@ pub struct Topics {
     pub markers: String,
     /// `geometry_msgs/Twist` for the base.
     pub cmd_vel: String,
-    /// `trajectory_msgs/JointTrajectory` for the arm controller.
-    pub joint_trajectory: String,
+    /// The arm controller's `control_msgs/action/FollowJointTrajectory` action.
+    pub follow_joint_trajectory: String,
+    /// The stack's own `rung_msgs/action/Hook` action.
+    pub hook_action: String,
+    /// `tf2_msgs/TFMessage`, moving frames.
+    pub tf: String,
+    /// `tf2_msgs/TFMessage`, fixed frames (transient-local).
+    pub tf_static: String,
+    /// `rosgraph_msgs/Clock`: the simulated time (the sim publishes it).
+    pub clock: String,
+    /// `diagnostic_msgs/DiagnosticArray`: input rates, latency, the last refusal.
+    pub diagnostics: String,
     /// `std_msgs/String` (JSON): the simulated robot's judge.
     pub verdict: String,
 }
 
 impl Topics {
     /// Every topic with its config key.
-    pub fn all(&self) -> [(&'static str, &str); 13] {
+    pub fn all(&self) -> [(&'static str, &str); 18] {
         [
             ("color_image", &self.color_image),
             ("depth_image", &self.depth_image),
@@ -67,12 +77,17 @@ impl Topics {
             ("estimate", &self.estimate),
             ("markers", &self.markers),
             ("cmd_vel", &self.cmd_vel),
-            ("joint_trajectory", &self.joint_trajectory),
+            ("follow_joint_trajectory", &self.follow_joint_trajectory),
+            ("hook_action", &self.hook_action),
+            ("tf", &self.tf),
+            ("tf_static", &self.tf_static),
+            ("clock", &self.clock),
+            ("diagnostics", &self.diagnostics),
             ("verdict", &self.verdict),
         ]
     }
 
-    fn all_mut(&mut self) -> [&mut String; 13] {
+    fn all_mut(&mut self) -> [&mut String; 18] {
         [
             &mut self.color_image,
             &mut self.depth_image,
@@ -85,7 +100,12 @@ impl Topics {
             &mut self.estimate,
             &mut self.markers,
             &mut self.cmd_vel,
-            &mut self.joint_trajectory,
+            &mut self.follow_joint_trajectory,
+            &mut self.hook_action,
+            &mut self.tf,
+            &mut self.tf_static,
+            &mut self.clock,
+            &mut self.diagnostics,
             &mut self.verdict,
         ]
     }
@@ -95,10 +115,28 @@ impl Topics {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Frames {
+    /// The odometry frame: where the base's path and the rung's estimate live.
     pub odom: String,
+    /// The robot's body frame, the URDF's base (odometry's child frame).
     pub base: String,
-    /// The camera's optical frame (z forward, x right, y down).
+    /// The camera's optical frame (z forward, x right, y down), when an image names none.
     pub camera_optical: String,
+    /// Where each image's camera pose comes from: `tf` (odom to the image's frame, looked up
+    /// at its stamp), `odometry` (/odom at the stamp and the URDF's camera mount), or `auto`
+    /// (TF once `/tf` carries the odom frame, odometry before).
+    pub camera_pose: CameraPoseSource,
+}
+
+/// Where each image's camera pose comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CameraPoseSource {
+    /// TF when it carries the odom frame, else odometry.
+    Auto,
+    /// TF only: odom to the image's frame at its stamp.
+    Tf,
+    /// `/odom` at the stamp and the URDF's camera mount.
+    Odometry,
 }
 
 /// Quality of service.
@@ -132,6 +170,8 @@ pub struct WindowSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlSettings {
+    /// In auto mode, start the hook without waiting for a goal on the hook action.
+    pub auto_start: bool,
     /// Base controller rate (Hz).
     pub rate_hz: f64,
     /// Along-track gain (1/s).
@@ -144,8 +184,11 @@ pub struct ControlSettings {
     pub arm_tolerance_rad: f64,
     /// Extra time for the arm beyond a trajectory's duration (s).
     pub arm_timeout_s: f64,
-    /// Longest wait for camera frames (s).
+    /// Longest wait for camera frames (s); on the approach, a camera silent this long stops
+    /// the base.
     pub frame_timeout_s: f64,
+    /// TF kept for lookups at older stamps (s).
+    pub tf_cache_s: f64,
 }
 
 /// The simulated robot.
@@ -156,8 +199,10 @@ pub struct SimSettings {
     pub frame_rate_hz: f64,
     /// Rate of /odom and /joint_states (Hz).
     pub state_rate_hz: f64,
-    /// The base stops after this long without /cmd_vel (s).
+    /// The base's watchdog: it stops after this long without /cmd_vel (s).
     pub cmd_vel_timeout_s: f64,
+    /// Publish /clock (the simulated time) and stamp everything with it.
+    pub publish_clock: bool,
 }
 
 impl Default for NodeConfig {
@@ -195,9 +240,9 @@ impl NodeConfig {
     pub fn validate(&self) -> Result<(), NodeError> {
         let bad = |message: String| Err(NodeError::Config { what: "node config".into(), message });
         for (key, name) in self.topics.all() {
-            if ros2_client::Name::parse(name).map(|n| n.is_absolute()) != Ok(true) {
+            if ros2_client::Name::parse(name).is_err() {
                 return bad(format!(
-                    "`topics.{key}` = {name:?} is not an absolute ROS topic name like /camera/color/image_raw"
+                    "`topics.{key}` = {name:?} is not a ROS topic name like /camera/color/image_raw (absolute) or camera/color/image_raw (in the node's namespace)"
                 ));
             }
         }
@@ -209,6 +254,7 @@ impl NodeConfig {
             ("control.arm_tolerance_rad", self.control.arm_tolerance_rad),
             ("control.arm_timeout_s", self.control.arm_timeout_s),
             ("control.frame_timeout_s", self.control.frame_timeout_s),
+            ("control.tf_cache_s", self.control.tf_cache_s),
             ("sim.frame_rate_hz", self.sim.frame_rate_hz),
             ("sim.state_rate_hz", self.sim.state_rate_hz),
             ("sim.cmd_vel_timeout_s", self.sim.cmd_vel_timeout_s),
@@ -265,24 +311,33 @@ impl NodeConfig {
     }
 }
 
-/// ROS command-line arguments: remaps and parameters.
+/// ROS command-line arguments: remaps, parameters, the node's name and namespace.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RosArgs {
     /// `from:=to` topic renames.
     pub remaps: Vec<(String, String)>,
-    /// The `use_sim_time` parameter.
+    /// `-p name:=value` parameters, in order (later ones win).
+    pub params: Vec<(String, String)>,
+    /// `--params-file` YAML files, in order (parameters given with `-p` win over them).
+    pub params_files: Vec<std::path::PathBuf>,
+    /// `__ns:=/namespace`: where the node and its relative topic names live.
+    pub namespace: Option<String>,
+    /// `__node:=name`: the node's name instead of its default.
+    pub node_name: Option<String>,
+    /// The `use_sim_time` parameter: the node follows `/clock`.
     pub use_sim_time: bool,
 }
 
 impl RosArgs {
-    /// Parses what follows `--ros-args`: `-r`/`--remap from:=to`, `-p`/`--param name:=value`
-    /// (`use_sim_time:=true|false`; other parameters are refused), and `--remap` values given as
-    /// plain `from:=to`. `__node:=` and `__ns:=` remaps are refused: the node's name is fixed.
+    /// Parses what follows `--ros-args`: `-r`/`--remap from:=to` (and `__ns:=`, `__node:=`),
+    /// `-p`/`--param name:=value`, `--params-file FILE`, and `--remap` values given as plain
+    /// `from:=to`.
     ///
     /// ```
-    /// let a = rung_ros::RosArgs::parse(&["-r", "/odom:=/robot/odom", "-p", "use_sim_time:=true"]).unwrap();
+    /// let a = rung_ros::RosArgs::parse(&["-r", "/odom:=/robot/odom", "-p", "use_sim_time:=true", "-r", "__ns:=/r1"]).unwrap();
     /// assert_eq!(a.remaps, [("/odom".to_string(), "/robot/odom".to_string())]);
     /// assert!(a.use_sim_time);
+    /// assert_eq!(a.namespace.as_deref(), Some("/r1"));
     /// ```
     pub fn parse<S: AsRef<str>>(args: &[S]) -> Result<Self, NodeError> {
         let bad = |what: &str, message: String| Err(NodeError::Config { what: what.into(), message });
@@ -291,6 +346,10 @@ impl RosArgs {
         while let Some(arg) = it.next() {
             match arg {
                 "--ros-args" | "--" => {}
+                "--params-file" => {
+                    let Some(file) = it.next() else { return bad(arg, "needs a YAML file after it".into()) };
+                    out.params_files.push(file.into());
+                }
                 "-r" | "--remap" | "-p" | "--param" => {
                     let Some(value) = it.next() else { return bad(arg, "needs a name:=value after it".into()) };
                     let Some((name, v)) = value.split_once(":=") else {
@@ -305,16 +364,17 @@ impl RosArgs {
                             _ => return bad(value, "use_sim_time takes true or false".into()),
                         };
                     } else {
-                        return bad(
-                            value,
-                            "the node's only ROS parameter is use_sim_time; other settings live in config/node.toml"
-                                .into(),
-                        );
+                        out.params.push((name.to_string(), v.to_string()));
                     }
                 }
                 other => match other.split_once(":=") {
                     Some((from, to)) => out.add_remap(from, to)?,
-                    None => return bad(other, "not a ROS argument (-r from:=to, -p use_sim_time:=true)".into()),
+                    None => {
+                        return bad(
+                            other,
+                            "not a ROS argument (-r from:=to, -p name:=value, --params-file FILE)".into(),
+                        )
+                    }
                 },
             }
         }
@@ -322,13 +382,51 @@ impl RosArgs {
     }
 
     fn add_remap(&mut self, from: &str, to: &str) -> Result<(), NodeError> {
-        if from.starts_with("__") {
-            return Err(NodeError::Config {
-                what: format!("{from}:={to}"),
-                message: "node name and namespace remaps are not supported".into(),
-            });
+        match from {
+            "__ns" => {
+                if ros2_client::Name::parse(&format!("{to}/x")).map(|n| n.is_absolute()) != Ok(true) {
+                    return Err(NodeError::Config {
+                        what: format!("__ns:={to}"),
+                        message: "give an absolute namespace like /robot1".into(),
+                    });
+                }
+                self.namespace = Some(to.trim_end_matches('/').to_string());
+            }
+            "__node" | "__name" => self.node_name = Some(to.to_string()),
+            _ if from.starts_with("__") => {
+                return Err(NodeError::Config {
+                    what: format!("{from}:={to}"),
+                    message: "only __ns and __node are special remaps".into(),
+                })
+            }
+            _ => self.remaps.push((from.to_string(), to.to_string())),
         }
-        self.remaps.push((from.to_string(), to.to_string()));
         Ok(())
+    }
+
+    /// The parameters these arguments set for the node `node_name`: the params files' (in
+    /// order), then the `-p` ones, values parsed as ROS does.
+    pub fn parameters(&self, node_name: &str) -> Result<Vec<(String, ros2_client::ParameterValue)>, NodeError> {
+        let mut out = Vec::new();
+        for file in &self.params_files {
+            out.extend(crate::params::read_file(file, node_name)?);
+        }
+        out.extend(self.params.iter().map(|(n, v)| (n.clone(), crate::params::parse_value(v))));
+        Ok(out)
+    }
+
+    /// `config` with every parameter of these arguments applied (`use_sim_time` is taken
+    /// apart: it is the node's clock, not a setting); an unknown or bad one is an error.
+    pub fn configure(&mut self, config: &NodeConfig, node_name: &str) -> Result<NodeConfig, NodeError> {
+        let mut config = config.clone();
+        for (name, value) in self.parameters(node_name)? {
+            if name == "use_sim_time" {
+                self.use_sim_time = matches!(value, ros2_client::ParameterValue::Boolean(true));
+                continue;
+            }
+            config = crate::params::apply(&config, &name, &value)
+                .map_err(|message| NodeError::Config { what: format!("parameter {name}"), message })?;
+        }
+        Ok(config)
     }
 }

@@ -24,6 +24,16 @@ pub fn now() -> Time {
     Time { sec: d.as_secs() as i32, nanosec: d.subsec_nanos() }
 }
 
+/// A stamp as nanoseconds since the epoch.
+pub fn time_ns(t: &Time) -> i64 {
+    t.sec as i64 * 1_000_000_000 + t.nanosec as i64
+}
+
+/// Nanoseconds since the epoch as a stamp.
+pub fn time_of_ns(ns: i64) -> Time {
+    Time { sec: ns.div_euclid(1_000_000_000) as i32, nanosec: ns.rem_euclid(1_000_000_000) as u32 }
+}
+
 /// A header stamped `stamp` in `frame`.
 pub fn header(stamp: Time, frame: &str) -> Header {
     Header { stamp, frame_id: frame.to_string() }
@@ -123,6 +133,33 @@ pub fn odometry_pose(odom: &Odometry) -> Pose2 {
 /// Joint states of `names` at `positions`.
 pub fn joint_state_msg(names: &[String], positions: &[f64], header: Header) -> JointState {
     JointState { header, name: names.to_vec(), position: positions.to_vec(), velocity: Vec::new(), effort: Vec::new() }
+}
+
+/// A transform message as an isometry.
+pub fn transform_iso(t: &rung_msgs::geometry_msgs::Transform) -> Isometry3<f64> {
+    let q = t.rotation;
+    Isometry3::from_parts(
+        Vector3::new(t.translation.x, t.translation.y, t.translation.z).into(),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+/// An isometry as a transform message.
+pub fn transform_msg(p: &Isometry3<f64>) -> rung_msgs::geometry_msgs::Transform {
+    let pose = pose_msg(p);
+    rung_msgs::geometry_msgs::Transform {
+        translation: V3 { x: pose.position.x, y: pose.position.y, z: pose.position.z },
+        rotation: pose.orientation,
+    }
+}
+
+/// `child`'s pose `p` in `header.frame_id` as a stamped transform.
+pub fn transform_stamped(
+    p: &Isometry3<f64>,
+    header: Header,
+    child: &str,
+) -> rung_msgs::geometry_msgs::TransformStamped {
+    rung_msgs::geometry_msgs::TransformStamped { header, child_frame_id: child.into(), transform: transform_msg(p) }
 }
 
 /// The positions of `names` in a joint state message, if it has them all.

@@ -1,15 +1,15 @@
-//! Carrying out the mission's motions on the robot's topics: a plan's base path as `/cmd_vel`
-//! twists that follow it on `/odom` (Kanayama's tracking law: the plan's v and omega plus
-//! corrections of the odometry's error), an arm phase as one `JointTrajectory` message whose
-//! end the arm must reach (read on `/joint_states`).
+//! Carrying out the mission's motions on the robot: a plan's base path as `/cmd_vel` twists that
+//! follow it on `/odom` (Kanayama's tracking law: the plan's v and omega plus corrections of the
+//! odometry's error), an arm phase as a goal of the arm controller's `FollowJointTrajectory`
+//! action whose result says whether the arm got there. Every time is the node's clock (ns).
 
-use std::time::Instant;
-
+use ros2_client::action_msgs::GoalStatusEnum;
+use rung_msgs::control_msgs::FollowJointTrajectoryResult;
 use rung_msgs::geometry_msgs::{Twist, Vector3};
-use rung_msgs::trajectory_msgs::JointTrajectory;
 use rung_plan::{BasePathPoint, HookPlan, Phase};
 use rung_robot::Pose2;
 
+use crate::actions::{ArmController, GoalProgress};
 use crate::bus::send;
 use crate::config::ControlSettings;
 use crate::convert;
@@ -19,7 +19,7 @@ use crate::perceive::RobotInput;
 #[derive(Debug, Clone)]
 enum Motion {
     Base { path: Vec<BasePathPoint> },
-    Arm { phase: Phase, end: Vec<f64>, duration_s: f64 },
+    Arm { phase: Phase },
 }
 
 /// How the motion is going.
@@ -35,30 +35,13 @@ pub enum Progress {
     Failed(String),
 }
 
-/// Where the motions publish.
-pub struct Outputs<'a> {
-    /// The base's velocity command.
-    pub cmd_vel: &'a ros2_client::Publisher<Twist>,
-    /// Its topic, for logs.
-    pub cmd_vel_topic: &'a str,
-    /// The arm controller's trajectory command.
-    pub trajectory: &'a ros2_client::Publisher<JointTrajectory>,
-    /// Its topic, for logs.
-    pub trajectory_topic: &'a str,
-}
-
-impl Outputs<'_> {
-    /// A zero twist: the base stops.
-    pub fn stop_base(&self) {
-        send(self.cmd_vel, self.cmd_vel_topic, twist(0.0, 0.0));
-    }
-}
-
 /// One motion at a time, advanced without blocking.
-#[derive(Default)]
 pub struct Executor {
-    current: Option<(Motion, Instant)>,
-    last_twist: Option<Instant>,
+    arm: ArmController,
+    cmd_vel: ros2_client::Publisher<Twist>,
+    cmd_vel_topic: String,
+    current: Option<(Motion, i64)>,
+    last_twist_ns: Option<i64>,
 }
 
 fn twist(v: f64, omega: f64) -> Twist {
@@ -82,25 +65,37 @@ fn reference(path: &[BasePathPoint], t: f64) -> (Pose2, f64, f64) {
 }
 
 impl Executor {
-    /// Starts driving `plan`'s base path.
-    pub fn drive(&mut self, plan: &HookPlan) {
-        tracing::info!("executing the base path ({} points)", plan.base_path.len());
-        self.current = Some((Motion::Base { path: plan.base_path.clone() }, Instant::now()));
-        self.last_twist = None;
+    /// An executor publishing twists on `cmd_vel` (`cmd_vel_topic`, for logs) and sending
+    /// trajectories to `arm`.
+    pub fn new(arm: ArmController, cmd_vel: ros2_client::Publisher<Twist>, cmd_vel_topic: &str) -> Self {
+        Executor { arm, cmd_vel, cmd_vel_topic: cmd_vel_topic.into(), current: None, last_twist_ns: None }
     }
 
-    /// Sends `phase` of `plan`'s arm trajectory to the arm controller.
-    pub fn arm(&mut self, plan: &HookPlan, phase: Phase, out: &Outputs) {
+    /// A zero twist: the base stops.
+    pub fn stop_base(&self) {
+        send(&self.cmd_vel, &self.cmd_vel_topic, twist(0.0, 0.0));
+    }
+
+    /// Starts driving `plan`'s base path at `now_ns`.
+    pub fn drive(&mut self, plan: &HookPlan, now_ns: i64) {
+        tracing::info!("executing the base path ({} points)", plan.base_path.len());
+        self.current = Some((Motion::Base { path: plan.base_path.clone() }, now_ns));
+        self.last_twist_ns = None;
+    }
+
+    /// Sends `phase` of `plan`'s arm trajectory to the arm controller, ending within
+    /// `control.arm_tolerance_rad` at most `control.arm_timeout_s` late.
+    pub fn arm(&mut self, plan: &HookPlan, phase: Phase, control: &ControlSettings, now_ns: i64) -> Progress {
         let Some(timing) = plan.phase(phase) else {
-            tracing::warn!("the plan has no {phase} phase");
-            return;
+            return Progress::Failed(format!("the plan has no {phase} phase"));
         };
         let msg = convert::trajectory_msg(&plan.arm, timing.start_s, timing.end_s, Default::default());
-        tracing::info!("executing {phase}: a {}-point trajectory on {}", msg.points.len(), out.trajectory_topic);
-        send(out.trajectory, out.trajectory_topic, msg);
-        let motion =
-            Motion::Arm { phase, end: plan.arm.positions_at(timing.end_s), duration_s: timing.end_s - timing.start_s };
-        self.current = Some((motion, Instant::now()));
+        tracing::info!("executing {phase}: a {}-point trajectory", msg.points.len());
+        if let Err(e) = self.arm.send(msg, control.arm_tolerance_rad, control.arm_timeout_s, now_ns) {
+            return Progress::Failed(e.to_string());
+        }
+        self.current = Some((Motion::Arm { phase }, now_ns));
+        Progress::Running
     }
 
     /// Whether a motion is under way.
@@ -108,47 +103,57 @@ impl Executor {
         self.current.is_some()
     }
 
-    /// Stops whatever moves: a zero twist, and the motion forgotten.
-    pub fn stop(&mut self, out: &Outputs) {
+    /// Whether the base path is what moves.
+    pub fn is_driving(&self) -> bool {
+        matches!(self.current, Some((Motion::Base { .. }, _)))
+    }
+
+    /// Stops whatever moves: a zero twist, the arm's goal cancelled, the motion forgotten.
+    pub fn stop(&mut self) {
         if self.current.take().is_some() {
             tracing::info!("motion stopped");
         }
-        out.stop_base();
+        self.arm.cancel();
+        self.stop_base();
     }
 
-    /// Advances the motion: twists at the control rate on the base path, the arm's arrival.
-    pub fn tick(&mut self, robot: &RobotInput, out: &Outputs, control: &ControlSettings) -> Progress {
-        let Some((motion, started)) = &self.current else { return Progress::Idle };
-        let elapsed = started.elapsed().as_secs_f64();
+    /// Advances the motion at `now_ns`: twists at the control rate on the base path, the
+    /// arm controller's answer.
+    pub fn tick(&mut self, robot: &RobotInput, control: &ControlSettings, now_ns: i64) -> Progress {
+        let Some((motion, started_ns)) = &self.current else { return Progress::Idle };
+        let elapsed = (now_ns - started_ns) as f64 * 1e-9;
         match motion {
-            Motion::Arm { phase, end, duration_s } => {
-                let arrived = robot
-                    .arm
-                    .as_ref()
-                    .is_some_and(|q| q.iter().zip(end).all(|(a, b)| (a - b).abs() <= control.arm_tolerance_rad));
-                if elapsed >= *duration_s && arrived {
-                    self.current = None;
-                    return Progress::Done;
+            Motion::Arm { phase } => {
+                let phase = *phase;
+                match self.arm.poll(now_ns, control.arm_timeout_s) {
+                    GoalProgress::Pending | GoalProgress::Accepted => Progress::Running,
+                    GoalProgress::Finished(GoalStatusEnum::Succeeded, r) if r.error_code == 0 => {
+                        self.current = None;
+                        Progress::Done
+                    }
+                    GoalProgress::Finished(status, r) => {
+                        self.current = None;
+                        Progress::Failed(format!(
+                            "the arm controller ended {phase} {status:?} ({}{}{})",
+                            FollowJointTrajectoryResult::code_name(r.error_code),
+                            if r.error_string.is_empty() { "" } else { ": " },
+                            r.error_string
+                        ))
+                    }
+                    GoalProgress::Failed(why) => {
+                        self.current = None;
+                        Progress::Failed(format!("{phase}: {why}"))
+                    }
                 }
-                if elapsed > duration_s + control.arm_timeout_s {
-                    let why = format!(
-                        "the arm did not reach the end of {phase} within {:.1} s (joint_states {})",
-                        duration_s + control.arm_timeout_s,
-                        if robot.arm.is_some() { "off the target" } else { "missing" }
-                    );
-                    self.current = None;
-                    return Progress::Failed(why);
-                }
-                Progress::Running
             }
             Motion::Base { path } => {
-                let due = self.last_twist.is_none_or(|t| t.elapsed().as_secs_f64() >= 1.0 / control.rate_hz);
+                let due = self.last_twist_ns.is_none_or(|t| (now_ns - t) as f64 * 1e-9 >= 1.0 / control.rate_hz);
                 if !due {
                     return Progress::Running;
                 }
-                self.last_twist = Some(Instant::now());
+                self.last_twist_ns = Some(now_ns);
                 let Some(odom) = robot.odom else {
-                    out.stop_base();
+                    self.stop_base();
                     if elapsed > control.frame_timeout_s {
                         self.current = None;
                         return Progress::Failed("no /odom during the base path".into());
@@ -166,7 +171,7 @@ impl Executor {
                 let at_rest = t0 + elapsed >= end_s;
                 let close = e.x.hypot(e.y) < 0.002 && e.theta.abs() < 0.005;
                 if at_rest && (close || t0 + elapsed > end_s + 3.0) {
-                    out.stop_base();
+                    self.stop_base();
                     tracing::info!(
                         "base path done; odometry {:.1} mm, {:.2} deg off its end",
                         e.x.hypot(e.y) * 1e3,
@@ -175,7 +180,7 @@ impl Executor {
                     self.current = None;
                     return Progress::Done;
                 }
-                send(out.cmd_vel, out.cmd_vel_topic, twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0)));
+                send(&self.cmd_vel, &self.cmd_vel_topic, twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0)));
                 Progress::Running
             }
         }

@@ -12,6 +12,7 @@
 //! Every participant checks first that it runs without a default route
 //! ([`ensure_private_network`]): DDS discovery is multicast.
 
+pub mod actions;
 pub mod assist;
 pub mod auto;
 mod bus;
@@ -22,9 +23,11 @@ pub mod exec;
 mod guard;
 pub mod markers;
 pub mod mission_node;
+pub mod params;
 pub mod perceive;
+pub mod tf;
 
-pub use bus::{drain, latest, send, Bus, TopicKind};
+pub use bus::{drain, latest, send, Bus, NodeParameters, TopicKind};
 pub use config::{NodeConfig, RosArgs};
 pub use error::NodeError;
 pub use guard::{ensure_private_network, GuardError};

@@ -1,32 +1,47 @@
-//! The robot's mission on ROS topics, for both the autonomous and the teleop-assist node: topics
-//! become the mission's events (frames with the camera's pose, the robot's state, the
-//! operator's click, confirmation or cancel, a finished motion) and its commands become topics
-//! (hold still, the plan shown as markers, `/cmd_vel` along the base path, a `JointTrajectory`
-//! per arm phase). The mission itself, and everything it perceives and plans with, is
-//! `rung-hook`'s: the same code the simulated trials run.
+//! The robot's mission on ROS 2, for both the autonomous and the teleop-assist node: topics,
+//! TF and actions become the mission's events (frames with the camera's pose at their stamp,
+//! the robot's state, the operator's click, confirmation or cancel, a finished motion) and its
+//! commands become topics and goals (hold still, the plan shown as markers, `/cmd_vel` along
+//! the base path, a `FollowJointTrajectory` goal per arm phase). The mission itself, and
+//! everything it perceives and plans with, is `rung-hook`'s: the same code the simulated trials
+//! run.
 //!
-//! The stack is built for the camera its driver reports: from `--camera FILE` when given, else
-//! from the first `camera_info`.
+//! - The stack is built for the camera its driver reports: from `--camera FILE` when given,
+//!   else from the first `camera_info`.
+//! - The hook is also an action (`rung_msgs/action/Hook`): a goal starts it (in assist mode, a
+//!   goal is the operator's go-ahead for the whole hook), feedback gives the phase and the
+//!   estimate, the result the success or the refusal, a cancel stops the robot.
+//! - Every timeout and rate runs on the node's clock (`/clock` with `use_sim_time`).
+//! - The settings are ROS parameters (`ros2 param list|get|set`), changed live.
+//! - On stop (SIGINT/SIGTERM through the caller's flag), a cancel or a mission's end, the base
+//!   gets a zero twist and the arm's goal is cancelled.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
+use nalgebra::Isometry3;
+use ros2_client::action_msgs::GoalStatusEnum;
 use rung_hook::{Command, Ending, Event, Mission, MissionMode, RobotStack, StackConfig, TargetChoice};
+use rung_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use rung_msgs::geometry_msgs::{PointStamped, Twist};
 use rung_msgs::nav_msgs::Odometry;
 use rung_msgs::sensor_msgs::{CameraInfo, Image, JointState};
 use rung_msgs::std_msgs::Bool;
-use rung_msgs::trajectory_msgs::JointTrajectory;
+use rung_msgs::tf2_msgs::TFMessage;
 use rung_msgs::visualization_msgs::MarkerArray;
+use rung_msgs::{HookFeedback, HookGoal, HookResult};
 use rung_rgbd::CameraModel;
 
-use crate::bus::{drain, send, Bus, TopicKind};
-use crate::config::{NodeConfig, RosArgs};
-use crate::exec::{Executor, Outputs, Progress};
+use crate::actions::{ArmController, GoalServer, ServerEvent};
+use crate::bus::{drain, send, Bus, NodeParameters, TopicKind};
+use crate::config::{CameraPoseSource, NodeConfig, RosArgs};
+use crate::exec::{Executor, Progress};
 use crate::markers::{estimate_msg, markers};
 use crate::perceive::{CameraInput, Pointing, RobotInput};
-use crate::{convert, NodeError};
+use crate::tf::{Lookup, TfBuffer};
+use crate::{convert, params, NodeError};
 
 /// How a mission on the robot ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,7 +69,7 @@ impl From<&Ending> for MissionOutcome {
     }
 }
 
-/// The node's topics.
+/// The node's topics and actions.
 struct Io {
     color: ros2_client::Subscription<Image>,
     depth: ros2_client::Subscription<Image>,
@@ -64,24 +79,31 @@ struct Io {
     confirm: ros2_client::Subscription<Bool>,
     odom: ros2_client::Subscription<Odometry>,
     joints: ros2_client::Subscription<JointState>,
+    tf: ros2_client::Subscription<TFMessage>,
+    tf_static: ros2_client::Subscription<TFMessage>,
     estimate: ros2_client::Publisher<rung_msgs::RungEstimate>,
     markers: ros2_client::Publisher<MarkerArray>,
-    cmd_vel: ros2_client::Publisher<Twist>,
-    trajectory: ros2_client::Publisher<JointTrajectory>,
+    diagnostics: ros2_client::Publisher<DiagnosticArray>,
+    hook: GoalServer<HookGoal, HookResult, HookFeedback>,
+}
+
+/// The QoS of `/tf_static`: reliable and transient-local, so that a late subscriber gets the
+/// fixed frames published long before.
+fn static_qos() -> ros2_client::QosProfile {
+    ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(100)))
+        .durability(ros2_client::qos::Durability::TransientLocal)
+        .history(ros2_client::qos::History::KeepLast { depth: 100 })
+}
+
+/// The QoS of `/tf` as ROS 2 publishes it: reliable, volatile.
+fn tf_qos() -> ros2_client::QosProfile {
+    ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(10)))
+        .history(ros2_client::qos::History::KeepLast { depth: 100 })
 }
 
 impl Io {
-    /// Where the motions publish.
-    fn outputs<'b>(&'b self, config: &'b NodeConfig) -> Outputs<'b> {
-        let t = &config.topics;
-        Outputs {
-            cmd_vel: &self.cmd_vel,
-            cmd_vel_topic: &t.cmd_vel,
-            trajectory: &self.trajectory,
-            trajectory_topic: &t.joint_trajectory,
-        }
-    }
-
     fn new(bus: &mut Bus, config: &NodeConfig) -> Result<Self, NodeError> {
         let t = &config.topics;
         Ok(Io {
@@ -93,15 +115,46 @@ impl Io {
             confirm: bus.subscription(&t.confirm, TopicKind::Command)?,
             odom: bus.subscription(&t.odom, TopicKind::Command)?,
             joints: bus.subscription(&t.joint_states, TopicKind::Command)?,
+            tf: bus.subscription_with(&t.tf, tf_qos())?,
+            tf_static: bus.subscription_with(&t.tf_static, static_qos())?,
             estimate: bus.publisher(&t.estimate, TopicKind::Command)?,
             markers: bus.publisher(&t.markers, TopicKind::Command)?,
-            cmd_vel: bus.publisher(&t.cmd_vel, TopicKind::Command)?,
-            trajectory: bus.publisher(&t.joint_trajectory, TopicKind::Command)?,
+            diagnostics: bus.publisher(&t.diagnostics, TopicKind::Command)?,
+            hook: GoalServer::new(bus, &t.hook_action)?,
         })
     }
 }
 
-/// Runs the mission node in `mode` until `stop` is set; in auto mode it returns when its one
+/// The node's settings as ROS parameters: served, validated, changed live.
+fn parameters(config: &NodeConfig, shared: Arc<Mutex<NodeConfig>>, changed: Arc<AtomicBool>) -> NodeParameters {
+    let current = shared.clone();
+    NodeParameters {
+        declared: params::of(config),
+        validate: Box::new(move |name, value| {
+            if name == "use_sim_time" {
+                return Ok(());
+            }
+            let now = current.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            let changed = params::apply(&now, name, value)?;
+            if params::is_read_only(name) && changed != now {
+                return Err(format!("{name} is fixed once the node runs; remap topics on its command line"));
+            }
+            Ok(())
+        }),
+        on_set: Box::new(move |name, value| {
+            if name == "use_sim_time" {
+                return Ok(());
+            }
+            let mut c = shared.lock().unwrap_or_else(|e| e.into_inner());
+            *c = params::apply(&c, name, value)?;
+            changed.store(true, Ordering::Relaxed);
+            tracing::info!("parameter {name} set to {value:?}");
+            Ok(())
+        }),
+    }
+}
+
+/// Runs the mission node in `mode` until `stop` is set; in auto mode it returns when its
 /// mission ends. `camera`: the camera file's model, else the first `camera_info`'s.
 pub fn run(
     mode: MissionMode,
@@ -115,16 +168,25 @@ pub fn run(
         MissionMode::Auto => "rung_auto",
         MissionMode::Assist => "rung_assist",
     };
-    let mut bus = Bus::new(name, &config.qos, args)?;
-    let io = Io::new(&mut bus, config)?;
+    let mut args = args.clone();
+    let node_name = args.node_name.clone().unwrap_or_else(|| name.to_string());
+    let config = args.configure(config, &node_name)?;
+    let shared = Arc::new(Mutex::new(config.clone()));
+    let changed = Arc::new(AtomicBool::new(false));
+    let mut bus =
+        Bus::with_parameters(name, &config.qos, &args, Some(parameters(&config, shared.clone(), changed.clone())))?;
+    let io = Io::new(&mut bus, &config)?;
     let t = &config.topics;
+    let arm = ArmController::new(&mut bus, &t.follow_joint_trajectory)?;
+    let executor = Executor::new(arm, bus.publisher::<Twist>(&t.cmd_vel, TopicKind::Command)?, &t.cmd_vel);
     let camera = match camera {
         Some(c) => c,
         None => {
             tracing::info!("{name}: waiting for the camera's intrinsics on {}", t.camera_info);
-            let mut warned = Instant::now();
+            let mut warned = bus.now_ns();
             loop {
                 if stop.load(Ordering::Relaxed) {
+                    executor.stop_base();
                     return Ok(MissionOutcome::Stopped);
                 }
                 if let Some(info) = drain(&io.info, &t.camera_info).pop() {
@@ -133,69 +195,130 @@ pub fn run(
                         Err(e) => tracing::warn!("{name}: rejected camera_info: {e}"),
                     }
                 }
-                if warned.elapsed().as_secs_f64() > config.control.frame_timeout_s {
+                if (bus.now_ns() - warned) as f64 * 1e-9 > config.control.frame_timeout_s {
                     tracing::warn!("{name}: no camera_info yet on {}; is the camera driver running?", t.camera_info);
-                    warned = Instant::now();
+                    warned = bus.now_ns();
                 }
                 thread::sleep(Duration::from_millis(5));
             }
         }
     };
     tracing::info!(
-        "{name}: camera {}x{}, fx {:.1} fy {:.1} cx {:.1} cy {:.1}",
+        "{name}: camera {}x{}, fx {:.1} fy {:.1} cx {:.1} cy {:.1}, distortion {} {:?}",
         camera.width,
         camera.height,
         camera.fx,
         camera.fy,
         camera.cx,
-        camera.cy
+        camera.cy,
+        camera.distortion_model,
+        camera.distortion
     );
     let robot_stack = RobotStack::new(&camera, stack).map_err(|e| NodeError::Stack(e.to_string()))?;
-    Node::new(name, mode, config, &robot_stack, camera, io).run(stop)
+    let mut node = Node::new(name, mode, config, &robot_stack, camera, io, executor, bus);
+    node.parameters = Some((shared, changed));
+    node.run(stop)
+}
+
+/// What the node counts for `/diagnostics`.
+#[derive(Debug, Default)]
+struct Counters {
+    colour: usize,
+    depth: usize,
+    odom: usize,
+    frames_to_mission: usize,
+    latency_sum_s: f64,
+    since_ns: i64,
+    last_refusal: Option<String>,
+}
+
+/// The camera's pose in odom for an image of `frame_id` stamped `stamp_ns`: TF when it carries
+/// the odom frame (or must), else odometry with the URDF's mount.
+fn camera_pose(
+    tf: &TfBuffer,
+    robot: &RobotInput,
+    stack: &RobotStack,
+    config: &NodeConfig,
+    frame_id: &str,
+    stamp_ns: i64,
+) -> Result<Isometry3<f64>, String> {
+    let frames = &config.frames;
+    let frame = if frame_id.is_empty() { frames.camera_optical.as_str() } else { frame_id };
+    let use_tf = match frames.camera_pose {
+        CameraPoseSource::Tf => true,
+        CameraPoseSource::Odometry => false,
+        CameraPoseSource::Auto => tf.knows(&frames.odom),
+    };
+    if use_tf {
+        return match tf.lookup(&frames.odom, frame, stamp_ns) {
+            Lookup::Found(p) => Ok(p),
+            Lookup::NotYet(why) | Lookup::Unavailable(why) => Err(format!("TF {} -> {frame}: {why}", frames.odom)),
+        };
+    }
+    robot
+        .camera_odom_at(stamp_ns, stack)
+        .ok_or_else(|| format!("/odom does not reach the stamp (is {} published?)", config.topics.odom))
 }
 
 /// A mission node's state between loop passes.
 struct Node<'a> {
     name: &'static str,
     mode: MissionMode,
-    config: &'a NodeConfig,
+    config: NodeConfig,
     stack: &'a RobotStack,
     camera: CameraInput,
     camera_model: CameraModel,
     robot: RobotInput,
+    tf: TfBuffer,
     io: Io,
+    bus: Bus,
     executor: Executor,
     mission: Option<Mission<'a>>,
     published_start: bool,
-    /// Since when the robot has stood still: frames from then on measure it at rest.
-    still_since: Instant,
+    /// Since when the robot has stood still (ns): frames from then on measure it at rest.
+    still_since_ns: i64,
     /// Events to give the mission on the next pass (frames already at hand for a measurement).
     queued: Vec<Event>,
+    /// The hook goal being served, and whether it stands for the operator's go-ahead.
+    hook_goal: bool,
+    phase: String,
+    counters: Counters,
+    parameters: Option<(Arc<Mutex<NodeConfig>>, Arc<AtomicBool>)>,
 }
 
 impl<'a> Node<'a> {
+    #[allow(clippy::too_many_arguments)]
     fn new(
         name: &'static str,
         mode: MissionMode,
-        config: &'a NodeConfig,
+        config: NodeConfig,
         stack: &'a RobotStack,
         camera_model: CameraModel,
         io: Io,
+        executor: Executor,
+        bus: Bus,
     ) -> Self {
+        let now = bus.now_ns();
         Node {
             name,
             mode,
+            camera: CameraInput::new(camera_model.clone(), config.window.clone()),
+            tf: TfBuffer::new(config.control.tf_cache_s),
             config,
             stack,
-            camera: CameraInput::new(camera_model.clone(), config.window.clone()),
             camera_model,
             robot: RobotInput::default(),
             io,
-            executor: Executor::default(),
+            bus,
+            executor,
             mission: None,
             published_start: false,
-            still_since: Instant::now(),
+            still_since_ns: now,
             queued: Vec::new(),
+            hook_goal: false,
+            phase: "idle".into(),
+            counters: Counters { since_ns: now, ..Default::default() },
+            parameters: None,
         }
     }
 
@@ -216,40 +339,61 @@ impl<'a> Node<'a> {
     }
 
     fn run(mut self, stop: &AtomicBool) -> Result<MissionOutcome, NodeError> {
-        let t = &self.config.topics;
         let names = self.stack.joint_names();
-        let mut last_frame = Instant::now();
-        let mut warned_at = Instant::now();
-        match self.mode {
-            MissionMode::Auto => tracing::info!("{}: waiting for frames and the robot's state", self.name),
-            MissionMode::Assist => tracing::info!(
-                "{}: waiting for a click on {} or a pixel on {}; true on {} confirms a plan, false cancels",
-                self.name,
-                t.clicked_point,
-                t.pixel,
-                t.confirm
-            ),
+        let mut last_frame_ns = self.bus.now_ns();
+        let mut warned_ns = last_frame_ns;
+        let mut diagnosed_ns = last_frame_ns;
+        {
+            let t = &self.config.topics;
+            match self.mode {
+                MissionMode::Auto if self.config.control.auto_start => {
+                    tracing::info!("{}: waiting for frames and the robot's state", self.name)
+                }
+                MissionMode::Auto => {
+                    tracing::info!("{}: waiting for a goal on the hook action {}", self.name, t.hook_action)
+                }
+                MissionMode::Assist => tracing::info!(
+                    "{}: waiting for a click on {} or a pixel on {}; true on {} (or a goal on {}) confirms a plan, false (or a cancel) stops",
+                    self.name,
+                    t.clicked_point,
+                    t.pixel,
+                    t.confirm,
+                    t.hook_action
+                ),
+            }
         }
         let mut command: Option<Command> = None;
         while !stop.load(Ordering::Relaxed) {
+            let now = self.bus.now_ns();
+            self.refresh_parameters();
+            let t = self.config.topics.clone();
             let mut robot_changed = false;
             for o in drain(&self.io.odom, &t.odom) {
                 self.robot.on_odom(&o.header.stamp, convert::odometry_pose(&o), self.stack);
+                self.counters.odom += 1;
                 robot_changed = true;
             }
             if let Some(j) = drain(&self.io.joints, &t.joint_states).pop() {
                 self.robot.arm = convert::joint_positions(&j, &names).or(self.robot.arm.take());
                 robot_changed = true;
             }
+            for msg in drain(&self.io.tf_static, &t.tf_static) {
+                self.tf.insert(&msg, true);
+            }
+            for msg in drain(&self.io.tf, &t.tf) {
+                self.tf.insert(&msg, false);
+            }
             if let Some(info) = drain(&self.io.info, &t.camera_info).pop() {
                 self.check_camera_info(&info);
             }
             for image in drain(&self.io.color, &t.color_image) {
+                self.counters.colour += 1;
                 self.camera.on_color(&image);
             }
             for image in drain(&self.io.depth, &t.depth_image) {
-                if self.camera.on_depth(&image) {
-                    last_frame = Instant::now();
+                self.counters.depth += 1;
+                if self.camera.on_depth(&image, now) {
+                    last_frame_ns = now;
                 }
             }
             let mut events: Vec<Event> = std::mem::take(&mut self.queued);
@@ -258,14 +402,39 @@ impl<'a> Node<'a> {
                     events.push(Event::Robot(s));
                 }
             }
-            let (robot, stack) = (&self.robot, self.stack);
-            events.extend(self.camera.ready(|stamp| robot.camera_odom_at(stamp, stack)).into_iter().map(Event::Frame));
-            // The operator: true on confirm goes ahead, false cancels; a click or pixel picks
-            // the rung (a new mission, begun after this pass's frames went to the old one: the
-            // frames at hand are queued for it).
+            let (tf, robot, stack, config) = (&self.tf, &self.robot, self.stack, &self.config);
+            let frames = self.camera.ready(now, |frame, stamp| camera_pose(tf, robot, stack, config, frame, stamp));
+            for f in &frames {
+                self.counters.frames_to_mission += 1;
+                self.counters.latency_sum_s += (now - f.stamp_ns) as f64 * 1e-9;
+            }
+            events.extend(frames.into_iter().map(Event::Frame));
+            // The operator (assist): true on confirm goes ahead, false cancels.
             if self.mode == MissionMode::Assist {
                 for c in drain(&self.io.confirm, &t.confirm) {
                     events.push(if c.data { Event::Confirm } else { Event::Cancel });
+                }
+            }
+            // The hook action: a goal starts a mission, a cancel stops it.
+            let mut started: Option<TargetChoice> = None;
+            for e in self.io.hook.poll(self.bus.now()) {
+                match e {
+                    ServerEvent::Goal(g) => {
+                        let target = if g.goal.use_pixel {
+                            TargetChoice::Pixel(g.goal.u, g.goal.v)
+                        } else {
+                            TargetChoice::Detected
+                        };
+                        tracing::info!("{}: a hook goal for {target:?}", self.name);
+                        if self.mission.as_ref().is_some_and(|m| m.is_moving()) {
+                            self.executor.stop();
+                        }
+                        started = Some(target);
+                    }
+                    ServerEvent::Cancel => {
+                        tracing::info!("{}: the hook goal was cancelled", self.name);
+                        events.push(Event::Cancel);
+                    }
                 }
             }
             for event in events {
@@ -278,66 +447,159 @@ impl<'a> Node<'a> {
                 .map(Pointing::clicked)
                 .chain(drain(&self.io.pixel, &t.pixel).iter().map(Pointing::pixel))
                 .last();
-            match (self.mode, pointing) {
-                (MissionMode::Assist, Some(p)) => command = self.on_pointing(&p).or(command),
-                (MissionMode::Auto, _)
-                    if self.mission.is_none() && self.robot.snapshot().is_some() && self.camera.newest().is_some() =>
-                {
-                    command = self.begin(TargetChoice::Detected)
+            if let Some(target) = started {
+                self.hook_goal = true;
+                command = self.begin(target);
+            } else {
+                match (self.mode, pointing) {
+                    (MissionMode::Assist, Some(p)) => {
+                        self.hook_goal = false;
+                        command = self.on_pointing(&p, now).or(command);
+                    }
+                    (MissionMode::Auto, _)
+                        if self.config.control.auto_start
+                            && self.mission.is_none()
+                            && self.robot.snapshot().is_some()
+                            && self.camera.newest(now).is_some() =>
+                    {
+                        command = self.begin(TargetChoice::Detected)
+                    }
+                    _ => {}
                 }
-                _ => {}
             }
             if let Some(c) = command.take() {
-                self.carry_out(c);
+                command = self.carry_out(c, now);
+            }
+            // A camera silent on the approach stops the base.
+            if self.executor.is_driving() && (now - last_frame_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s {
+                self.executor.stop();
+                self.still_since_ns = now;
+                command = self.event(Event::MotionFailed(format!(
+                    "no depth frame for {:.1} s on the approach: the camera stopped",
+                    (now - last_frame_ns) as f64 * 1e-9
+                )));
             }
             // The motion under way.
-            let progress = self.executor.tick(&self.robot, &self.io.outputs(self.config), &self.config.control);
+            let progress = self.executor.tick(&self.robot, &self.config.control, now);
             if matches!(progress, Progress::Done | Progress::Failed(_)) {
-                self.still_since = Instant::now();
+                self.still_since_ns = now;
             }
             match progress {
                 Progress::Done => {
                     if let Some(s) = self.robot.snapshot() {
                         self.event(Event::Robot(s));
                     }
-                    command = self.event(Event::MotionDone);
+                    command = self.event(Event::MotionDone).or(command);
                 }
                 Progress::Failed(why) => {
                     tracing::warn!("{}: {why}", self.name);
-                    command = self.event(Event::MotionFailed(why));
+                    command = self.event(Event::MotionFailed(why)).or(command);
                 }
                 Progress::Idle | Progress::Running => {}
+            }
+            if let Some(c) = command.take() {
+                command = self.carry_out(c, now);
             }
             self.publish_start();
             if let Some(ending) = self.mission.as_ref().and_then(|m| m.ending()) {
                 let outcome = MissionOutcome::from(ending);
                 tracing::info!("{}: mission over: {outcome:?}", self.name);
-                self.executor.stop(&self.io.outputs(self.config));
-                if self.mode == MissionMode::Auto {
+                self.executor.stop();
+                self.finish_goal(&outcome);
+                if let MissionOutcome::Refused { detail, .. } = &outcome {
+                    self.counters.last_refusal = Some(detail.clone());
+                }
+                self.phase = "idle".into();
+                self.mission = None;
+                if self.mode == MissionMode::Auto && self.config.control.auto_start {
                     return Ok(outcome);
                 }
-                self.mission = None;
             }
-            let waiting = self.mission.is_some() || self.mode == MissionMode::Auto;
+            let waiting = self.mission.is_some() || (self.mode == MissionMode::Auto && self.config.control.auto_start);
             if waiting
-                && last_frame.elapsed().as_secs_f64() > self.config.control.frame_timeout_s
-                && warned_at.elapsed().as_secs_f64() > self.config.control.frame_timeout_s
+                && (now - last_frame_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s
+                && (now - warned_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s
             {
                 tracing::warn!(
                     "{}: no depth frame for {:.1} s; waiting for {}",
                     self.name,
-                    last_frame.elapsed().as_secs_f64(),
+                    (now - last_frame_ns) as f64 * 1e-9,
                     t.depth_image
                 );
-                warned_at = Instant::now();
+                warned_ns = now;
+            }
+            if (now - diagnosed_ns) as f64 * 1e-9 >= 1.0 {
+                self.diagnose(now);
+                diagnosed_ns = now;
             }
             thread::sleep(Duration::from_millis(1));
         }
-        self.executor.stop(&self.io.outputs(self.config));
+        tracing::info!("{}: stopping: zero twist, arm goal cancelled", self.name);
+        self.executor.stop();
+        self.finish_goal(&MissionOutcome::Stopped);
         Ok(MissionOutcome::Stopped)
     }
 
-    /// Warns (once per change) when the driver's intrinsics differ from the stack's camera.
+    /// Takes parameters changed through the parameter services.
+    fn refresh_parameters(&mut self) {
+        let Some((shared, changed)) = &self.parameters else { return };
+        if changed.swap(false, Ordering::Relaxed) {
+            self.config = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            self.camera.set_settings(self.config.window.clone());
+        }
+    }
+
+    /// Ends the hook goal being served, if any, with `outcome`.
+    fn finish_goal(&mut self, outcome: &MissionOutcome) {
+        if self.io.hook.current().is_none() {
+            return;
+        }
+        let estimate = self.estimate_in_odom();
+        let (status, result) = match outcome {
+            MissionOutcome::Hooked => {
+                (GoalStatusEnum::Succeeded, HookResult { success: true, estimate, ..Default::default() })
+            }
+            MissionOutcome::Refused { reason, detail } => (
+                GoalStatusEnum::Aborted,
+                HookResult { success: false, reason: reason.to_string(), detail: detail.clone(), estimate },
+            ),
+            MissionOutcome::Stopped => (
+                GoalStatusEnum::Canceled,
+                HookResult {
+                    success: false,
+                    reason: "cancelled".into(),
+                    detail: "the robot was stopped".into(),
+                    estimate,
+                },
+            ),
+        };
+        self.io.hook.finish(status, result);
+        self.hook_goal = false;
+    }
+
+    /// The mission's latest estimate as a message in odom.
+    fn estimate_in_odom(&self) -> rung_msgs::RungEstimate {
+        let Some(m) = self.mission.as_ref() else { return Default::default() };
+        let (Some(e), Some(start)) = (m.estimate(), m.record().start.as_ref()) else { return Default::default() };
+        estimate_msg(
+            e,
+            &start.fusion,
+            &Isometry3::identity(),
+            convert::header(self.bus.now(), &self.config.frames.odom),
+            start.frames,
+        )
+    }
+
+    /// Publishes the phase and the estimate as the hook goal's feedback.
+    fn feedback(&mut self, phase: &str) {
+        self.phase = phase.into();
+        if self.io.hook.current().is_some() {
+            let estimate = self.estimate_in_odom();
+            self.io.hook.feedback(HookFeedback { phase: phase.into(), estimate });
+        }
+    }
+
+    /// Warns when the driver's intrinsics differ from the stack's camera.
     fn check_camera_info(&mut self, info: &CameraInfo) {
         match CameraModel::from_camera_info(info) {
             Err(e) => tracing::warn!("{}: rejected camera_info: {e}", self.name),
@@ -363,7 +625,7 @@ impl<'a> Node<'a> {
     }
 
     /// The operator points at a rung: a new mission for it, unless the robot moves.
-    fn on_pointing(&mut self, pointing: &Pointing) -> Option<Command> {
+    fn on_pointing(&mut self, pointing: &Pointing, now: i64) -> Option<Command> {
         if self.mission.as_ref().is_some_and(|m| m.is_moving()) {
             tracing::warn!(
                 "{}: ignored a click while the robot moves; publish false on the confirm topic to stop",
@@ -371,7 +633,7 @@ impl<'a> Node<'a> {
             );
             return None;
         }
-        let Some(frame) = self.camera.newest() else {
+        let Some(frame) = self.camera.newest(now) else {
             tracing::warn!(
                 "{}: no camera frame in the last {:.1} s; is the camera publishing?",
                 self.name,
@@ -385,32 +647,39 @@ impl<'a> Node<'a> {
                 self.begin(TargetChoice::Pixel(u, v))
             }
             Err(e) => {
-                tracing::warn!("{}: ignored the click: {e}", self.name);
+                tracing::warn!("{}: ignored {e}", self.name);
                 None
             }
         }
     }
 
-    fn carry_out(&mut self, command: Command) {
-        let header = convert::header(convert::now(), &self.config.frames.odom);
+    /// Carries out `command`; the mission's next command when carrying it out gave one at once.
+    fn carry_out(&mut self, command: Command, now: i64) -> Option<Command> {
+        let header = convert::header(self.bus.now(), &self.config.frames.odom);
         match command {
             Command::Measure { frames, look } => {
                 if self.executor.is_busy() {
-                    self.executor.stop(&self.io.outputs(self.config));
-                    self.still_since = Instant::now();
+                    self.executor.stop();
+                    self.still_since_ns = now;
                 }
                 // The frames already seen at rest count: an operator's click is answered at once.
-                let at_hand = self.camera.recent_since(self.still_since);
+                let at_hand = self.camera.recent_since(self.still_since_ns, now);
                 tracing::info!(
                     "{}: measuring at rest in {frames} frames ({look:?}; {} at hand)",
                     self.name,
                     at_hand.len().min(frames)
                 );
                 self.queued.extend(at_hand.into_iter().rev().take(frames).rev().map(Event::Frame));
+                self.feedback("measuring");
+                None
             }
             Command::Confirm { plan, motion } => {
                 if let Some(start) = self.mission.as_ref().and_then(|m| m.record().start.as_ref()) {
                     send(&self.io.markers, &self.config.topics.markers, markers(start, Some(&plan), &header));
+                }
+                if self.hook_goal {
+                    tracing::info!("{}: {motion:?} planned; the hook goal confirms it", self.name);
+                    return self.event(Event::Confirm);
                 }
                 tracing::info!(
                     "{}: {motion:?} planned ({:.1} s of motion); publish true on {} to execute it, false to cancel",
@@ -418,17 +687,28 @@ impl<'a> Node<'a> {
                     plan.timings.total_s,
                     self.config.topics.confirm
                 );
+                self.feedback("waiting for confirmation");
+                None
             }
             Command::Drive { plan, .. } => {
                 if let Some(start) = self.mission.as_ref().and_then(|m| m.record().start.as_ref()) {
                     send(&self.io.markers, &self.config.topics.markers, markers(start, Some(&plan), &header));
                 }
-                self.executor.drive(&plan);
+                self.executor.drive(&plan, now);
+                self.feedback(rung_plan::Phase::BasePath.name());
+                None
             }
             Command::Arm { plan, phase } => {
-                self.executor.arm(&plan, phase, &self.io.outputs(self.config));
+                self.feedback(phase.name());
+                match self.executor.arm(&plan, phase, &self.config.control, now) {
+                    Progress::Failed(why) => self.event(Event::MotionFailed(why)),
+                    _ => None,
+                }
             }
-            Command::Finish => self.executor.stop(&self.io.outputs(self.config)),
+            Command::Finish => {
+                self.executor.stop();
+                None
+            }
         }
     }
 
@@ -456,5 +736,36 @@ impl<'a> Node<'a> {
             m.estimate.centre.z,
             m.frames
         );
+        self.feedback("planning");
+    }
+
+    /// `/diagnostics`: the inputs' rates, the frames' latency, the phase, the last refusal.
+    fn diagnose(&mut self, now: i64) {
+        let c = &mut self.counters;
+        let span = ((now - c.since_ns) as f64 * 1e-9).max(1e-3);
+        let rate = |n: usize| format!("{:.1}", n as f64 / span);
+        let latency_ms =
+            if c.frames_to_mission > 0 { 1e3 * c.latency_sum_s / c.frames_to_mission as f64 } else { f64::NAN };
+        let t = &self.config.topics;
+        let stale = c.depth == 0;
+        let values = vec![
+            KeyValue { key: format!("{} rate (Hz)", t.color_image), value: rate(c.colour) },
+            KeyValue { key: format!("{} rate (Hz)", t.depth_image), value: rate(c.depth) },
+            KeyValue { key: format!("{} rate (Hz)", t.odom), value: rate(c.odom) },
+            KeyValue { key: "frames to the mission (Hz)".into(), value: rate(c.frames_to_mission) },
+            KeyValue { key: "stamp to mission latency (ms)".into(), value: format!("{latency_ms:.1}") },
+            KeyValue { key: "phase".into(), value: self.phase.clone() },
+            KeyValue { key: "last refusal".into(), value: c.last_refusal.clone().unwrap_or_default() },
+        ];
+        let status = DiagnosticStatus {
+            level: if stale { DiagnosticStatus::WARN } else { DiagnosticStatus::OK },
+            name: format!("{}: mission", self.name),
+            message: if stale { "no depth frames".into() } else { format!("{}, inputs flowing", self.phase) },
+            hardware_id: String::new(),
+            values,
+        };
+        let header = convert::header(self.bus.now(), "");
+        send(&self.io.diagnostics, &t.diagnostics, DiagnosticArray { header, status: vec![status] });
+        *c = Counters { since_ns: now, last_refusal: c.last_refusal.take(), ..Default::default() };
     }
 }

@@ -5,7 +5,6 @@
 
 use std::collections::VecDeque;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Point3};
 use rung_hook::{RgbdFrame, RobotSnapshot, RobotStack};
@@ -18,11 +17,13 @@ use rung_robot::Pose2;
 use crate::config::{Frames, WindowSettings};
 use crate::NodeError;
 
-/// A depth image waiting for its colour image and its camera pose, and when it came.
+/// A depth image waiting for its colour image and its camera pose, and when it came (the
+/// node's clock, ns).
 struct Pending {
     depth: DepthImage,
     stamp_ns: i64,
-    received: Instant,
+    frame_id: String,
+    received_ns: i64,
 }
 
 /// Pairs the camera's images into frames for the mission.
@@ -31,8 +32,8 @@ pub struct CameraInput {
     settings: WindowSettings,
     colors: VecDeque<(Time, ColorImage)>,
     pending: VecDeque<Pending>,
-    /// The newest complete frames (at most `window.frames`) and when each came.
-    recent: VecDeque<(Arc<RgbdFrame>, Instant)>,
+    /// The newest complete frames (at most `window.frames`) and when each came (ns).
+    recent: VecDeque<(Arc<RgbdFrame>, i64)>,
 }
 
 fn describe(image: &Image) -> String {
@@ -50,6 +51,11 @@ impl CameraInput {
     /// Input for images of `camera`, paired as `settings` say.
     pub fn new(camera: CameraModel, settings: WindowSettings) -> Self {
         CameraInput { camera, settings, colors: VecDeque::new(), pending: VecDeque::new(), recent: VecDeque::new() }
+    }
+
+    /// New window settings (a parameter changed).
+    pub fn set_settings(&mut self, settings: WindowSettings) {
+        self.settings = settings;
     }
 
     fn fits(&self, width: u32, height: u32) -> bool {
@@ -78,7 +84,8 @@ impl CameraInput {
     /// Takes a depth image; it becomes a frame once its colour image comes (or
     /// `pair_tolerance_s` after it came, without colour) and the camera's pose at its stamp is
     /// known. A malformed one is rejected with the reason. Returns whether it was taken.
-    pub fn on_depth(&mut self, image: &Image) -> bool {
+    /// `now_ns`: the node's clock.
+    pub fn on_depth(&mut self, image: &Image, now_ns: i64) -> bool {
         let depth = match DepthImage::from_msg(image) {
             Err(e) => {
                 tracing::warn!("rejected a depth image ({}): {e}", describe(image));
@@ -95,19 +102,29 @@ impl CameraInput {
             );
             return false;
         }
-        self.pending.push_back(Pending { depth, stamp_ns: nanos(&image.header.stamp), received: Instant::now() });
+        self.pending.push_back(Pending {
+            depth,
+            stamp_ns: nanos(&image.header.stamp),
+            frame_id: image.header.frame_id.clone(),
+            received_ns: now_ns,
+        });
         true
     }
 
     /// The frames complete since the last call, oldest first: depth paired with the colour
     /// image nearest its stamp (within `pair_tolerance_s`, or without colour once that long has
-    /// passed with none), with the camera's pose at the stamp from `pose_at` (stamp in ns; `None`
-    /// while the pose is not known yet). A frame whose pose has not come within
-    /// `pose_timeout_s` is dropped with a logged reason: its pose is never guessed.
-    pub fn ready(&mut self, pose_at: impl Fn(i64) -> Option<Isometry3<f64>>) -> Vec<Arc<RgbdFrame>> {
+    /// passed with none), with the camera's pose at the stamp from `pose_at` (the image's frame
+    /// id and its stamp in ns; `Err` with the reason while the pose is not known). A frame whose
+    /// pose has not come within `pose_timeout_s` is dropped with a logged reason: its pose is
+    /// never guessed. `now_ns`: the node's clock.
+    pub fn ready(
+        &mut self,
+        now_ns: i64,
+        pose_at: impl Fn(&str, i64) -> Result<Isometry3<f64>, String>,
+    ) -> Vec<Arc<RgbdFrame>> {
         let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
-        let wait = Duration::from_secs_f64(self.settings.pair_tolerance_s.max(0.05));
-        let pose_timeout = Duration::from_secs_f64(self.settings.pose_timeout_s);
+        let waited = |p: &Pending| (now_ns - p.received_ns) as f64 * 1e-9;
+        let pair_wait = self.settings.pair_tolerance_s.max(0.05);
         let mut out = Vec::new();
         while let Some(p) = self.pending.front() {
             let color = self
@@ -116,24 +133,25 @@ impl CameraInput {
                 .filter(|(s, _)| (nanos(s) - p.stamp_ns).abs() <= tolerance)
                 .min_by_key(|(s, _)| (nanos(s) - p.stamp_ns).abs())
                 .map(|(_, c)| c.clone());
-            if color.is_none() && p.received.elapsed() < wait {
+            if color.is_none() && waited(p) < pair_wait {
                 break;
             }
-            let Some(camera_odom) = pose_at(p.stamp_ns) else {
-                if p.received.elapsed() < pose_timeout {
-                    break;
+            let camera_odom = match pose_at(&p.frame_id, p.stamp_ns) {
+                Ok(pose) => pose,
+                Err(_) if waited(p) < self.settings.pose_timeout_s => break,
+                Err(why) => {
+                    tracing::warn!(
+                        "dropped the frame stamped {:.3} s: no camera pose for its stamp within {:.2} s: {why}",
+                        p.stamp_ns as f64 * 1e-9,
+                        self.settings.pose_timeout_s
+                    );
+                    self.pending.pop_front();
+                    continue;
                 }
-                tracing::warn!(
-                    "dropped the frame stamped {:.3} s: no camera pose for its stamp within {:.2} s (is /odom, or the TF to the camera, published?)",
-                    p.stamp_ns as f64 * 1e-9,
-                    self.settings.pose_timeout_s
-                );
-                self.pending.pop_front();
-                continue;
             };
             let p = self.pending.pop_front().expect("a front");
             let frame = Arc::new(RgbdFrame { depth: p.depth, color, camera_odom, stamp_ns: p.stamp_ns });
-            self.recent.push_back((frame.clone(), p.received));
+            self.recent.push_back((frame.clone(), p.received_ns));
             while self.recent.len() > self.settings.frames {
                 self.recent.pop_front();
             }
@@ -142,17 +160,17 @@ impl CameraInput {
         out
     }
 
-    /// The newest complete frame no older than `max_age_s`.
-    pub fn newest(&self) -> Option<&RgbdFrame> {
-        self.recent.back().filter(|(_, at)| at.elapsed().as_secs_f64() <= self.settings.max_age_s).map(|(f, _)| &**f)
+    /// The newest complete frame no older than `max_age_s` at `now_ns`.
+    pub fn newest(&self, now_ns: i64) -> Option<&RgbdFrame> {
+        self.recent.back().filter(|(_, at)| (now_ns - at) as f64 * 1e-9 <= self.settings.max_age_s).map(|(f, _)| &**f)
     }
 
     /// The newest complete frames (at most `window.frames`, no older than `max_age_s`) that
-    /// came after `since`, oldest first: what the camera saw while the robot stood still.
-    pub fn recent_since(&self, since: Instant) -> Vec<Arc<RgbdFrame>> {
+    /// came after `since_ns`, oldest first: what the camera saw while the robot stood still.
+    pub fn recent_since(&self, since_ns: i64, now_ns: i64) -> Vec<Arc<RgbdFrame>> {
         self.recent
             .iter()
-            .filter(|(_, at)| *at >= since && at.elapsed().as_secs_f64() <= self.settings.max_age_s)
+            .filter(|(_, at)| *at >= since_ns && (now_ns - at) as f64 * 1e-9 <= self.settings.max_age_s)
             .map(|(f, _)| f.clone())
             .collect()
     }

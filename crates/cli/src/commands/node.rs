@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 use anyhow::Context;
 use rung_ros::{MissionOutcome, NodeConfig, RosArgs};
@@ -74,16 +75,22 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         ),
         None => None,
     };
-    let stop = AtomicBool::new(false);
+    // SIGINT and SIGTERM end the node's loop, which stops the base (a zero twist) and cancels
+    // the arm's goal on its way out.
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, stop.clone()).context("installing the signal handlers")?;
+    }
+    let stop = &*stop;
     match args.mode {
         Mode::Sim => {
             let (trials, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
             let sim = rung_sim::Simulator::new(trials, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
-            rung_ros_sim::run(&config, &ros, &sim, args.seed, &stop)?
+            rung_ros_sim::run(&config, &ros, &sim, args.seed, stop)?
         }
-        Mode::Assist => rung_ros::assist::run(&config, &ros, &stack, camera, &stop)?,
+        Mode::Assist => rung_ros::assist::run(&config, &ros, &stack, camera, stop)?,
         Mode::Auto => {
-            let outcome = rung_ros::auto::run(&config, &ros, &stack, camera, &stop)?;
+            let outcome = rung_ros::auto::run(&config, &ros, &stack, camera, stop)?;
             println!("auto: {outcome:?}");
             if let MissionOutcome::Refused { detail, .. } = outcome {
                 anyhow::bail!("auto mode: {detail}");
