@@ -7,7 +7,9 @@ use crate::cdr::ros_message;
 /// `builtin_interfaces/msg/Time`: seconds and nanoseconds since the epoch (or since start, in sim).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
 pub struct Time {
+    /// The seconds component, valid over all `int32` values.
     pub sec: i32,
+    /// The nanoseconds component, in `[0, 1e9)`.
     pub nanosec: u32,
 }
 ros_message!(Time, "builtin_interfaces", "Time");
@@ -40,7 +42,9 @@ impl Time {
 /// `builtin_interfaces/msg/Duration`: a signed span of time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
 pub struct Duration {
+    /// The seconds component, valid over all `int32` values (negative for a negative span).
     pub sec: i32,
+    /// The nanoseconds component, in `[0, 1e9)`, added to `sec`.
     pub nanosec: u32,
 }
 ros_message!(Duration, "builtin_interfaces", "Duration");

@@ -39,16 +39,48 @@ pub(crate) use ros_message;
 /// are [`MsgError::Malformed`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MsgError {
+    /// The buffer is shorter than the 4-byte encapsulation header.
     #[error("{ty}: {len} bytes cannot hold the 4-byte CDR encapsulation header; pass the whole serialized message")]
-    NoHeader { ty: &'static str, len: usize },
+    NoHeader {
+        /// The ROS type being decoded ([`RosMessage::ROS_TYPE`]).
+        ty: &'static str,
+        /// The buffer's length, bytes.
+        len: usize,
+    },
+    /// The encapsulation identifier (the header's first two bytes) is neither plain CDR little
+    /// endian (`00 01`) nor big endian (`00 00`).
     #[error("{ty}: encapsulation {found:02x?} is not plain CDR (00 01 little endian or 00 00 big endian); XCDR2 and parameter lists are not supported")]
-    BadEncapsulation { ty: &'static str, found: [u8; 2] },
+    BadEncapsulation {
+        /// The ROS type being decoded ([`RosMessage::ROS_TYPE`]).
+        ty: &'static str,
+        /// The two identifier bytes found.
+        found: [u8; 2],
+    },
+    /// The buffer ends inside a field, or a string or sequence length runs past its end.
     #[error("{ty}: truncated CDR: the {len}-byte buffer ends inside a field (or a length runs past its end)")]
-    Truncated { ty: &'static str, len: usize },
+    Truncated {
+        /// The ROS type being decoded ([`RosMessage::ROS_TYPE`]).
+        ty: &'static str,
+        /// The whole buffer's length, header included, bytes.
+        len: usize,
+    },
+    /// Any other decoding failure: a string without its NUL or not UTF-8, a `bool` other than 0
+    /// or 1, and the like.
     #[error("{ty}: malformed CDR: {message}")]
-    Malformed { ty: &'static str, message: String },
+    Malformed {
+        /// The ROS type being decoded ([`RosMessage::ROS_TYPE`]).
+        ty: &'static str,
+        /// The decoder's description of what is wrong.
+        message: String,
+    },
+    /// More than 3 bytes (the most alignment padding can leave) follow the decoded message.
     #[error("{ty}: {extra} bytes follow the message (at most 3 of padding are allowed); is the buffer really a {ty}?")]
-    TrailingBytes { ty: &'static str, extra: usize },
+    TrailingBytes {
+        /// The ROS type being decoded ([`RosMessage::ROS_TYPE`]).
+        ty: &'static str,
+        /// How many bytes follow the message.
+        extra: usize,
+    },
 }
 
 /// Serializes `message` as little-endian CDR with its encapsulation header (`00 01 00 00`), the

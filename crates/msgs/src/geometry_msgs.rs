@@ -8,8 +8,11 @@ use crate::std_msgs::Header;
 /// `geometry_msgs/msg/Point`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Point {
+    /// x coordinate, m.
     pub x: f64,
+    /// y coordinate, m.
     pub y: f64,
+    /// z coordinate, m.
     pub z: f64,
 }
 ros_message!(Point, "geometry_msgs", "Point");
@@ -17,8 +20,11 @@ ros_message!(Point, "geometry_msgs", "Point");
 /// `geometry_msgs/msg/Vector3`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Vector3 {
+    /// x component (in the unit of what the vector holds: m, m/s, rad/s, ...).
     pub x: f64,
+    /// y component.
     pub y: f64,
+    /// z component.
     pub z: f64,
 }
 ros_message!(Vector3, "geometry_msgs", "Vector3");
@@ -26,9 +32,13 @@ ros_message!(Vector3, "geometry_msgs", "Vector3");
 /// `geometry_msgs/msg/Quaternion`; the default is the identity (`w = 1`), as in ROS.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quaternion {
+    /// x of the vector part.
     pub x: f64,
+    /// y of the vector part.
     pub y: f64,
+    /// z of the vector part.
     pub z: f64,
+    /// The scalar part.
     pub w: f64,
 }
 ros_message!(Quaternion, "geometry_msgs", "Quaternion");
@@ -42,7 +52,9 @@ impl Default for Quaternion {
 /// `geometry_msgs/msg/Pose`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pose {
+    /// The origin of the posed frame, m.
     pub position: Point,
+    /// The orientation of the posed frame, a unit quaternion.
     pub orientation: Quaternion,
 }
 ros_message!(Pose, "geometry_msgs", "Pose");
@@ -50,7 +62,9 @@ ros_message!(Pose, "geometry_msgs", "Pose");
 /// `geometry_msgs/msg/PoseStamped`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct PoseStamped {
+    /// The pose's time and the frame it is expressed in.
     pub header: Header,
+    /// The pose, in `header.frame_id`.
     pub pose: Pose,
 }
 ros_message!(PoseStamped, "geometry_msgs", "PoseStamped");
@@ -58,7 +72,9 @@ ros_message!(PoseStamped, "geometry_msgs", "PoseStamped");
 /// `geometry_msgs/msg/PointStamped` (what RViz's "Publish Point" sends on `/clicked_point`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct PointStamped {
+    /// The point's time and the frame it is expressed in.
     pub header: Header,
+    /// The point, in `header.frame_id`, m.
     pub point: Point,
 }
 ros_message!(PointStamped, "geometry_msgs", "PointStamped");
@@ -66,7 +82,9 @@ ros_message!(PointStamped, "geometry_msgs", "PointStamped");
 /// `geometry_msgs/msg/Twist`: linear (m/s) and angular (rad/s) velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Twist {
+    /// Linear velocity, m/s.
     pub linear: Vector3,
+    /// Angular velocity about x, y and z, rad/s.
     pub angular: Vector3,
 }
 ros_message!(Twist, "geometry_msgs", "Twist");
@@ -75,7 +93,10 @@ ros_message!(Twist, "geometry_msgs", "Twist");
 /// rot z).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PoseWithCovariance {
+    /// The estimated pose.
     pub pose: Pose,
+    /// Row-major 6x6 covariance of (x, y, z, rotation about X, rotation about Y, rotation about
+    /// Z), the rotations about fixed axes; m² and rad².
     #[serde(with = "ros_array")]
     pub covariance: [f64; 36],
 }
@@ -90,7 +111,9 @@ impl Default for PoseWithCovariance {
 /// `geometry_msgs/msg/TwistWithCovariance`: row-major 6x6 covariance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TwistWithCovariance {
+    /// The estimated twist.
     pub twist: Twist,
+    /// Row-major 6x6 covariance of (vx, vy, vz, ωx, ωy, ωz), (m/s)² and (rad/s)².
     #[serde(with = "ros_array")]
     pub covariance: [f64; 36],
 }

@@ -16,14 +16,17 @@ pub struct RungEstimate {
     pub pose: Pose,
     /// The fused diameter, m.
     pub diameter_m: f64,
-    /// Mean and sample standard deviation of the point-count diameters over the window, m.
+    /// Mean of the point-count diameters over the window, m.
     pub point_mean_m: f64,
+    /// Sample standard deviation of the point-count diameters over the window, m.
     pub point_std_m: f64,
-    /// Mean and sample standard deviation of the image-edge diameters over the window, m.
+    /// Mean of the image-edge diameters over the window, m.
     pub edge_mean_m: f64,
+    /// Sample standard deviation of the image-edge diameters over the window, m.
     pub edge_std_m: f64,
-    /// eq. 3's weights of the two methods (they sum to 1).
+    /// Weight of the point-count mean in `diameter_m` (eq. 3); `weight_point + weight_edge = 1`.
     pub weight_point: f64,
+    /// Weight of the image-edge mean in `diameter_m` (eq. 3).
     pub weight_edge: f64,
     /// How many frames entered the estimate.
     pub frames_fused: u32,

@@ -8,7 +8,9 @@ use crate::cdr::{ros_message, ros_string};
 /// `std_msgs/msg/Header`: when the data was measured and in which frame.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Header {
+    /// When the data was acquired (for an image, its acquisition time).
     pub stamp: Time,
+    /// The coordinate frame the data is expressed in.
     #[serde(with = "ros_string")]
     pub frame_id: String,
 }
@@ -17,9 +19,13 @@ ros_message!(Header, "std_msgs", "Header");
 /// `std_msgs/msg/ColorRGBA`: components in `[0, 1]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ColorRGBA {
+    /// Red, in `[0, 1]`.
     pub r: f32,
+    /// Green, in `[0, 1]`.
     pub g: f32,
+    /// Blue, in `[0, 1]`.
     pub b: f32,
+    /// Alpha (opacity: 0 transparent, 1 opaque).
     pub a: f32,
 }
 ros_message!(ColorRGBA, "std_msgs", "ColorRGBA");
@@ -33,6 +39,7 @@ ros_message!(ColorRGBA, "std_msgs", "ColorRGBA");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Bool {
+    /// The value.
     pub data: bool,
 }
 ros_message!(Bool, "std_msgs", "Bool");
@@ -48,6 +55,7 @@ ros_message!(Bool, "std_msgs", "Bool");
 /// ```
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct StringMsg {
+    /// The text (UTF-8).
     #[serde(with = "ros_string")]
     pub data: String,
 }
