@@ -34,20 +34,24 @@ pub const REALSENSE_CAMERA_INFO_TOPIC: &str = "/camera/color/camera_info";
 /// One topic of a bag.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TopicInfo {
+    /// The topic's name, `/camera/color/image_raw`.
     pub name: String,
     /// The ROS type, `sensor_msgs/msg/Image`.
     pub type_name: String,
     /// `cdr` for ROS 2 bags.
     pub serialization_format: String,
+    /// How many messages the bag holds on the topic.
     pub message_count: u64,
 }
 
 /// One message as recorded: its topic, when it was logged, and its serialized (CDR) bytes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BagMessage {
+    /// The topic it was recorded on.
     pub topic: Arc<str>,
     /// When the recorder received it, ns since the epoch.
     pub log_time_ns: u64,
+    /// The serialized message: CDR with its encapsulation header, for [`rung_msgs::from_cdr`].
     pub data: Vec<u8>,
 }
 
@@ -434,6 +438,7 @@ impl Iterator for Messages {
 /// The topics an RGB-D frame is made of (by default the RealSense driver's names).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FrameTopics {
+    /// The colour image (`sensor_msgs/msg/Image`, rgb8 or bgr8).
     pub color: String,
     /// Depth aligned to the colour camera (same size and intrinsics).
     pub depth: String,
@@ -460,8 +465,11 @@ pub struct BagFrame {
     pub stamp: Time,
     /// The optical frame (`header.frame_id` of the depth image).
     pub frame_id: String,
+    /// The camera of the `camera_info` paired with the depth image.
     pub camera: CameraModel,
+    /// The depth image, m.
     pub depth: DepthImage,
+    /// The colour image paired with the depth image.
     pub color: ColorImage,
 }
 

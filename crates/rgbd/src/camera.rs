@@ -8,16 +8,24 @@ use crate::RgbdError;
 /// `(i as f64, j as f64)`, so the image spans `[-0.5, width - 0.5) x [-0.5, height - 0.5)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraModel {
+    /// The camera's name (`camera_name` of the YAML, `header.frame_id` of a camera_info message).
     pub name: String,
+    /// Image width, px.
     pub width: u32,
+    /// Image height, px.
     pub height: u32,
+    /// Horizontal focal length, px.
     pub fx: f64,
+    /// Vertical focal length, px.
     pub fy: f64,
+    /// Principal point's column, px.
     pub cx: f64,
+    /// Principal point's row, px.
     pub cy: f64,
     /// `plumb_bob` (k1, k2, p1, p2, k3) or `rational_polynomial` (k1..k6 as well); all zeros is a
     /// rectified image.
     pub distortion_model: String,
+    /// The distortion coefficients in that order (ROS `D`); missing trailing ones count as zero.
     pub distortion: Vec<f64>,
     /// Row-major 3x3 rectification matrix (identity for a monocular camera).
     pub rectification: [f64; 9],

@@ -8,8 +8,11 @@ use crate::RgbdError;
 /// An 8-bit RGB image, row-major, 3 bytes a pixel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColorImage {
+    /// Width, px.
     pub width: u32,
+    /// Height, px.
     pub height: u32,
+    /// `width * height * 3` bytes: R, G, B of each pixel, row after row.
     pub data: Vec<u8>,
 }
 

@@ -21,12 +21,17 @@ const REQUIRED: [&str; 4] = ["color", "depth", "u", "v"];
 pub struct FrameRow {
     /// The row's line in `frames.csv` (the header is line 1).
     pub line: u64,
+    /// The colour PNG, relative to the dataset folder (`color` column).
     pub color: PathBuf,
+    /// The depth PNG (16-bit millimetres), relative to the dataset folder (`depth` column).
     pub depth: PathBuf,
-    /// Representative pixel: column, row.
+    /// Representative pixel's column, px.
     pub u: f64,
+    /// Representative pixel's row, px.
     pub v: f64,
+    /// The ground-truth diameter, mm (`diameter_mm` column), when given.
     pub diameter_mm: Option<f64>,
+    /// The measurement the frame belongs to (`sequence` column), when given.
     pub sequence: Option<String>,
     /// Every column's text, in the order of [`Dataset::headers`].
     pub fields: Vec<String>,
@@ -35,9 +40,13 @@ pub struct FrameRow {
 /// A dataset folder, read or being written.
 #[derive(Debug, Clone)]
 pub struct Dataset {
+    /// The dataset folder; the rows' paths are relative to it.
     pub root: PathBuf,
+    /// The camera of `camera.yaml`.
     pub camera: CameraModel,
+    /// The column names of `frames.csv`, in order.
     pub headers: Vec<String>,
+    /// The frames, in file order.
     pub rows: Vec<FrameRow>,
 }
 

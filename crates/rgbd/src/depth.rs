@@ -7,7 +7,9 @@ use crate::RgbdError;
 /// A depth image in metres along the optical axis; `0.0` means no reading.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DepthImage {
+    /// Width, px.
     pub width: u32,
+    /// Height, px.
     pub height: u32,
     /// Row-major depths in metres.
     pub data: Vec<f32>,
