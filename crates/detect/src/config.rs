@@ -17,13 +17,20 @@ use crate::DetectError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GridConfig {
+    /// A cell's width, px (the paper's 48).
     pub cell_width_px: u32,
+    /// A cell's height, px (the paper's 32).
     pub cell_height_px: u32,
     /// Foreground band: `band_base_m + band_noise_sigmas * depth_noise_at_1m_m * z^2` behind
     /// the cell's nearest reading `z`.
     pub band_base_m: f64,
+    /// How many depth-noise standard deviations the band adds to `band_base_m`.
     pub band_noise_sigmas: f64,
+    /// The depth noise's standard deviation at 1 m, m; it grows as `z^2` (also sets the shell
+    /// around a cluster's axis, see [`ClusterConfig::max_shell_fraction`]).
     pub depth_noise_at_1m_m: f64,
+    /// A cell with fewer foreground readings (on the rows read; at least 3 in any case) is
+    /// [`CellVerdict::Empty`](crate::CellVerdict::Empty).
     pub min_cell_points: usize,
     /// A cell's foreground statistics (moments, counts, the gap) read every this many rows:
     /// 2 halves the cost; `points` then count the rows read.
@@ -31,6 +38,8 @@ pub struct GridConfig {
     /// The depth gap behind the band that must be (nearly) empty, and how nearly: readings in
     /// it at most `max_gap_fraction` of the foreground's.
     pub gap_m: f64,
+    /// More readings in the gap than this fraction of the foreground's: the cell is
+    /// [`CellVerdict::NotFree`](crate::CellVerdict::NotFree).
     pub max_gap_fraction: f64,
     /// A surface, not a rung: a cell whose readings are at least this fraction foreground, with
     /// the cell above or below as full at its depth, so that the foreground is taller than
@@ -72,13 +81,20 @@ impl GridConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HorizontalityConfig {
+    /// A cell's principal axis, and a cluster's fitted axes, at most this far from the
+    /// horizontal plane, deg (a cell beyond is [`CellVerdict::Tilted`](crate::CellVerdict::Tilted)).
     pub max_tilt_deg: f64,
     /// Report a candidate's axis laid level (its fitted direction without the component along
     /// gravity): rungs are level, and the fit's tilt is mostly depth noise. Its yaw then also comes
     /// from the rung's image line (a level line in the plane through it and the camera centre),
     /// weighted against the 3-D points' yaw by their standard errors.
     pub level_axis: bool,
+    /// A cell's foreground has at least this ratio of principal to second standard deviation
+    /// (below: [`CellVerdict::Blob`](crate::CellVerdict::Blob)).
     pub min_elongation: f64,
+    /// A cell's foreground is at most this wide across its axis (`sqrt(12 * second
+    /// eigenvalue)`; a rung's: its diameter), m (wider:
+    /// [`CellVerdict::Thick`](crate::CellVerdict::Thick)).
     pub max_thickness_m: f64,
 }
 
@@ -92,13 +108,20 @@ impl Default for HorizontalityConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ClusterConfig {
+    /// Points nearer than this are one cluster, m
+    /// ([`euclidean_clusters`](crate::euclidean_clusters)).
     pub radius_m: f64,
     /// The clustering takes a kept cell's foreground points on a grid of this step (and its last
     /// row read and last column); the cell's moments use every pixel read.
     pub sample_step_px: u32,
+    /// A cluster needs at least this many kept cells.
     pub min_cells: usize,
+    /// A cluster needs at least this length along its axis once extended to the rung's ends, m.
     pub min_extent_m: f64,
+    /// Pixels whose points lie within this distance of a cluster's axis line extend it pixel by
+    /// pixel to the rung's ends, and the axis is refitted to them, m.
     pub axis_inlier_m: f64,
+    /// Gaps along the axis up to this long are bridged while extending a cluster, m.
     pub max_gap_m: f64,
     /// Free-standing: over the middle half of a cluster, readings in the shell around its
     /// axis (beyond a rung's radius plus 3 depth-noise sigmas, `grid.gap_m` deep) at most this
@@ -124,7 +147,11 @@ impl Default for ClusterConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RungConfig {
+    /// A cluster whose point-count diameter is smaller is not a rung, mm.
     pub min_diameter_mm: f64,
+    /// A cluster whose point-count diameter is larger is not a rung, mm; also the tallest
+    /// foreground a rung makes (the surface test, [`GridConfig::surface_fill_fraction`]) and,
+    /// halved, the inner radius of the shell around a cluster's axis.
     pub max_diameter_mm: f64,
     /// A candidate's representative pixel lies at least this far from the image's top and
     /// bottom (and the point-count sphere's strip along its axis inside the image): nearer, the
@@ -146,8 +173,12 @@ impl Default for RungConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MountingConfig {
+    /// How far the optical axis (z) points below the horizontal, deg.
     pub camera_pitch_down_deg: f64,
+    /// The camera's roll about its optical axis, deg: the angle from the image's +y (down)
+    /// toward +x (right) at which gravity appears.
     pub camera_roll_deg: f64,
+    /// Height of the optical frame's origin above the floor, m.
     pub camera_height_m: f64,
 }
 
@@ -187,10 +218,18 @@ impl std::str::FromStr for TargetRule {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TargetConfig {
+    /// How the target is chosen.
     pub rule: TargetRule,
+    /// [`TargetRule::NearestHeight`]: the height above the floor the target's axis should be
+    /// nearest, m.
     pub height_m: f64,
+    /// Reachable under [`TargetRule::NearestHeight`]: the axis at least this high above the
+    /// floor, m.
     pub min_height_m: f64,
+    /// Reachable under [`TargetRule::NearestHeight`]: the axis at most this high, m.
     pub max_height_m: f64,
+    /// Reachable under [`TargetRule::NearestHeight`]: the centre at most this far from the
+    /// camera horizontally, m.
     pub max_distance_m: f64,
 }
 
@@ -210,11 +249,18 @@ impl Default for TargetConfig {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DetectionConfig {
+    /// `[grid]`: the seed cells and their foreground.
     pub grid: GridConfig,
+    /// `[horizontality]`: which cells are kept.
     pub horizontality: HorizontalityConfig,
+    /// `[cluster]`: the clustering and each cluster's extension.
     pub cluster: ClusterConfig,
+    /// `[rung]`: what a rung's diameter and place in the image may be.
     pub rung: RungConfig,
+    /// `[mounting]`: the camera's mounting where a frame gives none (see
+    /// [`frame_mounting`](crate::frame_mounting)).
     pub mounting: MountingConfig,
+    /// `[target]`: the target rule and what is reachable.
     pub target: TargetConfig,
 }
 

@@ -19,6 +19,7 @@ pub struct Candidate {
     pub extent_m: f64,
     /// Foreground points of the cluster's cells.
     pub points: usize,
+    /// Kept grid cells in the cluster (with those of clusters of the same rung merged into it).
     pub cells: usize,
     /// The representative pixel: where the middle of the visible surface images.
     pub pixel: (f64, f64),
@@ -28,8 +29,9 @@ pub struct Candidate {
     pub sphere_points: usize,
     /// The axis's angle from the horizontal plane (rad).
     pub tilt_rad: f64,
-    /// Height of the axis above the floor and horizontal distance from the camera (m).
+    /// Height of the axis (at `center_m`) above the floor, m.
     pub height_m: f64,
+    /// Horizontal distance of `center_m` from the camera, m.
     pub horizontal_distance_m: f64,
 }
 
@@ -38,8 +40,11 @@ pub struct Candidate {
 pub struct Rejected {
     /// Centroid of its points (optical frame, m).
     pub centroid_m: Point3<f64>,
+    /// Foreground points of the cluster's cells.
     pub points: usize,
+    /// Kept grid cells in the cluster.
     pub cells: usize,
+    /// Why it is not a rung, one phrase (`axis 14.2 deg from horizontal`, ...).
     pub reason: String,
 }
 
@@ -48,17 +53,23 @@ pub struct Rejected {
 pub struct Target {
     /// Index into [`Detection::candidates`].
     pub index: usize,
+    /// Why the rule chose it, one phrase.
     pub reason: String,
 }
 
 /// Everything found in one depth image.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Detection {
+    /// Every grid cell, row by row from the top, each row left to right.
     pub cells: Vec<Cell>,
     /// For each cell, the index of its cluster (`None`: not kept).
     pub cell_cluster: Vec<Option<usize>>,
+    /// The rungs found, one per rung (clusters of one rung are merged).
     pub candidates: Vec<Candidate>,
+    /// The clusters that are not rungs.
     pub rejected: Vec<Rejected>,
+    /// The chosen candidate; `None` when there is none (or, under
+    /// [`TargetRule::NearestHeight`], none is reachable).
     pub target: Option<Target>,
 }
 
@@ -72,8 +83,11 @@ impl Detection {
 /// Finds rungs in depth images of one camera.
 #[derive(Debug, Clone)]
 pub struct Detector {
+    /// The camera whose depth images it reads.
     pub camera: CameraModel,
+    /// Its settings, validated by [`Detector::new`].
     pub config: DetectionConfig,
+    /// The model from a point count to a diameter.
     pub model: DiameterModel,
     counter: PointCounter,
     rays: PixelRays,

@@ -26,18 +26,27 @@ const MATCH_ANGLE_DEG: f64 = 10.0;
 /// One rung of a truth sidecar.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct TruthRung {
+    /// The rung's diameter, mm.
     pub diameter_mm: f64,
+    /// One end of the rung's axis between the rails' inner faces (optical frame, m).
     pub end_a_m: [f64; 3],
+    /// The other end of the axis (optical frame, m).
     pub end_b_m: [f64; 3],
+    /// The middle of the axis (optical frame, m).
     pub center_m: [f64; 3],
+    /// Unit axis direction (optical frame).
     pub axis: [f64; 3],
+    /// Both ends image inside the frame (only such rungs enter the centre error).
     pub ends_in_view: bool,
+    /// The rung is to be found: enough pixels of it seen, its axis' middle imaged on the rung
+    /// itself and away from the image's top and bottom, its point-count strip in view.
     pub visible: bool,
 }
 
 /// A truth sidecar.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct FrameTruth {
+    /// The ladder's rungs (indexed by [`FrameOutcome::missed`]).
     pub rungs: Vec<TruthRung>,
 }
 
@@ -68,18 +77,22 @@ pub fn frame_mounting(dataset: &Dataset, row: &FrameRow, default: &MountingConfi
 /// How one frame's detection compares with its truth.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FrameOutcome {
+    /// Rungs of the truth marked visible.
     pub visible_rungs: usize,
+    /// Visible rungs that a candidate matches.
     pub found_rungs: usize,
     /// Candidates matching no rung.
     pub false_candidates: usize,
     /// `Some(true)`: the target is a true rung; `None`: no target.
     pub target_true: Option<bool>,
-    /// Per found visible rung (its best candidate): axis error (deg), distance of the centres
-    /// (only rungs with both ends in view), distance of the candidate's centre from the true
-    /// axis line, diameter error (m).
+    /// Per found visible rung (against its matching candidate nearest its centre): the angle
+    /// between the axes, deg.
     pub axis_errors_deg: Vec<f64>,
+    /// Per found visible rung with both ends in view: the distance between the centres, m.
     pub center_errors_m: Vec<f64>,
+    /// Per found visible rung: the distance of the candidate's centre from the true axis line, m.
     pub center_off_axis_m: Vec<f64>,
+    /// Per found visible rung: the candidate's diameter minus the true one, m.
     pub diameter_errors_m: Vec<f64>,
     /// Indices (into the truth's rungs) of the visible rungs not found.
     pub missed: Vec<usize>,
@@ -135,24 +148,33 @@ pub fn match_frame(detection: &Detection, truth: &FrameTruth) -> FrameOutcome {
 /// The figures over a dataset.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DetectionReport {
+    /// Frames evaluated.
     pub frames: usize,
+    /// Frames whose truth has a visible rung.
     pub frames_with_visible_rung: usize,
     /// Frames (with a visible rung) whose target is a true rung.
     pub target_true_frames: usize,
+    /// Visible rungs over all frames.
     pub visible_rungs: usize,
+    /// Visible rungs found, over all frames.
     pub found_rungs: usize,
     /// Frames where no candidate is a distractor.
     pub distractor_free_frames: usize,
+    /// Candidates matching no rung, over all frames.
     pub false_candidates: usize,
+    /// Every frame's [`FrameOutcome::axis_errors_deg`], deg.
     pub axis_errors_deg: Vec<f64>,
+    /// Every frame's [`FrameOutcome::center_errors_m`], m.
     pub center_errors_m: Vec<f64>,
+    /// Every frame's [`FrameOutcome::center_off_axis_m`], m.
     pub center_off_axis_m: Vec<f64>,
+    /// Every frame's [`FrameOutcome::diameter_errors_m`], m.
     pub diameter_errors_m: Vec<f64>,
     /// Detection time per frame (ms), one thread per frame.
     pub detect_ms: Vec<f64>,
-    /// `frames.csv` lines of the frames with a distractor reported, and of those (with a
-    /// visible rung) whose target is not a true rung.
+    /// `frames.csv` lines of the frames with a distractor reported.
     pub distractor_lines: Vec<u64>,
+    /// `frames.csv` lines of the frames with a visible rung whose target is not a true rung.
     pub wrong_target_lines: Vec<u64>,
     /// `(frames.csv line, rung index)` of the visible rungs not found.
     pub missed_rungs: Vec<(u64, usize)>,

@@ -30,8 +30,11 @@ pub enum CellVerdict {
 /// First and second moments of a set of 3-D points (sums, so that cells merge by addition).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Moments {
+    /// How many points.
     pub count: usize,
+    /// The sum of the points, m.
     pub sum: Vector3<f64>,
+    /// The sum of the points' outer products `p p^T`, m^2.
     pub outer: Matrix3<f64>,
 }
 
@@ -42,18 +45,21 @@ impl Default for Moments {
 }
 
 impl Moments {
+    /// Adds point `p`.
     pub fn add(&mut self, p: &Vector3<f64>) {
         self.count += 1;
         self.sum += p;
         self.outer += p * p.transpose();
     }
 
+    /// Adds the points of `other`.
     pub fn merge(&mut self, other: &Moments) {
         self.count += other.count;
         self.sum += other.sum;
         self.outer += other.outer;
     }
 
+    /// The points' mean (the origin when there is none).
     pub fn mean(&self) -> Point3<f64> {
         Point3::from(self.sum / self.count.max(1) as f64)
     }
@@ -90,10 +96,13 @@ impl Moments {
 /// One grid cell: its pixel rectangle, its foreground and the verdict on it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cell {
-    /// Inclusive pixel ranges.
+    /// First pixel column (the pixel ranges are inclusive).
     pub u0: u32,
+    /// Last pixel column.
     pub u1: u32,
+    /// First pixel row.
     pub v0: u32,
+    /// Last pixel row.
     pub v1: u32,
     /// The cell's nearest reading (m; 0 when the cell has none).
     pub nearest_m: f64,
@@ -103,13 +112,15 @@ pub struct Cell {
     pub moments: Moments,
     /// Readings in the gap just behind the band.
     pub gap_points: usize,
-    /// Principal axis (unit, optical frame), its angle from the horizontal plane (rad), the
-    /// elongation (principal over second standard deviation) and the width across the axis
-    /// (`sqrt(12 * second eigenvalue)`, m).
+    /// The foreground's principal axis (unit, optical frame; `x` when the cell is empty).
     pub axis: Unit<Vector3<f64>>,
+    /// The principal axis' angle from the horizontal plane, rad.
     pub tilt_rad: f64,
+    /// The elongation: principal over second standard deviation.
     pub elongation: f64,
+    /// The foreground's width across the axis, `sqrt(12 * second eigenvalue)`, m.
     pub thickness_m: f64,
+    /// Whether the cell was kept, and if not why.
     pub verdict: CellVerdict,
     /// For the clustering (kept cells only): the foreground points on a grid of
     /// `sample_step_px` (and the cell's last row read and last column).
