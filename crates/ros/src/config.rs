@@ -12,11 +12,17 @@ use crate::NodeError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NodeConfig {
+    /// `[topics]`: the names of every topic the nodes use.
     pub topics: Topics,
+    /// `[frames]`: the frame ids the nodes stamp and accept.
     pub frames: Frames,
+    /// `[qos]`: reliability and history depths.
     pub qos: QosSettings,
+    /// `[window]`: the frames an estimate fuses.
     pub window: WindowSettings,
+    /// `[control]`: the base and arm controllers.
     pub control: ControlSettings,
+    /// `[sim]`: the simulated robot node.
     pub sim: SimSettings,
 }
 
@@ -95,7 +101,11 @@ impl Topics {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Frames {
+    /// The odometry frame (REP-105 `odom`): the parent frame of the odometry's pose; markers
+    /// are published in it, and a clicked point may be given in it.
     pub odom: String,
+    /// The robot's base frame (REP-105 `base_link`): the odometry's child frame; a clicked
+    /// point may be given in it.
     pub base: String,
     /// The camera's optical frame (z forward, x right, y down).
     pub camera_optical: String,

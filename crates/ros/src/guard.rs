@@ -7,10 +7,20 @@ use std::fs;
 /// What the guard found: a default route means DDS traffic could leave the machine.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum GuardError {
+    /// The namespace has an IPv4 or IPv6 default route.
     #[error("this network namespace has a default route ({route}); DDS multicast could leave the machine: run inside scripts/netns-run.sh (a private namespace with no route out), or pass --allow-network to `rung node` on a real robot network")]
-    DefaultRoute { route: String },
+    DefaultRoute {
+        /// The route found, as `IPv4 on eth0 via 010200C0` (gateway in the kernel's hex).
+        route: String,
+    },
+    /// The IPv4 routing table cannot be read, so the guard cannot tell.
     #[error("cannot read {path} ({message}) to check for a default route; run inside scripts/netns-run.sh")]
-    Unreadable { path: &'static str, message: String },
+    Unreadable {
+        /// The file (`/proc/net/route`).
+        path: &'static str,
+        /// The operating system's error.
+        message: String,
+    },
 }
 
 /// The first IPv4 default route in `/proc/net/route` text (destination and mask 0), as
