@@ -40,7 +40,7 @@ test: deps
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
-	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim --test dds -- --ignored --test-threads=1
+	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim --test dds --test dds_robot --test cyclone -- --ignored --test-threads=1
 
 ## Every accuracy table of the estimator (horizontal, vertical, unseen diameters, tilts,
 ## intrinsics-only), on seeds the development did not use.

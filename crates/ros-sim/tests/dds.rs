@@ -7,7 +7,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{config, guard, logged, logs, sim, stack, target, wait_for, Nodes};
+use common::{config, guard, logged, logs, sim, target, wait_for, Nodes};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::PointStamped;
 use rung_msgs::nav_msgs::Odometry;

@@ -146,9 +146,12 @@ fn parameters(config: &NodeConfig, shared: Arc<Mutex<NodeConfig>>, changed: Arc<
                 return Ok(());
             }
             let mut c = shared.lock().unwrap_or_else(|e| e.into_inner());
-            *c = params::apply(&c, name, value)?;
-            changed.store(true, Ordering::Relaxed);
-            tracing::info!("parameter {name} set to {value:?}");
+            let next = params::apply(&c, name, value)?;
+            if next != *c {
+                *c = next;
+                changed.store(true, Ordering::Relaxed);
+                tracing::info!("parameter {name} set to {value:?}");
+            }
             Ok(())
         }),
     }
@@ -736,7 +739,6 @@ impl<'a> Node<'a> {
             m.estimate.centre.z,
             m.frames
         );
-        self.feedback("planning");
     }
 
     /// `/diagnostics`: the inputs' rates, the frames' latency, the phase, the last refusal.

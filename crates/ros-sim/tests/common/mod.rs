@@ -99,9 +99,14 @@ impl Nodes {
     }
 
     pub fn sim(&mut self, config: &NodeConfig, seed: u64) {
+        self.sim_with(config, sim(), seed);
+    }
+
+    /// The sim node of `simulator` (another sensor, say).
+    pub fn sim_with(&mut self, config: &NodeConfig, simulator: &'static Simulator, seed: u64) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros_sim::run(&c, &RosArgs::default(), sim(), seed, &stop).expect("the sim node runs")
+            rung_ros_sim::run(&c, &RosArgs::default(), simulator, seed, &stop).expect("the sim node runs")
         }));
     }
 
