@@ -11,7 +11,10 @@ SEED_TRIALS ?= 1
 # quietly so that the main job's output is its own.
 RUNG = $(CARGO) run --release --quiet -p rung-cli --
 
-.PHONY: deps build run trials test bench paper accuracy clean
+PREFIX ?= $(HOME)/.local
+TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)
+
+.PHONY: deps build install run trials test bench paper accuracy clean
 
 deps:
 	@scripts/ensure-deps.sh
@@ -19,6 +22,14 @@ deps:
 build: deps
 	@echo "building rung (release); the first build takes about 10 minutes on 2 cores"
 	$(CARGO) build --release -p rung-cli
+
+## `rung` on PATH for ROS 2 launch files: the binary in $(PREFIX)/bin, config/, urdf/ and launch/
+## in $(PREFIX)/share/rung (the launch files' default `share`).
+install: build
+	install -d $(PREFIX)/bin $(PREFIX)/share/rung
+	install -m 755 $(TARGET_DIR)/release/rung $(PREFIX)/bin/rung
+	cp -r config urdf launch $(PREFIX)/share/rung/
+	@echo "installed $(PREFIX)/bin/rung and $(PREFIX)/share/rung; ros2 launch $(PREFIX)/share/rung/launch/rung_sim_loop.launch.xml"
 
 ## The main job: autonomous ladder hooking trials in simulation (detect, estimate, plan,
 ## execute, judge), with the report under $(OUT)/trials (open index.html).
@@ -40,7 +51,7 @@ test: deps
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
-	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim --test dds --test dds_robot --test cyclone -- --ignored --test-threads=1
+	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
 
 ## Every accuracy table of the estimator (horizontal, vertical, unseen diameters, tilts,
 ## intrinsics-only), on seeds the development did not use.

@@ -1,14 +1,12 @@
-<!-- `rung node` in assist mode. Camera topics of the RealSense driver (camera:=realsense, the
-     default) or of OpenNI2 (camera:=openni2). The node is not an ament package: it runs as an
-     executable, its topic remaps passed on its command line. -->
+<!-- Teleop assist on a robot: rung node in assist mode (a click in RViz, or a pixel, picks the rung; each motion waits for true on /rung/confirm or a goal on /rung/hook). The stack's files come from the
+     install folder (`make install`: $(share)/config, $(share)/urdf). The node is not an ament
+     package: it runs as an executable, its settings on its command line. -->
 <launch>
-  <arg name="camera" default="realsense" description="realsense or openni2: whose topic names to use"/>
-  <arg name="rung" default="rung" description="the rung executable"/>
-  <arg name="seed" default="1" description="the sim's trial world (sim mode)"/>
-  <group if="$(eval '$(var camera)' == 'realsense')">
-    <executable cmd="$(var rung) node --mode assist --seed $(var seed)" output="screen" name="rung_assist"/>
-  </group>
-  <group if="$(eval '$(var camera)' == 'openni2')">
-    <executable cmd="$(var rung) node --mode assist --seed $(var seed) --remap /camera/color/image_raw:=/camera/rgb/image_raw --remap /camera/aligned_depth_to_color/image_raw:=/camera/depth_registered/image_raw --remap /camera/color/camera_info:=/camera/rgb/camera_info" output="screen" name="rung_assist"/>
-  </group>
+  <arg name="camera" default="realsense" description="whose topic names the camera driver uses: realsense (realsense-ros 4.54+, /camera/camera/...), realsense-legacy (/camera/color/...) or openni2 (/camera/rgb/...)"/>
+  <arg name="rung" default="rung" description="the rung executable (on PATH after make install)"/>
+  <arg name="share" default="$(env RUNG_SHARE $(env HOME)/.local/share/rung)" description="the folder holding config/ and urdf/ (make install puts them there)"/>
+  <arg name="network" default="robot" description="robot: DDS on the robot's network; private: refuse a namespace with a default route"/>
+  <arg name="namespace" default="/" description="the node's namespace (its relative topic names live in it)"/>
+  <arg name="use_sim_time" default="false" description="follow /clock (with the simulated robot)"/>
+  <executable cmd="$(var rung) node --mode assist --camera-topics $(var camera) --network $(var network) --config-dir $(var share)/config --urdf $(var share)/urdf/rung_robot.urdf --ros-args -r __ns:=$(var namespace) -p use_sim_time:=$(var use_sim_time)" output="screen" name="rung_assist"/>
 </launch>

@@ -9,6 +9,8 @@ all in camera_color_optical_frame.
     bag_tool.py export BAG DIR     # the bag's frames as PNGs: DIR/color_NN.png, DIR/depth_NN.png, DIR/camera.npz
     bag_tool.py write DIR BAG      # those files back into a new bag folder
     bag_tool.py compare A B        # every message of two bags, payload by payload
+    bag_tool.py compress BAG OUT   # the bag with its MCAP chunks zstd-compressed, written by the
+                                   # `mcap` library (pip install mcap zstandard)
 
 `export` then `write` then `compare` against the original gives identical payloads: that is
 how sample_bag/ was checked to be reproducible from its own frames.
@@ -97,8 +99,31 @@ def compare(a, b):
     sys.exit(0 if same else 1)
 
 
+def compress(bag, out):
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer as McapWriter
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metadata.yaml").write_text((bag / "metadata.yaml").read_text())
+    for src in bag.glob("*.mcap"):
+        with open(src, "rb") as f, open(out / src.name, "wb") as g:
+            reader = make_reader(f)
+            writer = McapWriter(g, compression=CompressionType.ZSTD)
+            writer.start(profile=reader.get_header().profile, library="mcap python, zstd chunks")
+            summary = reader.get_summary()
+            schemas = {sid: writer.register_schema(s.name, s.encoding, s.data) for sid, s in summary.schemas.items()}
+            channels = {
+                cid: writer.register_channel(c.topic, c.message_encoding, schemas.get(c.schema_id, 0), c.metadata)
+                for cid, c in summary.channels.items()
+            }
+            for _, channel, message in reader.iter_messages():
+                writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time, message.sequence)
+            writer.finish()
+    print(f"wrote {out} with zstd chunks")
+
+
 if __name__ == "__main__":
-    verbs = {"export": export, "write": write, "compare": compare}
+    verbs = {"export": export, "write": write, "compare": compare, "compress": compress}
     if len(sys.argv) != 4 or sys.argv[1] not in verbs:
         sys.exit(__doc__)
     verbs[sys.argv[1]](Path(sys.argv[2]), Path(sys.argv[3]))

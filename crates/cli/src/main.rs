@@ -32,7 +32,7 @@ enum Command {
     /// Re-validate a saved plan's limits and collisions against a scene file.
     Check(commands::plan::CheckArgs),
     /// A ROS 2 node: teleop assist, the autonomous hook, or the simulated robot (DDS; refuses
-    /// to start on a network with a default route unless --allow-network).
+    /// to start on a network with a default route unless --network robot).
     Node(commands::node::NodeArgs),
     /// The robot's kinematics: info, fk, ik, ik-bench.
     Robot {
@@ -49,13 +49,16 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
         // A ROS node reports what it does as it goes (to the terminal and /rosout).
-        0 if matches!(cli.command, Command::Node(_)) => "info,rustdds=warn,ros2_client=warn",
+        0 if matches!(cli.command, Command::Node(_)) => "info,rustdds=warn,ros2_client=warn,ros2_client::rosout=off",
         0 => "warn",
         1 => "info",
         _ => "debug",
     };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| level.into());
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    use tracing_subscriber::prelude::*;
+    let terminal = tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_filter(filter);
+    // The nodes' own log also goes to /rosout (nothing else starts a ROS node).
+    tracing_subscriber::registry().with(terminal).with(rung_ros::RosoutLayer).init();
     let result = match cli.command {
         Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Detect(args) => commands::detect::run(args),

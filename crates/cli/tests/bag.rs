@@ -65,6 +65,22 @@ fn estimate_replays_the_sample_bag_to_22_mm() {
 }
 
 #[test]
+fn a_zstd_compressed_bag_replays_as_its_uncompressed_twin() {
+    let plain = sample_bag();
+    let zstd = plain.with_file_name("sample_bag_zstd");
+    let run = |bag: &std::path::Path| ok(&["estimate", "--bag", bag.to_str().unwrap(), "--pixel", "344,171"]);
+    let (a, b) = (run(&plain), run(&zstd));
+    let fused = |t: &str| number_after(t, "fused diameter ");
+    assert_eq!(fused(&a), fused(&b), "{a}\n{b}");
+    // Every line but the timings is the same.
+    let lines = |t: &str| t.lines().filter(|l| !l.contains(" ms")).map(str::to_string).collect::<Vec<_>>();
+    assert_eq!(
+        lines(&a).iter().filter(|l| !l.contains("bag")).collect::<Vec<_>>(),
+        lines(&b).iter().filter(|l| !l.contains("bag")).collect::<Vec<_>>()
+    );
+}
+
+#[test]
 fn detect_finds_the_pipe_in_every_bag_frame() {
     let bag = sample_bag();
     let dir = tempfile::tempdir().unwrap();

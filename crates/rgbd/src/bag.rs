@@ -2,8 +2,10 @@
 //! file, read with the `mcap` crate; its topics, its messages in log-time order, and RGB-D frames
 //! paired from colour, depth and `camera_info` topics.
 //!
-//! Chunks must be uncompressed (this build enables neither zstd nor lz4), and so must the bag's
-//! files (`compression_format` empty in `metadata.yaml`).
+//! Chunks may be uncompressed or compressed with zstd or lz4 (as rosbag2's storage presets
+//! write them); the bag's files themselves must not be (`compression_format` empty in
+//! `metadata.yaml`: rosbag2's whole-file compression is refused with a line that says how to
+//! undo it).
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::fs::File;
@@ -113,7 +115,7 @@ fn bag_error(path: &Path, message: impl Into<String>) -> RgbdError {
 fn mcap_error(path: &Path, e: McapError) -> RgbdError {
     let message = match e {
         McapError::UnsupportedCompression(c) => format!(
-            "chunks are compressed with {c}, which this build does not read; rewrite the bag uncompressed (for example `mcap compress --compression none`)"
+            "chunks are compressed with {c}, neither zstd nor lz4; rewrite the bag with one of them or none (for example `mcap compress --compression zstd`)"
         ),
         McapError::Io(e) => format!("read failed: {e}"),
         other => format!("not a readable MCAP file: {other}"),
@@ -334,9 +336,6 @@ impl FileMessages {
     fn open(path: &Path, topics: &BTreeSet<String>) -> Result<Self, RgbdError> {
         let mut file = open_mcap(path)?;
         if let Some(summary) = read_summary(path, &mut file)?.filter(|s| !s.chunk_indexes.is_empty()) {
-            if let Some(chunk) = summary.chunk_indexes.iter().find(|c| !c.compression.is_empty()) {
-                return Err(mcap_error(path, McapError::UnsupportedCompression(chunk.compression.clone())));
-            }
             let channels = summary
                 .channels
                 .iter()

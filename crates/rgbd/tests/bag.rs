@@ -55,6 +55,41 @@ fn sample_bag_lists_its_topics_and_gives_five_frames() {
     }
 }
 
+#[test]
+fn lz4_and_zstd_chunks_read_as_uncompressed_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = |path: &Path| {
+        let bag = Bag::open(path).unwrap();
+        let f = bag.frames(&FrameTopics::default(), 0.02).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
+        f.into_iter().map(|f| (f.stamp, f.depth.data, f.color.data)).collect::<Vec<_>>()
+    };
+    let plain = dir.path().join("plain.mcap");
+    write_mcap(&plain, true);
+    let expected = frames(&plain);
+    assert!(!expected.is_empty());
+    for compression in [mcap::Compression::Lz4, mcap::Compression::Zstd] {
+        let path = dir.path().join(format!("{compression:?}.mcap"));
+        write_mcap_compressed(&path, true, Some(compression));
+        assert_eq!(frames(&path), expected, "{compression:?}");
+    }
+}
+
+#[test]
+fn a_zstd_compressed_twin_gives_the_same_frames() {
+    let plain = Bag::open(&sample_bag()).unwrap();
+    let zstd = Bag::open(&sample_bag().with_file_name("sample_bag_zstd")).unwrap();
+    let frames = |bag: &Bag| bag.frames(&FrameTopics::default(), 0.01).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
+    let (a, b) = (frames(&plain), frames(&zstd));
+    assert_eq!(a.len(), 5);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.stamp, x.index), (y.stamp, y.index));
+        assert_eq!(x.depth.data, y.depth.data);
+        assert_eq!(x.color.data, y.color.data);
+        assert_eq!(x.camera.fx, y.camera.fx);
+    }
+}
+
 /// A tiny RGB-D camera: 4x3 pixels.
 fn info(stamp: Time) -> CameraInfo {
     CameraInfo {
@@ -117,8 +152,14 @@ fn recording() -> Vec<(&'static str, i64, Vec<u8>)> {
 
 /// Writes `recording()` (in the order given, log times as given) as an MCAP file.
 fn write_mcap(path: &Path, chunked: bool) {
+    write_mcap_compressed(path, chunked, None);
+}
+
+/// [`write_mcap`] with its chunks compressed by `compression`.
+fn write_mcap_compressed(path: &Path, chunked: bool, compression: Option<mcap::Compression>) {
     let file = BufWriter::new(std::fs::File::create(path).unwrap());
-    let mut writer = mcap::WriteOptions::new().use_chunks(chunked).profile("ros2").create(file).unwrap();
+    let mut writer =
+        mcap::WriteOptions::new().use_chunks(chunked).compression(compression).profile("ros2").create(file).unwrap();
     let mut channels = BTreeMap::new();
     let image_schema = writer.add_schema(Image::ROS_TYPE, "ros2msg", b"").unwrap();
     let info_schema = writer.add_schema(CameraInfo::ROS_TYPE, "ros2msg", b"").unwrap();

@@ -91,6 +91,7 @@ impl Bus {
             node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
                 .map_err(|message| NodeError::Config { what: "use_sim_time".into(), message })?;
         }
+        crate::rosout::register(node.logging_handle());
         // The parameter services and the simulated clock run in the node's spinner.
         let spinner = node.spinner().map_err(dds(format!("starting the spinner of {name}")))?;
         std::thread::Builder::new()

@@ -391,6 +391,7 @@ impl RosArgs {
 
     fn add_remap(&mut self, from: &str, to: &str) -> Result<(), NodeError> {
         match from {
+            "__ns" if to == "/" || to.is_empty() => self.namespace = None,
             "__ns" => {
                 if ros2_client::Name::parse(&format!("{to}/x")).map(|n| n.is_absolute()) != Ok(true) {
                     return Err(NodeError::Config {

@@ -8,7 +8,7 @@ use std::fs;
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum GuardError {
     /// The namespace has an IPv4 or IPv6 default route.
-    #[error("this network namespace has a default route ({route}); DDS multicast could leave the machine: run inside scripts/netns-run.sh (a private namespace with no route out), or pass --allow-network to `rung node` on a real robot network")]
+    #[error("this network namespace has a default route ({route}); DDS multicast could leave the machine: run inside scripts/netns-run.sh (a private namespace with no route out), or pass --network robot to `rung node` on a real robot network")]
     DefaultRoute {
         /// The route found, as `IPv4 on eth0 via 010200C0` (gateway in the kernel's hex).
         route: String,

@@ -25,6 +25,7 @@ pub mod markers;
 pub mod mission_node;
 pub mod params;
 pub mod perceive;
+mod rosout;
 pub mod tf;
 
 pub use bus::{drain, latest, send, Bus, NodeParameters, TopicKind};
@@ -32,3 +33,4 @@ pub use config::{NodeConfig, RosArgs};
 pub use error::NodeError;
 pub use guard::{ensure_private_network, GuardError};
 pub use mission_node::MissionOutcome;
+pub use rosout::RosoutLayer;

@@ -540,6 +540,12 @@ impl<'a> Node<'a> {
         tracing::info!("{}: stopping: zero twist, arm goal cancelled", self.name);
         self.executor.stop();
         self.finish_goal(&MissionOutcome::Stopped);
+        // The process may end right after: repeat the zero twist for a few control periods so
+        // that it reaches the base before the writer goes.
+        for _ in 0..5 {
+            thread::sleep(Duration::from_secs_f64(1.0 / self.config.control.rate_hz));
+            self.executor.stop_base();
+        }
         Ok(MissionOutcome::Stopped)
     }
 

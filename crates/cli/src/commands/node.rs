@@ -11,6 +11,45 @@ use rung_ros::{MissionOutcome, NodeConfig, RosArgs};
 
 use super::stack_args::{SimArgs, StackArgs};
 
+/// Whose topic names the camera driver publishes on.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CameraTopics {
+    /// realsense-ros 4.54 and later (`/camera/camera/color/image_raw`, aligned depth with
+    /// `align_depth.enable:=true`).
+    Realsense,
+    /// realsense-ros before 4.54 (`/camera/color/image_raw`): config/node.toml's names.
+    RealsenseLegacy,
+    /// openni2_camera (`/camera/rgb/image_raw`, `/camera/depth_registered/image_raw`).
+    Openni2,
+}
+
+impl CameraTopics {
+    /// The colour image, aligned depth and camera_info topics.
+    fn names(self) -> Option<[&'static str; 3]> {
+        match self {
+            CameraTopics::Realsense => Some([
+                "/camera/camera/color/image_raw",
+                "/camera/camera/aligned_depth_to_color/image_raw",
+                "/camera/camera/color/camera_info",
+            ]),
+            CameraTopics::RealsenseLegacy => None,
+            CameraTopics::Openni2 => {
+                Some(["/camera/rgb/image_raw", "/camera/depth_registered/image_raw", "/camera/rgb/camera_info"])
+            }
+        }
+    }
+}
+
+/// What network the node may run on.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Network {
+    /// Only a private network namespace without a default route (scripts/netns-run.sh): DDS
+    /// discovery is multicast and must not reach the machine's own network.
+    Private,
+    /// The robot's own network: DDS reaches every peer on it.
+    Robot,
+}
+
 /// Which node runs.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
@@ -34,13 +73,19 @@ pub struct NodeArgs {
     /// message the driver publishes).
     #[arg(long)]
     pub camera: Option<PathBuf>,
+    /// The camera driver's topic names (default: config/node.toml's).
+    #[arg(long, value_enum)]
+    pub camera_topics: Option<CameraTopics>,
     /// Rename a topic: `--remap /camera/color/image_raw:=/camera/rgb/image_raw` (repeatable).
     #[arg(long = "remap", value_name = "FROM:=TO")]
     pub remaps: Vec<String>,
-    /// Start even when the network namespace has a default route (a real robot network).
-    /// Without it the node refuses: DDS discovery is multicast.
+    /// `private` (the default) refuses to start in a network namespace with a default route;
+    /// `robot` runs on the robot's own network.
+    #[arg(long, value_enum, default_value = "private")]
+    pub network: Network,
+    /// Check the arguments and every file, print what would run, and exit without starting DDS.
     #[arg(long)]
-    pub allow_network: bool,
+    pub dry_run: bool,
     /// The sim's trial world: that of `rung trials --seed S --count 1`.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -54,7 +99,7 @@ pub struct NodeArgs {
 }
 
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
-    if !args.allow_network {
+    if args.network == Network::Private && !args.dry_run {
         rung_ros::ensure_private_network()?;
     }
     let default_node = args.stack.config_dir.join("node.toml");
@@ -64,6 +109,10 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         |p| Ok(NodeConfig::from_file(p)?),
         NodeConfig::default,
     )?;
+    if let Some(names) = args.camera_topics.and_then(CameraTopics::names) {
+        let t = &mut config.topics;
+        (t.color_image, t.depth_image, t.camera_info) = (names[0].into(), names[1].into(), names[2].into());
+    }
     let mut ros = RosArgs::parse(&args.ros_args)?;
     ros.remaps.extend(RosArgs::parse(&args.remaps)?.remaps);
     config.remap(&ros.remaps)?;
@@ -82,6 +131,23 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         signal_hook::flag::register(signal, stop.clone()).context("installing the signal handlers")?;
     }
     let stop = &*stop;
+    if args.dry_run {
+        let name = format!("{:?}", args.mode).to_lowercase();
+        let configured = ros.configure(&config, &format!("rung_{name}"))?;
+        println!(
+            "rung node --mode {name}: namespace {}, camera {} {} {}, the arm on {}, the hook on {}{}, config {}, urdf {}",
+            ros.namespace.as_deref().unwrap_or("/"),
+            configured.topics.color_image,
+            configured.topics.depth_image,
+            configured.topics.camera_info,
+            configured.topics.follow_joint_trajectory,
+            configured.topics.hook_action,
+            if ros.use_sim_time { ", on /clock" } else { "" },
+            args.stack.config_dir.display(),
+            args.stack.urdf.display()
+        );
+        return Ok(());
+    }
     match args.mode {
         Mode::Sim => {
             let (trials, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
