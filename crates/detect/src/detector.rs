@@ -19,6 +19,7 @@ pub struct Candidate {
     pub extent_m: f64,
     /// Foreground points of the cluster's cells.
     pub points: usize,
+    /// Kept grid cells in the cluster (with those of clusters of the same rung merged into it).
     pub cells: usize,
     /// The representative pixel: where the middle of the visible surface images.
     pub pixel: (f64, f64),
@@ -28,8 +29,9 @@ pub struct Candidate {
     pub sphere_points: usize,
     /// The axis's angle from the horizontal plane (rad).
     pub tilt_rad: f64,
-    /// Height of the axis above the floor and horizontal distance from the camera (m).
+    /// Height of the axis (at `center_m`) above the floor, m.
     pub height_m: f64,
+    /// Horizontal distance of `center_m` from the camera, m.
     pub horizontal_distance_m: f64,
 }
 
@@ -38,8 +40,11 @@ pub struct Candidate {
 pub struct Rejected {
     /// Centroid of its points (optical frame, m).
     pub centroid_m: Point3<f64>,
+    /// Foreground points of the cluster's cells.
     pub points: usize,
+    /// Kept grid cells in the cluster.
     pub cells: usize,
+    /// Why it is not a rung, one phrase (`axis 14.2 deg from horizontal`, ...).
     pub reason: String,
 }
 
@@ -48,17 +53,23 @@ pub struct Rejected {
 pub struct Target {
     /// Index into [`Detection::candidates`].
     pub index: usize,
+    /// Why the rule chose it, one phrase.
     pub reason: String,
 }
 
 /// Everything found in one depth image.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Detection {
+    /// Every grid cell, row by row from the top, each row left to right.
     pub cells: Vec<Cell>,
     /// For each cell, the index of its cluster (`None`: not kept).
     pub cell_cluster: Vec<Option<usize>>,
+    /// The rungs found, one per rung (clusters of one rung are merged).
     pub candidates: Vec<Candidate>,
+    /// The clusters that are not rungs.
     pub rejected: Vec<Rejected>,
+    /// The chosen candidate; `None` when there is none (or, under
+    /// [`TargetRule::NearestHeight`], none is reachable).
     pub target: Option<Target>,
 }
 
@@ -72,8 +83,11 @@ impl Detection {
 /// Finds rungs in depth images of one camera.
 #[derive(Debug, Clone)]
 pub struct Detector {
+    /// The camera whose depth images it reads.
     pub camera: CameraModel,
+    /// Its settings, validated by [`Detector::new`].
     pub config: DetectionConfig,
+    /// The model from a point count to a diameter.
     pub model: DiameterModel,
     counter: PointCounter,
     rays: PixelRays,
@@ -87,7 +101,7 @@ impl Detector {
         point_count: PointCountConfig,
         model: DiameterModel,
     ) -> Result<Self, DetectError> {
-        config.validate().map_err(|message| DetectError::Config { path: "detection config".into(), message })?;
+        config.validate()?;
         let rays = PixelRays::new(&camera);
         let counter = PointCounter::new(camera.clone(), point_count);
         Ok(Detector { camera, config, model, counter, rays })
@@ -604,6 +618,29 @@ impl MountingConfig {
     pub fn down(&self) -> Unit<Vector3<f64>> {
         let (p, r) = (self.camera_pitch_down_deg.to_radians(), self.camera_roll_deg.to_radians());
         Unit::new_normalize(Vector3::new(p.cos() * r.sin(), p.cos() * r.cos(), p.sin()))
+    }
+
+    /// The mounting of a camera whose optical frame sits at `camera` in a frame whose z axis
+    /// points up from the floor at z = 0 (REP-105 `odom` or `base_link`): its height, and the
+    /// pitch and roll that put gravity where [`MountingConfig::down`] says.
+    ///
+    /// ```
+    /// use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+    /// // Optical frame (z forward, x right, y down) of a camera 1.2 m up, pitched down 0.3 rad.
+    /// let level = UnitQuaternion::from_basis_unchecked(&[-Vector3::y(), -Vector3::z(), Vector3::x()]);
+    /// let pitched = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.3) * level;
+    /// let m = rung_detect::MountingConfig::from_camera_pose(&Isometry3::from_parts(Vector3::new(0.1, 0.0, 1.2).into(), pitched));
+    /// assert!((m.camera_height_m - 1.2).abs() < 1e-12);
+    /// assert!((m.camera_pitch_down_deg - 0.3f64.to_degrees()).abs() < 1e-9);
+    /// assert!(m.camera_roll_deg.abs() < 1e-9);
+    /// ```
+    pub fn from_camera_pose(camera: &nalgebra::Isometry3<f64>) -> Self {
+        let down = camera.inverse_transform_vector(&-Vector3::z());
+        MountingConfig {
+            camera_pitch_down_deg: down.z.clamp(-1.0, 1.0).asin().to_degrees(),
+            camera_roll_deg: down.x.atan2(down.y).to_degrees(),
+            camera_height_m: camera.translation.vector.z,
+        }
     }
 }
 

@@ -2,8 +2,10 @@
 //! file, read with the `mcap` crate; its topics, its messages in log-time order, and RGB-D frames
 //! paired from colour, depth and `camera_info` topics.
 //!
-//! Chunks must be uncompressed (this build enables neither zstd nor lz4), and so must the bag's
-//! files (`compression_format` empty in `metadata.yaml`).
+//! Chunks may be uncompressed or compressed with zstd or lz4 (as rosbag2's storage presets
+//! write them); the bag's files themselves must not be (`compression_format` empty in
+//! `metadata.yaml`: rosbag2's whole-file compression is refused with a line that says how to
+//! undo it).
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::fs::File;
@@ -34,20 +36,24 @@ pub const REALSENSE_CAMERA_INFO_TOPIC: &str = "/camera/color/camera_info";
 /// One topic of a bag.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TopicInfo {
+    /// The topic's name, `/camera/color/image_raw`.
     pub name: String,
     /// The ROS type, `sensor_msgs/msg/Image`.
     pub type_name: String,
     /// `cdr` for ROS 2 bags.
     pub serialization_format: String,
+    /// How many messages the bag holds on the topic.
     pub message_count: u64,
 }
 
 /// One message as recorded: its topic, when it was logged, and its serialized (CDR) bytes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BagMessage {
+    /// The topic it was recorded on.
     pub topic: Arc<str>,
     /// When the recorder received it, ns since the epoch.
     pub log_time_ns: u64,
+    /// The serialized message: CDR with its encapsulation header, for [`rung_msgs::from_cdr`].
     pub data: Vec<u8>,
 }
 
@@ -109,7 +115,7 @@ fn bag_error(path: &Path, message: impl Into<String>) -> RgbdError {
 fn mcap_error(path: &Path, e: McapError) -> RgbdError {
     let message = match e {
         McapError::UnsupportedCompression(c) => format!(
-            "chunks are compressed with {c}, which this build does not read; rewrite the bag uncompressed (for example `mcap compress --compression none`)"
+            "chunks are compressed with {c}, neither zstd nor lz4; rewrite the bag with one of them or none (for example `mcap compress --compression zstd`)"
         ),
         McapError::Io(e) => format!("read failed: {e}"),
         other => format!("not a readable MCAP file: {other}"),
@@ -330,9 +336,6 @@ impl FileMessages {
     fn open(path: &Path, topics: &BTreeSet<String>) -> Result<Self, RgbdError> {
         let mut file = open_mcap(path)?;
         if let Some(summary) = read_summary(path, &mut file)?.filter(|s| !s.chunk_indexes.is_empty()) {
-            if let Some(chunk) = summary.chunk_indexes.iter().find(|c| !c.compression.is_empty()) {
-                return Err(mcap_error(path, McapError::UnsupportedCompression(chunk.compression.clone())));
-            }
             let channels = summary
                 .channels
                 .iter()
@@ -434,6 +437,7 @@ impl Iterator for Messages {
 /// The topics an RGB-D frame is made of (by default the RealSense driver's names).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FrameTopics {
+    /// The colour image (`sensor_msgs/msg/Image`, rgb8 or bgr8).
     pub color: String,
     /// Depth aligned to the colour camera (same size and intrinsics).
     pub depth: String,
@@ -460,8 +464,11 @@ pub struct BagFrame {
     pub stamp: Time,
     /// The optical frame (`header.frame_id` of the depth image).
     pub frame_id: String,
+    /// The camera of the `camera_info` paired with the depth image.
     pub camera: CameraModel,
+    /// The depth image, m.
     pub depth: DepthImage,
+    /// The colour image paired with the depth image.
     pub color: ColorImage,
 }
 

@@ -16,10 +16,22 @@ use rung_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 use rung_robot::Pose2;
 
+use crate::NodeError;
+
 /// The wall clock as a ROS stamp.
 pub fn now() -> Time {
     let d = SystemTime::now().duration_since(UNIX_EPOCH).unwrap_or_default();
     Time { sec: d.as_secs() as i32, nanosec: d.subsec_nanos() }
+}
+
+/// A stamp as nanoseconds since the epoch.
+pub fn time_ns(t: &Time) -> i64 {
+    t.sec as i64 * 1_000_000_000 + t.nanosec as i64
+}
+
+/// Nanoseconds since the epoch as a stamp.
+pub fn time_of_ns(ns: i64) -> Time {
+    Time { sec: ns.div_euclid(1_000_000_000) as i32, nanosec: ns.rem_euclid(1_000_000_000) as u32 }
 }
 
 /// A header stamped `stamp` in `frame`.
@@ -123,6 +135,33 @@ pub fn joint_state_msg(names: &[String], positions: &[f64], header: Header) -> J
     JointState { header, name: names.to_vec(), position: positions.to_vec(), velocity: Vec::new(), effort: Vec::new() }
 }
 
+/// A transform message as an isometry.
+pub fn transform_iso(t: &rung_msgs::geometry_msgs::Transform) -> Isometry3<f64> {
+    let q = t.rotation;
+    Isometry3::from_parts(
+        Vector3::new(t.translation.x, t.translation.y, t.translation.z).into(),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+/// An isometry as a transform message.
+pub fn transform_msg(p: &Isometry3<f64>) -> rung_msgs::geometry_msgs::Transform {
+    let pose = pose_msg(p);
+    rung_msgs::geometry_msgs::Transform {
+        translation: V3 { x: pose.position.x, y: pose.position.y, z: pose.position.z },
+        rotation: pose.orientation,
+    }
+}
+
+/// `child`'s pose `p` in `header.frame_id` as a stamped transform.
+pub fn transform_stamped(
+    p: &Isometry3<f64>,
+    header: Header,
+    child: &str,
+) -> rung_msgs::geometry_msgs::TransformStamped {
+    rung_msgs::geometry_msgs::TransformStamped { header, child_frame_id: child.into(), transform: transform_msg(p) }
+}
+
 /// The positions of `names` in a joint state message, if it has them all.
 pub fn joint_positions(state: &JointState, names: &[String]) -> Option<Vec<f64>> {
     names.iter().map(|n| state.name.iter().position(|m| m == n).and_then(|i| state.position.get(i).copied())).collect()
@@ -155,7 +194,11 @@ pub fn trajectory_msg(arm: &rung_plan::JointTrajectory, start_s: f64, end_s: f64
 
 /// A ROS trajectory as the plan's type, its joints reordered to `names`; refused (with the
 /// reason) when it lacks a joint, has ragged points or times that go back.
-pub fn trajectory_from_msg(msg: &JointTrajectory, names: &[String]) -> Result<rung_plan::JointTrajectory, String> {
+pub fn trajectory_from_msg(msg: &JointTrajectory, names: &[String]) -> Result<rung_plan::JointTrajectory, NodeError> {
+    trajectory_points(msg, names).map_err(|reason| NodeError::Rejected { what: "a JointTrajectory".into(), reason })
+}
+
+fn trajectory_points(msg: &JointTrajectory, names: &[String]) -> Result<rung_plan::JointTrajectory, String> {
     let index: Vec<usize> = names
         .iter()
         .map(|n| msg.joint_names.iter().position(|m| m == n).ok_or_else(|| format!("it has no joint {n}")))
@@ -234,7 +277,7 @@ mod tests {
         assert_eq!(msg.points[1].time_from_start.as_secs_f64(), 2.0);
         let back = trajectory_from_msg(&msg, &["b".into(), "a".into()]).unwrap();
         assert_eq!(back.points[1].positions, [4.0, 2.0]);
-        let err = trajectory_from_msg(&msg, &["c".into()]).unwrap_err();
+        let err = trajectory_from_msg(&msg, &["c".into()]).unwrap_err().to_string();
         assert!(err.contains("no joint c"), "{err}");
     }
 }

@@ -1,49 +1,47 @@
-//! Executing a hook plan on the robot's topics: the arm's phases as `JointTrajectory`
-//! messages (one per phase, in the order the sim labels them: pre-insert, insertion, lift),
-//! the base path as `/cmd_vel` twists that follow the plan's path on `/odom` (Kanayama's
-//! tracking law: the plan's v and omega plus corrections of the odometry's error).
+//! Carrying out the mission's motions on the robot: a plan's base path as `/cmd_vel` twists that
+//! follow it on `/odom` (Kanayama's tracking law: the plan's v and omega plus corrections of the
+//! odometry's error), an arm phase as a goal of the arm controller's `FollowJointTrajectory`
+//! action whose result says whether the arm got there. Every time is the node's clock (ns).
 
-use std::collections::VecDeque;
-use std::time::Instant;
-
+use ros2_client::action_msgs::GoalStatusEnum;
+use rung_msgs::control_msgs::FollowJointTrajectoryResult;
 use rung_msgs::geometry_msgs::{Twist, Vector3};
-use rung_msgs::trajectory_msgs::JointTrajectory;
-use rung_plan::{BasePathPoint, HookPlan};
+use rung_plan::{BasePathPoint, HookPlan, Phase};
 use rung_robot::Pose2;
 
+use crate::actions::{ArmController, GoalProgress};
 use crate::bus::send;
 use crate::config::ControlSettings;
 use crate::convert;
 use crate::perceive::RobotInput;
 
-/// One step of an execution.
+/// The motion under way.
 #[derive(Debug, Clone)]
-enum Step {
-    Arm { phase: String, msg: JointTrajectory, end: Vec<f64>, duration_s: f64 },
+enum Motion {
     Base { path: Vec<BasePathPoint> },
+    Arm { phase: Phase },
 }
 
-/// How an execution is going.
+/// How the motion is going.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
+    /// Nothing to do.
+    Idle,
+    /// Under way.
     Running,
+    /// Just finished.
     Done,
+    /// The robot did not do it, and why.
     Failed(String),
 }
 
-/// Where the execution publishes.
-pub struct Outputs<'a> {
-    pub cmd_vel: &'a ros2_client::Publisher<Twist>,
-    pub cmd_vel_topic: &'a str,
-    pub trajectory: &'a ros2_client::Publisher<JointTrajectory>,
-    pub trajectory_topic: &'a str,
-}
-
-/// A plan being executed, step by step, without blocking.
-pub struct Execution {
-    steps: VecDeque<Step>,
-    current: Option<(Step, Instant)>,
-    last_twist: Option<Instant>,
+/// One motion at a time, advanced without blocking.
+pub struct Executor {
+    arm: ArmController,
+    cmd_vel: ros2_client::Publisher<Twist>,
+    cmd_vel_topic: String,
+    current: Option<(Motion, i64)>,
+    last_twist_ns: Option<i64>,
 }
 
 fn twist(v: f64, omega: f64) -> Twist {
@@ -53,90 +51,114 @@ fn twist(v: f64, omega: f64) -> Twist {
 /// The path's reference (pose, v, omega) at `t` (s from the plan's start), holding the last
 /// pose (at rest) after its end.
 fn reference(path: &[BasePathPoint], t: f64) -> (Pose2, f64, f64) {
-    let pose = |p: &BasePathPoint| Pose2::new(p.pose.x_m, p.pose.y_m, p.pose.theta_rad);
-    let last = path.last().expect("a base step has points");
+    let last = path.last().expect("a base motion has points");
     if t >= last.time_from_start_s {
-        return (pose(last), 0.0, 0.0);
+        return (last.pose.into(), 0.0, 0.0);
     }
     let i = path.partition_point(|p| p.time_from_start_s <= t).max(1);
     let (a, b) = (&path[i - 1], &path[i]);
     let s = ((t - a.time_from_start_s) / (b.time_from_start_s - a.time_from_start_s).max(1e-9)).clamp(0.0, 1.0);
-    let (pa, pb) = (pose(a), pose(b));
+    let (pa, pb): (Pose2, Pose2) = (a.pose.into(), b.pose.into());
     let d = pa.relative(&pb);
     let theta = pa.theta + s * d.theta;
     (Pose2::new(pa.x + s * (pb.x - pa.x), pa.y + s * (pb.y - pa.y), theta), a.v_m_per_s, a.omega_rad_per_s)
 }
 
-impl Execution {
-    /// The steps of `plan` in the order of its timeline (the base path, the arm to pre-insert,
-    /// insertion, lift).
-    pub fn of(plan: &HookPlan) -> Self {
-        let mut steps = VecDeque::new();
-        let mut phases: Vec<&rung_plan::PhaseTiming> = plan.timings.phases.iter().collect();
-        phases.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
-        for phase in phases {
-            let name = phase.name.as_str();
-            if name == "base path" {
-                if plan.base_path.len() >= 2 {
-                    steps.push_back(Step::Base { path: plan.base_path.clone() });
-                }
-                continue;
-            }
-            let msg = convert::trajectory_msg(&plan.arm, phase.start_s, phase.end_s, Default::default());
-            steps.push_back(Step::Arm {
-                phase: name.into(),
-                msg,
-                end: plan.arm.positions_at(phase.end_s),
-                duration_s: phase.end_s - phase.start_s,
-            });
-        }
-        Execution { steps, current: None, last_twist: None }
+impl Executor {
+    /// An executor publishing twists on `cmd_vel` (`cmd_vel_topic`, for logs) and sending
+    /// trajectories to `arm`.
+    pub fn new(arm: ArmController, cmd_vel: ros2_client::Publisher<Twist>, cmd_vel_topic: &str) -> Self {
+        Executor { arm, cmd_vel, cmd_vel_topic: cmd_vel_topic.into(), current: None, last_twist_ns: None }
     }
 
-    /// Advances: starts the next step when the current one is done, publishes twists at the
-    /// control rate during the base path.
-    pub fn tick(&mut self, robot: &RobotInput, out: &Outputs, control: &ControlSettings) -> Progress {
-        if self.current.is_none() {
-            let Some(step) = self.steps.pop_front() else { return Progress::Done };
-            if let Step::Arm { phase, msg, .. } = &step {
-                tracing::info!("executing {phase}: a {}-point trajectory", msg.points.len());
-                send(out.trajectory, out.trajectory_topic, msg.clone());
-            } else {
-                tracing::info!("executing the base path");
-            }
-            self.current = Some((step, Instant::now()));
+    /// A zero twist: the base stops.
+    pub fn stop_base(&self) {
+        send(&self.cmd_vel, &self.cmd_vel_topic, twist(0.0, 0.0));
+    }
+
+    /// Starts driving `plan`'s base path at `now_ns`.
+    pub fn drive(&mut self, plan: &HookPlan, now_ns: i64) {
+        tracing::info!("executing the base path ({} points)", plan.base_path.len());
+        self.current = Some((Motion::Base { path: plan.base_path.clone() }, now_ns));
+        self.last_twist_ns = None;
+    }
+
+    /// Sends `phase` of `plan`'s arm trajectory to the arm controller, ending within
+    /// `control.arm_tolerance_rad` at most `control.arm_timeout_s` late.
+    pub fn arm(&mut self, plan: &HookPlan, phase: Phase, control: &ControlSettings, now_ns: i64) -> Progress {
+        let Some(timing) = plan.phase(phase) else {
+            return Progress::Failed(format!("the plan has no {phase} phase"));
+        };
+        let msg = convert::trajectory_msg(&plan.arm, timing.start_s, timing.end_s, Default::default());
+        tracing::info!("executing {phase}: a {}-point trajectory", msg.points.len());
+        if let Err(e) = self.arm.send(msg, control.arm_tolerance_rad, control.arm_timeout_s, now_ns) {
+            return Progress::Failed(e.to_string());
         }
-        let Some((step, started)) = &self.current else { return Progress::Running };
-        let elapsed = started.elapsed().as_secs_f64();
-        match step {
-            Step::Arm { phase, end, duration_s, .. } => {
-                let arrived = robot
-                    .arm
-                    .as_ref()
-                    .is_some_and(|q| q.iter().zip(end).all(|(a, b)| (a - b).abs() <= control.arm_tolerance_rad));
-                if elapsed >= *duration_s && arrived {
-                    self.current = None;
-                } else if elapsed > duration_s + control.arm_timeout_s {
-                    return Progress::Failed(format!(
-                        "the arm did not reach the end of {phase} within {:.1} s (joint_states {})",
-                        duration_s + control.arm_timeout_s,
-                        if robot.arm.is_some() { "off the target" } else { "missing" }
-                    ));
+        self.current = Some((Motion::Arm { phase }, now_ns));
+        Progress::Running
+    }
+
+    /// Whether a motion is under way.
+    pub fn is_busy(&self) -> bool {
+        self.current.is_some()
+    }
+
+    /// Whether the base path is what moves.
+    pub fn is_driving(&self) -> bool {
+        matches!(self.current, Some((Motion::Base { .. }, _)))
+    }
+
+    /// Stops whatever moves: a zero twist, the arm's goal cancelled, the motion forgotten.
+    pub fn stop(&mut self) {
+        if self.current.take().is_some() {
+            tracing::info!("motion stopped");
+        }
+        self.arm.cancel();
+        self.stop_base();
+    }
+
+    /// Advances the motion at `now_ns`: twists at the control rate on the base path, the
+    /// arm controller's answer.
+    pub fn tick(&mut self, robot: &RobotInput, control: &ControlSettings, now_ns: i64) -> Progress {
+        let Some((motion, started_ns)) = &self.current else { return Progress::Idle };
+        let elapsed = (now_ns - started_ns) as f64 * 1e-9;
+        match motion {
+            Motion::Arm { phase } => {
+                let phase = *phase;
+                match self.arm.poll(now_ns, control.arm_timeout_s) {
+                    GoalProgress::Pending | GoalProgress::Accepted => Progress::Running,
+                    GoalProgress::Finished(GoalStatusEnum::Succeeded, r) if r.error_code == 0 => {
+                        self.current = None;
+                        Progress::Done
+                    }
+                    GoalProgress::Finished(status, r) => {
+                        self.current = None;
+                        Progress::Failed(format!(
+                            "the arm controller ended {phase} {status:?} ({}{}{})",
+                            FollowJointTrajectoryResult::code_name(r.error_code),
+                            if r.error_string.is_empty() { "" } else { ": " },
+                            r.error_string
+                        ))
+                    }
+                    GoalProgress::Failed(why) => {
+                        self.current = None;
+                        Progress::Failed(format!("{phase}: {why}"))
+                    }
                 }
             }
-            Step::Base { path } => {
-                let due = self.last_twist.is_none_or(|t| t.elapsed().as_secs_f64() >= 1.0 / control.rate_hz);
+            Motion::Base { path } => {
+                let due = self.last_twist_ns.is_none_or(|t| (now_ns - t) as f64 * 1e-9 >= 1.0 / control.rate_hz);
                 if !due {
                     return Progress::Running;
                 }
-                self.last_twist = Some(Instant::now());
+                self.last_twist_ns = Some(now_ns);
                 let Some(odom) = robot.odom else {
-                    send(out.cmd_vel, out.cmd_vel_topic, twist(0.0, 0.0));
-                    return if elapsed > control.frame_timeout_s {
-                        Progress::Failed("no /odom during the base path".into())
-                    } else {
-                        Progress::Running
-                    };
+                    self.stop_base();
+                    if elapsed > control.frame_timeout_s {
+                        self.current = None;
+                        return Progress::Failed("no /odom during the base path".into());
+                    }
+                    return Progress::Running;
                 };
                 let t0 = path[0].time_from_start_s;
                 let end_s = path.last().map_or(t0, |p| p.time_from_start_s);
@@ -149,18 +171,18 @@ impl Execution {
                 let at_rest = t0 + elapsed >= end_s;
                 let close = e.x.hypot(e.y) < 0.002 && e.theta.abs() < 0.005;
                 if at_rest && (close || t0 + elapsed > end_s + 3.0) {
-                    send(out.cmd_vel, out.cmd_vel_topic, twist(0.0, 0.0));
+                    self.stop_base();
                     tracing::info!(
                         "base path done; odometry {:.1} mm, {:.2} deg off its end",
                         e.x.hypot(e.y) * 1e3,
                         e.theta.to_degrees()
                     );
                     self.current = None;
-                } else {
-                    send(out.cmd_vel, out.cmd_vel_topic, twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0)));
+                    return Progress::Done;
                 }
+                send(&self.cmd_vel, &self.cmd_vel_topic, twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0)));
+                Progress::Running
             }
         }
-        Progress::Running
     }
 }

@@ -1,40 +1,39 @@
-//! What assist and auto mode receive: camera frames paired by stamp into a window, with the
-//! camera's pose in odom from `/odom` and the URDF's camera mount, and the robot's state.
-//! A malformed frame (bad encoding, wrong size) is rejected with a logged reason.
+//! What the mission nodes receive: colour and depth images paired by stamp into the robot's
+//! frames (with the camera's pose in odom from `/odom` and the URDF's camera mount), the
+//! robot's state from `/odom` and `/joint_states`, and where the operator points. A malformed
+//! image (bad encoding, wrong size) is rejected with a logged reason.
 
 use std::collections::VecDeque;
-use std::time::Instant;
+use std::sync::Arc;
 
-use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3};
+use rung_hook::{RgbdFrame, RobotSnapshot, RobotStack};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::PointStamped;
-use rung_msgs::sensor_msgs::{CameraInfo, Image};
-use rung_plan::RungEstimate;
+use rung_msgs::sensor_msgs::Image;
 use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 use rung_robot::Pose2;
-use rung_sim::TrialRunner;
 
 use crate::config::{Frames, WindowSettings};
+use crate::NodeError;
 
-/// One colour and depth pair, and where the camera was.
-#[derive(Debug, Clone)]
-pub struct RgbdFrame {
-    pub stamp: Time,
-    pub depth: DepthImage,
-    pub color: Option<ColorImage>,
-    /// The optical frame in odom when the frame arrived (odometry's belief).
-    pub camera_odom: Isometry3<f64>,
-    pub received: Instant,
+/// A depth image waiting for its colour image and its camera pose, and when it came (the
+/// node's clock, ns).
+struct Pending {
+    depth: DepthImage,
+    stamp_ns: i64,
+    frame_id: String,
+    received_ns: i64,
 }
 
-/// The camera input and the window of the newest frames.
+/// Pairs the camera's images into frames for the mission.
 pub struct CameraInput {
-    /// The camera the stack's estimator is set up for (config/sensor.toml).
     camera: CameraModel,
     settings: WindowSettings,
     colors: VecDeque<(Time, ColorImage)>,
-    window: VecDeque<RgbdFrame>,
-    warned_intrinsics: bool,
+    pending: VecDeque<Pending>,
+    /// The newest complete frames (at most `window.frames`) and when each came (ns).
+    recent: VecDeque<(Arc<RgbdFrame>, i64)>,
 }
 
 fn describe(image: &Image) -> String {
@@ -44,34 +43,19 @@ fn describe(image: &Image) -> String {
     )
 }
 
+fn nanos(t: &Time) -> i64 {
+    t.sec as i64 * 1_000_000_000 + t.nanosec as i64
+}
+
 impl CameraInput {
-    /// Input for `camera` keeping the window `settings` say.
+    /// Input for images of `camera`, paired as `settings` say.
     pub fn new(camera: CameraModel, settings: WindowSettings) -> Self {
-        CameraInput { camera, settings, colors: VecDeque::new(), window: VecDeque::new(), warned_intrinsics: false }
+        CameraInput { camera, settings, colors: VecDeque::new(), pending: VecDeque::new(), recent: VecDeque::new() }
     }
 
-    /// The camera the frames must fit.
-    pub fn camera(&self) -> &CameraModel {
-        &self.camera
-    }
-
-    /// Checks camera_info against the configured camera; a mismatch is warned about once.
-    pub fn on_camera_info(&mut self, info: &CameraInfo) {
-        match CameraModel::from_camera_info(info) {
-            Err(e) => tracing::warn!("rejected camera_info: {e}"),
-            Ok(c) => {
-                let c0 = &self.camera;
-                let off =
-                    (c.fx - c0.fx).abs().max((c.fy - c0.fy).abs()).max((c.cx - c0.cx).abs()).max((c.cy - c0.cy).abs());
-                if ((c.width, c.height) != (c0.width, c0.height) || off > 0.5) && !self.warned_intrinsics {
-                    tracing::warn!(
-                            "camera_info ({}x{}, fx {:.1}) differs from config/sensor.toml ({}x{}, fx {:.1}); the estimator uses the config's camera: set config/sensor.toml to the driver's intrinsics",
-                            c.width, c.height, c.fx, c0.width, c0.height, c0.fx
-                        );
-                    self.warned_intrinsics = true;
-                }
-            }
-        }
+    /// New window settings (a parameter changed).
+    pub fn set_settings(&mut self, settings: WindowSettings) {
+        self.settings = settings;
     }
 
     fn fits(&self, width: u32, height: u32) -> bool {
@@ -97,9 +81,11 @@ impl CameraInput {
         }
     }
 
-    /// Adds a depth image (with the colour image of the same stamp, if one came) to the window;
-    /// a malformed one is rejected with the reason. Returns whether it was taken.
-    pub fn on_depth(&mut self, image: &Image, camera_odom: Isometry3<f64>) -> bool {
+    /// Takes a depth image; it becomes a frame once its colour image comes (or
+    /// `pair_tolerance_s` after it came, without colour) and the camera's pose at its stamp is
+    /// known. A malformed one is rejected with the reason. Returns whether it was taken.
+    /// `now_ns`: the node's clock.
+    pub fn on_depth(&mut self, image: &Image, now_ns: i64) -> bool {
         let depth = match DepthImage::from_msg(image) {
             Err(e) => {
                 tracing::warn!("rejected a depth image ({}): {e}", describe(image));
@@ -116,43 +102,77 @@ impl CameraInput {
             );
             return false;
         }
-        let stamp = image.header.stamp;
-        let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
-        let color = self
-            .colors
-            .iter()
-            .filter(|(s, _)| (s.as_nanos() - stamp.as_nanos()).abs() <= tolerance)
-            .min_by_key(|(s, _)| (s.as_nanos() - stamp.as_nanos()).abs())
-            .map(|(_, c)| c.clone());
-        self.window.push_back(RgbdFrame { stamp, depth, color, camera_odom, received: Instant::now() });
-        while self.window.len() > self.settings.frames {
-            self.window.pop_front();
-        }
+        self.pending.push_back(Pending {
+            depth,
+            stamp_ns: nanos(&image.header.stamp),
+            frame_id: image.header.frame_id.clone(),
+            received_ns: now_ns,
+        });
         true
     }
 
-    /// Pairs a depth frame that came before its colour image, once the colour arrives.
-    pub fn pair_late_colors(&mut self) {
+    /// The frames complete since the last call, oldest first: depth paired with the colour
+    /// image nearest its stamp (within `pair_tolerance_s`, or without colour once that long has
+    /// passed with none), with the camera's pose at the stamp from `pose_at` (the image's frame
+    /// id and its stamp in ns; `Err` with the reason while the pose is not known). A frame whose
+    /// pose has not come within `pose_timeout_s` is dropped with a logged reason: its pose is
+    /// never guessed. `now_ns`: the node's clock.
+    pub fn ready(
+        &mut self,
+        now_ns: i64,
+        pose_at: impl Fn(&str, i64) -> Result<Isometry3<f64>, String>,
+    ) -> Vec<Arc<RgbdFrame>> {
         let tolerance = (self.settings.pair_tolerance_s * 1e9) as i64;
-        for f in self.window.iter_mut().filter(|f| f.color.is_none()) {
-            if let Some((_, c)) =
-                self.colors.iter().find(|(s, _)| (s.as_nanos() - f.stamp.as_nanos()).abs() <= tolerance)
-            {
-                f.color = Some(c.clone());
+        let waited = |p: &Pending| (now_ns - p.received_ns) as f64 * 1e-9;
+        let pair_wait = self.settings.pair_tolerance_s.max(0.05);
+        let mut out = Vec::new();
+        while let Some(p) = self.pending.front() {
+            let color = self
+                .colors
+                .iter()
+                .filter(|(s, _)| (nanos(s) - p.stamp_ns).abs() <= tolerance)
+                .min_by_key(|(s, _)| (nanos(s) - p.stamp_ns).abs())
+                .map(|(_, c)| c.clone());
+            if color.is_none() && waited(p) < pair_wait {
+                break;
             }
+            let camera_odom = match pose_at(&p.frame_id, p.stamp_ns) {
+                Ok(pose) => pose,
+                Err(_) if waited(p) < self.settings.pose_timeout_s => break,
+                Err(why) => {
+                    tracing::warn!(
+                        "dropped the frame stamped {:.3} s: no camera pose for its stamp within {:.2} s: {why}",
+                        p.stamp_ns as f64 * 1e-9,
+                        self.settings.pose_timeout_s
+                    );
+                    self.pending.pop_front();
+                    continue;
+                }
+            };
+            let p = self.pending.pop_front().expect("a front");
+            let frame = Arc::new(RgbdFrame { depth: p.depth, color, camera_odom, stamp_ns: p.stamp_ns });
+            self.recent.push_back((frame.clone(), p.received_ns));
+            while self.recent.len() > self.settings.frames {
+                self.recent.pop_front();
+            }
+            out.push(frame);
         }
+        out
     }
 
-    /// The window's frames no older than `window.max_age_s`, oldest first.
-    pub fn fresh(&mut self) -> Vec<&RgbdFrame> {
-        let max_age = self.settings.max_age_s;
-        self.window.retain(|f| f.received.elapsed().as_secs_f64() <= max_age);
-        self.window.iter().collect()
+    /// The newest complete frame no older than `max_age_s` at `now_ns`.
+    pub fn newest(&self, now_ns: i64) -> Option<&RgbdFrame> {
+        self.recent.back().filter(|(_, at)| (now_ns - at) as f64 * 1e-9 <= self.settings.max_age_s).map(|(f, _)| &**f)
     }
 
-    /// Forgets every frame (after the robot moved, say).
-    pub fn clear(&mut self) {
-        self.window.clear();
+    /// The newest complete frames (at most `window.frames`, no older than `max_age_s`) that
+    /// came after `since_ns`, oldest first: what the camera saw while the robot stood still.
+    pub fn recent_since(&self, since_ns: i64, now_ns: i64) -> Vec<Arc<RgbdFrame>> {
+        self.recent
+            .iter()
+            .filter(|(_, at)| *at >= since_ns && (now_ns - at) as f64 * 1e-9 <= self.settings.max_age_s)
+            .map(|(f, _)| f.clone())
+            .collect()
     }
 }
 
@@ -162,7 +182,12 @@ pub enum Pointing {
     /// `(u, v)`: column, row.
     Pixel(f64, f64),
     /// A point in `frame` (odom, base or the optical frame).
-    Point { frame: String, point: Point3<f64> },
+    Point {
+        /// The point's frame id.
+        frame: String,
+        /// The point (m).
+        point: Point3<f64>,
+    },
 }
 
 impl Pointing {
@@ -176,15 +201,16 @@ impl Pointing {
         Pointing::Pixel(msg.point.x, msg.point.y)
     }
 
-    /// The representative pixel in `frame`: a clicked point transformed to the optical frame
-    /// (through odom with the frame's camera pose, or through the camera mount) and projected.
+    /// The pixel in `frame`: a clicked point transformed to the optical frame (through odom
+    /// with the frame's camera pose, or through the camera mount) and projected.
     pub fn pixel_in(
         &self,
         frame: &RgbdFrame,
         camera: &CameraModel,
         frames: &Frames,
         camera_in_base: &Isometry3<f64>,
-    ) -> Result<(f64, f64), String> {
+    ) -> Result<(f64, f64), NodeError> {
+        let rejected = |reason: String| NodeError::Rejected { what: "the click".into(), reason };
         let (u, v) = match self {
             Pointing::Pixel(u, v) => (*u, *v),
             Pointing::Point { frame: id, point } => {
@@ -195,64 +221,83 @@ impl Pointing {
                 } else if id == &frames.base {
                     camera_in_base.inverse_transform_point(point)
                 } else {
-                    return Err(format!(
+                    return Err(rejected(format!(
                         "the point is in frame {id:?}; give it in {:?}, {:?} or {:?} (set RViz's fixed frame to one of them)",
                         frames.odom, frames.base, frames.camera_optical
-                    ));
+                    )));
                 };
                 camera.project(&local).ok_or_else(|| {
-                    format!("the point {:.3} {:.3} {:.3} m lies behind the camera", local.x, local.y, local.z)
+                    rejected(format!("the point {:.3} {:.3} {:.3} m lies behind the camera", local.x, local.y, local.z))
                 })?
             }
         };
         if !camera.contains(u, v) {
-            return Err(format!("pixel ({u:.1}, {v:.1}) lies outside the {}x{} image", camera.width, camera.height));
+            return Err(rejected(format!(
+                "pixel ({u:.1}, {v:.1}) lies outside the {}x{} image",
+                camera.width, camera.height
+            )));
         }
         Ok((u, v))
     }
 }
 
-/// The robot's state from `/odom` and `/joint_states`.
+/// The robot's state from `/odom` and `/joint_states`, with the wheel travel integrated from
+/// successive odometry poses and the last second of poses by stamp.
 #[derive(Debug, Clone, Default)]
 pub struct RobotInput {
+    /// The latest odometry pose.
     pub odom: Option<Pose2>,
+    /// The latest arm joint positions (chain order).
     pub arm: Option<Vec<f64>>,
+    /// The wheels' travel since the node started (m).
+    pub travelled_m: f64,
+    /// Recent odometry poses by stamp (ns), oldest first.
+    history: VecDeque<(i64, Pose2)>,
 }
+
+/// How much odometry history is kept (ns).
+const HISTORY_NS: i64 = 1_000_000_000;
 
 impl RobotInput {
-    /// The optical frame in odom (odom's origin until `/odom` arrives).
-    pub fn camera_odom(&self, stack: &TrialRunner) -> Isometry3<f64> {
-        rung_sim::camera_in_odom(&self.odom.unwrap_or(Pose2::new(0.0, 0.0, 0.0)), &stack.camera_in_base)
+    /// A new odometry pose stamped `stamp`; the travel grows by the arc from the last one.
+    /// A robot at rest keeps publishing the same pose: the newest stamp then covers every
+    /// frame up to it.
+    pub fn on_odom(&mut self, stamp: &Time, pose: Pose2, stack: &RobotStack) {
+        if let Some(last) = self.odom {
+            self.travelled_m += stack.wheel_travel(&last, &pose);
+        }
+        self.odom = Some(pose);
+        let t = nanos(stamp);
+        if self.history.back().is_some_and(|(last, _)| *last > t) {
+            // A clock that went back (a restarted bag or sim): the old poses no longer apply.
+            self.history.clear();
+        }
+        self.history.push_back((t, pose));
+        while self.history.front().is_some_and(|(first, _)| t - first > HISTORY_NS) {
+            self.history.pop_front();
+        }
     }
-}
 
-/// The rung's estimate as `rung_msgs/RungEstimate` in the optical frame of `camera_odom`.
-pub fn estimate_msg(
-    estimate: &RungEstimate,
-    fusion: &rung_cylinder::Fusion,
-    camera_odom: &Isometry3<f64>,
-    header: rung_msgs::std_msgs::Header,
-    frames_fused: usize,
-) -> rung_msgs::RungEstimate {
-    let centre = camera_odom.inverse_transform_point(&estimate.centre);
-    let axis = camera_odom.inverse_transform_vector(&estimate.axis);
-    let rotation = UnitQuaternion::rotation_between(&Vector3::x(), &axis).unwrap_or_else(UnitQuaternion::identity);
-    let pose = Isometry3::from_parts(centre.coords.into(), rotation);
-    let stats =
-        |m: &Option<rung_cylinder::MethodStats>| m.as_ref().map_or((f64::NAN, f64::NAN), |m| (m.mean_m, m.std_m));
-    let (point_mean_m, point_std_m) = stats(&fusion.point);
-    let (edge_mean_m, edge_std_m) = stats(&fusion.edge);
-    rung_msgs::RungEstimate {
-        header,
-        pose: crate::convert::pose_msg(&pose),
-        diameter_m: estimate.diameter_m,
-        point_mean_m,
-        point_std_m,
-        edge_mean_m,
-        edge_std_m,
-        weight_point: fusion.weight_point,
-        weight_edge: fusion.weight_edge,
-        frames_fused: frames_fused as u32,
-        method: "fused".into(),
+    /// The base pose at `stamp` (ns): interpolated between the odometry poses around it;
+    /// `None` while odometry has not reached the stamp yet, or when it lies before the history.
+    pub fn base_at(&self, stamp_ns: i64) -> Option<Pose2> {
+        let &(t1, p1) = self.history.iter().find(|(s, _)| *s >= stamp_ns)?;
+        let &(t0, p0) = self.history.iter().rev().find(|(s, _)| *s <= stamp_ns)?;
+        if t1 == t0 {
+            return Some(p1);
+        }
+        let s = (stamp_ns - t0) as f64 / (t1 - t0) as f64;
+        let d = p0.relative(&p1);
+        Some(Pose2::new(p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), p0.theta + s * d.theta))
+    }
+
+    /// The optical frame in odom at `stamp` (ns), once odometry covers it.
+    pub fn camera_odom_at(&self, stamp_ns: i64, stack: &RobotStack) -> Option<Isometry3<f64>> {
+        self.base_at(stamp_ns).map(|b| stack.camera_in_odom(&b))
+    }
+
+    /// The state as the mission takes it, once both odometry and the joints have come.
+    pub fn snapshot(&self) -> Option<RobotSnapshot> {
+        Some(RobotSnapshot { base_odom: self.odom?, arm: self.arm.clone()?, travelled_m: self.travelled_m })
     }
 }

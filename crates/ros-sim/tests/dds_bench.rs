@@ -1,5 +1,5 @@
 //! The assist node's figures over DDS (in the private namespace; run with
-//! `scripts/netns-run.sh cargo test --release -p rung-ros --test dds_bench -- --ignored --nocapture`):
+//! `scripts/netns-run.sh cargo test --release -p rung-ros-sim --test dds_bench -- --ignored --nocapture`):
 //! latency from a frame to its estimate (a pixel after every frame, 100 frames), and the CPU
 //! the node uses while frames arrive at 30 Hz without clicks.
 
@@ -8,9 +8,10 @@ mod common;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use common::{config, guard, logs, stack, target};
+use common::{config, guard, logs, sim, stack, target};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::geometry_msgs::{Point, PointStamped};
+use rung_msgs::nav_msgs::Odometry;
 use rung_msgs::sensor_msgs::{CameraInfo, Image};
 use rung_msgs::RungEstimate;
 use rung_ros::{convert, drain, send, Bus, RosArgs, TopicKind};
@@ -35,14 +36,14 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
     logs();
     let c = config("bench");
     let seed = 3;
-    let s = stack();
+    let s = sim();
     let (world, _, surface) = target(seed);
-    let mut scene = world.ladder.scene.clone();
-    scene.camera_pose = world.start.isometry() * s.camera_in_base;
-    let traced = rung_sim::trace(&scene, &s.sensor).unwrap();
+    let robot = s.robot(&world, seed);
+    let traced = s.trace(&world, &robot).unwrap();
     let frames: Vec<rung_sim::Frame> = (0..10).map(|k| traced.sense(seed, k)).collect();
-    let camera = s.sensor.camera_model();
-    let pixel = camera.project(&(scene.camera_pose.inverse() * surface)).unwrap();
+    let camera = s.camera();
+    let camera_pose = world.start.isometry() * s.camera_in_base;
+    let pixel = camera.project(&(camera_pose.inverse() * surface)).unwrap();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let (tid_tx, tid_rx) = std::sync::mpsc::channel();
     let node = {
@@ -50,7 +51,7 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
         std::thread::spawn(move || {
             let me = std::fs::read_link("/proc/thread-self").unwrap();
             tid_tx.send(me.file_name().unwrap().to_string_lossy().into_owned()).unwrap();
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), &stop).unwrap()
+            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).unwrap()
         })
     };
     let tid = tid_rx.recv().unwrap();
@@ -61,6 +62,7 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
     let depth_pub = bus.publisher::<Image>(&t.depth_image, TopicKind::Sensor).unwrap();
     let info_pub = bus.publisher::<CameraInfo>(&t.camera_info, TopicKind::Sensor).unwrap();
     let pixel_pub = bus.publisher::<PointStamped>(&t.pixel, TopicKind::Command).unwrap();
+    let odom_pub = bus.publisher::<Odometry>(&t.odom, TopicKind::Command).unwrap();
     let estimate_sub = bus.subscription::<RungEstimate>(&t.estimate, TopicKind::Command).unwrap();
     let colors: Vec<Image> = frames.iter().map(|f| convert::color_msg(&f.color, Default::default())).collect();
     let depths: Vec<Image> = frames.iter().map(|f| convert::depth_msg(&f.depth, Default::default())).collect();
@@ -74,6 +76,9 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
         send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, h));
         send(&color_pub, &t.color_image, color);
         send(&depth_pub, &t.depth_image, depth);
+        // The robot at rest: its odometry covers every frame's stamp.
+        let odom_header = convert::header(stamp, &c.frames.odom);
+        send(&odom_pub, &t.odom, convert::odometry_msg(&world.start, 0.0, 0.0, odom_header, &c.frames.base));
         stamp
     };
     std::thread::sleep(Duration::from_secs(2));
