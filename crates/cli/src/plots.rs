@@ -274,3 +274,49 @@ pub fn trial_base_paths(path: &Path, outcomes: &[rung_sim::TrialOutcome]) -> any
     root.present().map_err(&err)?;
     Ok(())
 }
+
+/// A sensitivity sweep of one fault group: success (with its 95 % interval) against the
+/// fault's size, with the robot's answers (blue) and without (red), and the 99 % line.
+pub fn sweep(path: &Path, group: &str, points: &[&crate::commands::trials_sweep::SweepPoint]) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_error(path);
+    let top = points.iter().map(|p| p.scale).fold(1.0, f64::max);
+    let low = points.iter().map(|p| 100.0 * p.success_interval_95.0).fold(90.0, f64::min).floor();
+    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Success against the {group} faults' size"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.05..top + 0.05, low..100.5)
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc("size (x the realistic size)")
+        .y_desc("success (%), 95 % interval")
+        .draw()
+        .map_err(&err)?;
+    chart.draw_series(LineSeries::new([(0.0, 99.0), (top, 99.0)], BLACK.mix(0.4))).map_err(&err)?;
+    for (answers, colour, label) in [(true, BLUE, "answers on"), (false, RED, "answers off")] {
+        let mut series: Vec<_> = points.iter().filter(|p| p.answers == answers).collect();
+        series.sort_by(|a, b| a.scale.total_cmp(&b.scale));
+        let shift = if answers { -0.01 } else { 0.01 };
+        let rate =
+            |p: &&&crate::commands::trials_sweep::SweepPoint| 100.0 * p.successes as f64 / p.trials.max(1) as f64;
+        chart
+            .draw_series(LineSeries::new(series.iter().map(|p| (p.scale + shift, rate(p))), colour.stroke_width(2)))
+            .map_err(&err)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart
+            .draw_series(series.iter().map(|p| {
+                let (lo, hi) = p.success_interval_95;
+                PathElement::new([(p.scale + shift, 100.0 * lo), (p.scale + shift, 100.0 * hi)], colour.stroke_width(1))
+            }))
+            .map_err(&err)?;
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}

@@ -15,6 +15,9 @@ pub struct Candidate {
     pub center_m: Point3<f64>,
     /// Unit axis (optical frame), x >= 0.
     pub axis: Unit<Vector3<f64>>,
+    /// The principal axis of the rung's pixels as fitted, before it is laid level (optical
+    /// frame, x >= 0): what tells the camera's roll against the level rungs.
+    pub principal_axis: Unit<Vector3<f64>>,
     /// Length along the axis over which the rung is seen (m).
     pub extent_m: f64,
     /// Foreground points of the cluster's cells.
@@ -293,6 +296,8 @@ impl Detector {
         // the refitted axis, holds the whole rung: the axis is fitted once more to its pixels.
         let refit = second.sum_within(&second.inliers, lo, hi);
         let (axis, tilt) = self.fitted_axis(&refit, down)?;
+        let principal = refit.principal_axes().0[0];
+        let principal_axis = if principal.x < 0.0 { -principal } else { principal };
         let axis =
             if c.horizontality.level_axis { fused_level_axis(&second, &refit, lo, hi, &axis, down) } else { axis };
         // Rungs are seen from the approach, across the line of sight; an edge receding from the
@@ -333,6 +338,7 @@ impl Detector {
         Ok(Candidate {
             center_m: center,
             axis,
+            principal_axis,
             extent_m: extent,
             points: moments.count,
             cells,

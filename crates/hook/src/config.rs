@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::HookError;
+use crate::{HookError, MountingSettings};
 
 /// Every setting of the robot's hooking behaviour.
 ///
@@ -24,6 +24,8 @@ pub struct HookConfig {
     pub occupancy: OccupancySettings,
     /// How the mission runs.
     pub mission: MissionConfig,
+    /// How the camera's mounting is estimated from what it sees.
+    pub mounting: MountingSettings,
 }
 
 /// How sightings become an estimate (`[perception]`).
@@ -50,6 +52,10 @@ pub struct PerceptionConfig {
     /// Odometry's error growth (m of position per m travelled) credited to an estimate carried
     /// over while the base moves without seeing the rung.
     pub odometry_drift_fraction: f64,
+    /// The camera's images are stamped this long after the instant they show (s): exposure,
+    /// readout and the driver's transfer. The robot looks the camera's pose up this much
+    /// before each stamp.
+    pub image_delay_s: f64,
 }
 
 /// How the depth readings become occupied cubes for the planner (`[occupancy]`).
@@ -166,6 +172,26 @@ impl HookConfig {
         }
         if !(o.range_m.is_finite() && o.range_m > 0.0 && o.range_m <= 20.0) {
             return Err(format!("`occupancy.range_m` = {}: give 0 to 20 m", o.range_m));
+        }
+        if !(p.image_delay_s.is_finite() && (0.0..=1.0).contains(&p.image_delay_s)) {
+            return Err(format!("`perception.image_delay_s` = {}: give 0 to 1 s", p.image_delay_s));
+        }
+        let m = &self.mounting;
+        for (name, v, max) in [
+            ("mounting.prior_deg", m.prior_deg, 10.0),
+            ("mounting.max_range_m", m.max_range_m, 20.0),
+            ("mounting.inlier_at_1m_m", m.inlier_at_1m_m, 0.2),
+            ("mounting.min_plane_share", m.min_plane_share, 1.0),
+            ("mounting.class_tolerance_deg", m.class_tolerance_deg, 45.0),
+            ("mounting.plane_normal_std_deg", m.plane_normal_std_deg, 10.0),
+            ("mounting.rung_axis_std_deg", m.rung_axis_std_deg, 10.0),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(format!("`{name}` = {v}: give a value in (0, {max}]"));
+            }
+        }
+        if !(1..=64).contains(&m.pixel_step) {
+            return Err(format!("`mounting.pixel_step` = {}: give 1 to 64", m.pixel_step));
         }
         if !(1..=64).contains(&o.pixel_step) {
             return Err(format!("`occupancy.pixel_step` = {}: give 1 to 64", o.pixel_step));

@@ -43,7 +43,7 @@ use rung_detect::Detection;
 use rung_plan::{HookPlan, Phase, PlanError, PlanRequest, RungEstimate};
 use rung_robot::Obstacle;
 
-use crate::{Measured, RgbdFrame, RobotSnapshot, RobotStack, Sighting};
+use crate::{estimate_mounting, Measured, MountingEstimate, RgbdFrame, RobotSnapshot, RobotStack, Sighting};
 
 /// Who chooses the rung and whether each motion waits for a confirmation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -222,6 +222,8 @@ pub struct MissionRecord {
     pub second_looks: usize,
     /// The last plan made.
     pub plan: Option<Arc<HookPlan>>,
+    /// The camera's mounting as estimated from the first frames at rest.
+    pub mounting: Option<MountingEstimate>,
     /// Time per stage.
     pub times: MissionTimes,
 }
@@ -267,6 +269,8 @@ pub struct Mission<'a> {
     obstacles: Vec<Obstacle>,
     looked_again: [bool; 2],
     approach: Vec<ApproachSighting>,
+    /// The camera's mounting as the robot knows it: applied to every frame's camera pose.
+    mount: MountingEstimate,
     record: MissionRecord,
 }
 
@@ -291,6 +295,7 @@ impl<'a> Mission<'a> {
             obstacles: Vec::new(),
             looked_again: [false; 2],
             approach: Vec::new(),
+            mount: MountingEstimate::NONE,
             record: MissionRecord::default(),
         }
     }
@@ -373,7 +378,10 @@ impl<'a> Mission<'a> {
 
     fn start(&mut self, choice: TargetChoice) -> Option<Command> {
         let frames = self.stack.config.perception.frames_at_start;
-        *self = Mission { robot: self.robot.take(), ..Mission::new(self.stack, self.mode) };
+        // The robot keeps what it knows of itself: its state and its camera's mounting.
+        let mounting = self.record.mounting;
+        *self = Mission { robot: self.robot.take(), mount: self.mount, ..Mission::new(self.stack, self.mode) };
+        self.record.mounting = mounting;
         self.target = choice;
         self.stage = Stage::Measuring { look: Look::Start, wanted: frames, frames: Vec::new() };
         tracing::info!("mission: measuring {choice:?} in {frames} frames at rest");
@@ -397,7 +405,53 @@ impl<'a> Mission<'a> {
         out
     }
 
+    /// `frame` with its camera pose corrected by the mounting the robot knows.
+    fn corrected(&self, mut frame: Arc<RgbdFrame>) -> Arc<RgbdFrame> {
+        if self.mount != MountingEstimate::NONE {
+            let f = Arc::make_mut(&mut frame);
+            f.camera_odom = self.mount.apply(&f.camera_odom);
+        }
+        frame
+    }
+
+    /// Learns the camera's mounting from a frame at rest (once per robot), and
+    /// returns the frames with their poses corrected by it.
+    fn learn_mounting(&mut self, frames: &[Arc<RgbdFrame>]) -> Vec<Arc<RgbdFrame>> {
+        let settings = self.stack.config.mounting;
+        if settings.estimate && self.record.mounting.is_none() {
+            let perception = &self.stack.perception;
+            // The frame with the most depth readings (a failed depth frame has almost none).
+            let first = frames.iter().max_by_key(|f| f.depth.valid_count()).unwrap_or(&frames[0]);
+            let times = &mut self.record.times;
+            let estimate = Self::timed(
+                |t| &mut t.detect_ms,
+                times,
+                || {
+                    let believed = rung_detect::MountingConfig::from_camera_pose(&first.camera_odom);
+                    let detection = perception.detector.detect(&first.depth, &believed).ok();
+                    estimate_mounting(first, perception.camera(), detection.as_ref(), &settings)
+                },
+            );
+            if let Some(m) = estimate {
+                tracing::info!(
+                    "mission: camera mounting corrected by {:.2} deg (std {:.2} deg) from {} vertical and {} horizontal planes and {} rungs",
+                    m.angle_deg(),
+                    m.std_rad.to_degrees(),
+                    m.vertical_planes,
+                    m.horizontal_planes,
+                    m.rung_axes
+                );
+                self.mount = m;
+                self.record.mounting = Some(m);
+                return frames.iter().map(|f| self.corrected(f.clone())).collect();
+            }
+            tracing::warn!("mission: nothing in view tells the camera's mounting; the URDF's is used");
+        }
+        frames.to_vec()
+    }
+
     fn on_frame(&mut self, frame: Arc<RgbdFrame>) -> Option<Command> {
+        let frame = self.corrected(frame);
         match &mut self.stage {
             Stage::Measuring { wanted, frames, look } => {
                 frames.push(frame);
@@ -411,7 +465,7 @@ impl<'a> Mission<'a> {
                 }
             }
             Stage::Driving { plan, motion: Motion::Approach, taken } => {
-                let base = self.stack.base_of(&frame.camera_odom);
+                let base = self.stack.base_of(&self.mount.undo(&frame.camera_odom));
                 let gate = self.stack.config.mission.observation_gate_m;
                 let due = plan
                     .observation_poses
@@ -451,6 +505,8 @@ impl<'a> Mission<'a> {
     }
 
     fn measure_start(&mut self, frames: &[Arc<RgbdFrame>]) -> Option<Command> {
+        let corrected = self.learn_mounting(frames);
+        let frames = &corrected[..];
         let perception = &self.stack.perception;
         let times = &mut self.record.times;
         let mut known: Option<Point3<f64>> = None;

@@ -182,6 +182,12 @@ impl RobotStack {
         base.isometry() * self.camera_in_base
     }
 
+    /// The instant (ns) an image stamped `stamp_ns` shows: the stamp less the camera's
+    /// image delay (`perception.image_delay_s`). The camera's pose is looked up there.
+    pub fn image_instant_ns(&self, stamp_ns: i64) -> i64 {
+        stamp_ns - (self.config.perception.image_delay_s * 1e9).round() as i64
+    }
+
     /// The base pose (odom) of a frame's camera pose.
     pub fn base_of(&self, camera_odom: &Isometry3<f64>) -> Pose2 {
         let base = camera_odom * self.camera_in_base.inverse();

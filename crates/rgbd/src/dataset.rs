@@ -1,7 +1,8 @@
 //! The dataset folder: `camera.yaml` (ROS camera_info), `frames.csv` and the PNGs it names.
 //!
 //! `frames.csv` has a header row and at least the columns `color,depth,u,v` (paths relative to
-//! the folder; `u,v` the representative pixel, column then row, fractional allowed); optional
+//! the folder; `u,v` the representative pixel, column then row, fractional allowed, both empty
+//! when a frame has none: detection needs none, the estimators do); optional
 //! `diameter_mm` (ground truth) and `sequence` (rows with the same value are frames of one
 //! measurement); any other column is kept as it is.
 
@@ -25,16 +26,36 @@ pub struct FrameRow {
     pub color: PathBuf,
     /// The depth PNG (16-bit millimetres), relative to the dataset folder (`depth` column).
     pub depth: PathBuf,
-    /// Representative pixel's column, px.
-    pub u: f64,
-    /// Representative pixel's row, px.
-    pub v: f64,
+    /// The representative pixel (column, row; px), when the row gives one.
+    pub pixel: Option<(f64, f64)>,
     /// The ground-truth diameter, mm (`diameter_mm` column), when given.
     pub diameter_mm: Option<f64>,
     /// The measurement the frame belongs to (`sequence` column), when given.
     pub sequence: Option<String>,
     /// Every column's text, in the order of [`Dataset::headers`].
     pub fields: Vec<String>,
+}
+
+impl FrameRow {
+    /// The representative pixel, or an error naming the row when it gives none.
+    ///
+    /// ```
+    /// # let dir = std::env::temp_dir().join(format!("rung-doc-pixel-{}", std::process::id()));
+    /// # let camera = rung_rgbd::CameraModel::pinhole(4, 3, 2.0, 2.0, 1.5, 1.0);
+    /// let mut d = rung_rgbd::Dataset::create(&dir, camera, &[]).unwrap();
+    /// let row = d.push(&[("color", "c.png".into()), ("depth", "d.png".into())]).unwrap();
+    /// let err = row.pixel().unwrap_err().to_string();
+    /// assert!(err.contains("row 2 has no pixel"), "{err}");
+    /// ```
+    pub fn pixel(&self) -> Result<(f64, f64), RgbdError> {
+        self.pixel.ok_or_else(|| RgbdError::Invalid {
+            what: format!("frames.csv row {}", self.line),
+            message: format!(
+                "row {} has no pixel (`u,v` empty): give the pixel to measure at (only detection reads frames without one)",
+                self.line
+            ),
+        })
+    }
 }
 
 /// A dataset folder, read or being written.
@@ -74,7 +95,9 @@ impl Dataset {
             let line = record.position().map_or(0, |p| p.line());
             let fields: Vec<String> = record.iter().map(str::to_string).collect();
             let row = parse_row(&index, fields, line).map_err(|m| csv_error(line, m))?;
-            dataset.camera.check_pixel(row.u, row.v).map_err(|e| csv_error(line, e.to_string()))?;
+            if let Some((u, v)) = row.pixel {
+                dataset.camera.check_pixel(u, v).map_err(|e| csv_error(line, e.to_string()))?;
+            }
             dataset.rows.push(row);
         }
         if dataset.rows.is_empty() {
@@ -105,7 +128,9 @@ impl Dataset {
         let index = self.column_index().map_err(|m| RgbdError::Invalid { what: "dataset".into(), message: m })?;
         let row = parse_row(&index, fields, line)
             .map_err(|message| RgbdError::Invalid { what: format!("row {line}"), message })?;
-        self.camera.check_pixel(row.u, row.v)?;
+        if let Some((u, v)) = row.pixel {
+            self.camera.check_pixel(u, v)?;
+        }
         self.rows.push(row);
         Ok(self.rows.last().expect("just pushed"))
     }
@@ -245,12 +270,16 @@ fn parse_row(index: &ColumnIndex, fields: Vec<String>, line: u64) -> Result<Fram
         _ => None,
     };
     let sequence = index.sequence.map(|i| text(i).to_string()).filter(|s| !s.is_empty());
+    let pixel = match (text(u).is_empty(), text(v).is_empty()) {
+        (true, true) => None,
+        (false, false) => Some((number(u, "u")?, number(v, "v")?)),
+        _ => return Err("one of `u`, `v` is empty: give both (the pixel) or neither".into()),
+    };
     Ok(FrameRow {
         line,
         color: PathBuf::from(text(color)),
         depth: PathBuf::from(text(depth)),
-        u: number(u, "u")?,
-        v: number(v, "v")?,
+        pixel,
         diameter_mm,
         sequence,
         fields,
@@ -294,7 +323,7 @@ mod tests {
         assert_eq!(read.headers, written.headers);
         assert_eq!(read.camera, written.camera);
         assert_eq!(read.rows, written.rows);
-        assert_eq!(read.rows[1].u, 4.25);
+        assert_eq!(read.rows[1].pixel.map(|p| p.0), Some(4.25));
         assert_eq!(read.column(&read.rows[0], "note"), Some("kept, \"quoted\""));
         assert_eq!(read.sequences(), vec![vec![0, 1], vec![2]]);
         assert_eq!(read.depth(&read.rows[2]).unwrap().get(7, 5), 0.9);

@@ -55,6 +55,20 @@ impl Pose2 {
         let (dx, dy) = (other.x - self.x, other.y - self.y);
         Pose2::new(c * dx + s * dy, -s * dx + c * dy, wrap(other.theta - self.theta))
     }
+
+    /// The pose a share `k` (0 to 1) of the way from this one to `other` (heading along the
+    /// shorter turn).
+    ///
+    /// ```
+    /// use rung_robot::Pose2;
+    /// let a = Pose2::new(0.0, 0.0, 3.0);
+    /// let m = a.lerp(&Pose2::new(2.0, 0.0, -3.0), 0.5);
+    /// assert!((m.x - 1.0).abs() < 1e-12 && (m.theta.abs() - std::f64::consts::PI).abs() < 1e-9);
+    /// ```
+    pub fn lerp(&self, other: &Pose2, k: f64) -> Pose2 {
+        let turn = wrap(other.theta - self.theta);
+        Pose2::new(self.x + k * (other.x - self.x), self.y + k * (other.y - self.y), wrap(self.theta + k * turn))
+    }
 }
 
 /// `a` wrapped into (-pi, pi].

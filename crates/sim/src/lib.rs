@@ -24,6 +24,7 @@
 mod config;
 mod depth_model;
 mod error;
+mod faults;
 mod filter;
 mod judge;
 mod ladder;
@@ -39,11 +40,13 @@ mod shading;
 mod speckle;
 mod trial;
 mod trial_summary;
+mod true_camera;
 mod world;
 
 pub use config::{CameraConfig, ColorConfig, DepthConfig, DepthModel, ProjectorSide, SensorConfig, SpeckleConfig};
 pub use depth_model::grazing_dropout_probability;
 pub use error::SimError;
+pub use faults::{FaultConfig, FaultGroup, FaultPreset, FaultSizes, TrialFaults};
 pub use judge::{
     Failure, FailureReason, HookFigures, Judge, JudgeCriteria, Verdict, BASE_CHECK_STEP_M, JOINT_CHECK_STEP_RAD,
 };
@@ -61,8 +64,7 @@ pub use render::{render, trace, Frame, Trace};
 pub use robot::{MotionConfig, MotionSample, SimRobot};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
-pub use trial::{
-    Evidence, FaultConfig, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
-};
+pub use trial::{Evidence, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner};
 pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, TrialSummary};
+pub use true_camera::{LensWarp, TrueCamera};
 pub use world::{RungGeometry, TrialWorld};

@@ -858,7 +858,8 @@ mod tests {
         assert_eq!(row.diameter_mm, Some(26.0));
         // The depth at the click reads the pipe (or nothing), never the wall.
         let depth = dataset.depth(row).unwrap();
-        let z = depth.get(row.u.round() as u32, row.v.round() as u32) as f64;
+        let (u, v) = row.pixel.unwrap();
+        let z = depth.get(u.round() as u32, v.round() as u32) as f64;
         assert!(z == 0.0 || (z - 1.2).abs() < 0.08, "{z}");
         // Same seed, same bytes.
         for r in &dataset.rows {

@@ -17,7 +17,7 @@ use rung_plan::{BasePathPoint, JointTrajectory, Phase};
 use rung_robot::{DiffDriveGeometry, Odometry, Pose2};
 use serde::{Deserialize, Serialize};
 
-use crate::SimError;
+use crate::{SimError, TrialFaults};
 
 /// How the simulated robot deviates from its commands (`[motion]` in config/trials.toml).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -92,12 +92,20 @@ pub struct SimRobot {
     pub joint_offsets: Vec<f64>,
     /// Per-wheel slip of this robot (fraction), left and right.
     pub slip: (f64, f64),
+    /// The wheels' true radius over the nominal, minus 1 (both wheels).
+    pub wheel_radius_error: f64,
+    /// Each joint's backlash (rad): the link stays put until the motor has taken it up.
+    pub backlash_rad: f64,
+    /// Link minus motor position within the backlash, per joint (rad).
+    pub backlash_lag: Vec<f64>,
     /// Metres the wheels have rolled in all, (|left| + |right|) / 2.
     pub travelled_m: f64,
     /// The robot's clock (s).
     pub clock_s: f64,
     /// Every control period of motion so far.
     pub log: Vec<MotionSample>,
+    /// Where base_link was at the start, truly and by odometry.
+    start: (Pose2, Pose2),
     motion: MotionConfig,
     wheels: DiffDriveGeometry,
     rng: ChaCha8Rng,
@@ -112,24 +120,58 @@ impl SimRobot {
             |std: f64| if std > 0.0 { Normal::new(0.0, std).map_or(0.0, |n| n.sample(&mut rng)) } else { 0.0 };
         let slip = (normal(motion.wheel_slip_std_fraction), normal(motion.wheel_slip_std_fraction));
         let joint_offsets = arm.iter().map(|_| normal(motion.joint_offset_std_rad)).collect();
+        let joints = arm.len();
         SimRobot {
             base_true: start,
             base_odom: start,
             arm_encoders: arm,
             joint_offsets,
             slip,
+            wheel_radius_error: 0.0,
+            backlash_rad: 0.0,
+            backlash_lag: vec![0.0; joints],
             travelled_m: 0.0,
             clock_s: 0.0,
             log: Vec::new(),
+            start: (start, start),
             motion,
             wheels,
             rng,
         }
     }
 
+    /// This robot with a trial's faults on top of its motion errors: joint zeros, backlash,
+    /// wheel slip and radius.
+    pub fn with_faults(mut self, faults: &TrialFaults) -> Self {
+        for (o, f) in self.joint_offsets.iter_mut().zip(&faults.joint_zero_rad) {
+            *o += f;
+        }
+        self.slip.0 += faults.wheel_slip.0;
+        self.slip.1 += faults.wheel_slip.1;
+        self.wheel_radius_error = faults.wheel_radius_error;
+        self.backlash_rad = faults.backlash_rad;
+        self
+    }
+
     /// The arm's true joint positions.
     pub fn arm_true(&self) -> Vec<f64> {
-        self.arm_encoders.iter().zip(&self.joint_offsets).map(|(q, o)| q + o).collect()
+        self.arm_encoders.iter().zip(&self.joint_offsets).zip(&self.backlash_lag).map(|((q, o), b)| q + o + b).collect()
+    }
+
+    /// Where base_link was at time `t_s` on the robot's clock, truly and by odometry: the log
+    /// interpolated (the clock runs only while the robot moves).
+    pub fn pose_at(&self, t_s: f64) -> (Pose2, Pose2) {
+        let after = self.log.partition_point(|s| s.t_s <= t_s);
+        let before =
+            if after == 0 { self.start } else { (self.log[after - 1].base_true, self.log[after - 1].base_odom) };
+        let t0 = if after == 0 { 0.0 } else { self.log[after - 1].t_s };
+        match self.log.get(after) {
+            Some(next) if next.t_s > t0 => {
+                let k = ((t_s - t0) / (next.t_s - t0)).clamp(0.0, 1.0);
+                (before.0.lerp(&next.base_true, k), before.1.lerp(&next.base_odom, k))
+            }
+            _ => before,
+        }
     }
 
     /// What the robot's own sensors report: odometry, the encoders, the wheel travel.
@@ -162,8 +204,9 @@ impl SimRobot {
     fn roll(&mut self, left: f64, right: f64) {
         let noise = Normal::new(0.0, 1.0).expect("unit normal");
         let walk = self.motion.wheel_slip_noise_std_per_sqrt_m;
-        let left_true = left * (1.0 + self.slip.0) + walk * left.abs().sqrt() * noise.sample(&mut self.rng);
-        let right_true = right * (1.0 + self.slip.1) + walk * right.abs().sqrt() * noise.sample(&mut self.rng);
+        let scale = 1.0 + self.wheel_radius_error;
+        let left_true = left * scale * (1.0 + self.slip.0) + walk * left.abs().sqrt() * noise.sample(&mut self.rng);
+        let right_true = right * scale * (1.0 + self.slip.1) + walk * right.abs().sqrt() * noise.sample(&mut self.rng);
         let r = self.wheels.wheel_radius_m;
         let mut truth = Odometry::new(self.wheels.clone(), self.base_true);
         truth.update(left_true / r, right_true / r);
@@ -223,8 +266,12 @@ impl SimRobot {
     fn servo_step(&mut self, target: &[f64], dt: f64) {
         let tau = self.motion.servo_time_constant_s;
         let alpha = if tau > 0.0 { 1.0 - (-dt / tau).exp() } else { 1.0 };
-        for (q, r) in self.arm_encoders.iter_mut().zip(target) {
-            *q += alpha * (r - *q);
+        let half = 0.5 * self.backlash_rad;
+        for ((q, r), lag) in self.arm_encoders.iter_mut().zip(target).zip(&mut self.backlash_lag) {
+            let step = alpha * (r - *q);
+            *q += step;
+            // The link stays where it is until the motor's travel has taken up the play.
+            *lag = (*lag - step).clamp(-half, half);
         }
     }
 

@@ -24,7 +24,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::judge::{Failure, FailureReason, HookFigures, Judge, JudgeCriteria};
 use crate::robot::{MotionConfig, MotionSample, SimRobot};
-use crate::{trace, Frame, LadderProtocol, SensorConfig, SimError, Trace, TrialWorld};
+use crate::{
+    trace, FaultConfig, Frame, LadderProtocol, SensorConfig, SimError, Trace, TrialFaults, TrialWorld, TrueCamera,
+};
 
 /// What only the simulator has (`config/trials.toml`): where trials start, how the robot's
 /// motion deviates from its commands, the faults injected.
@@ -54,15 +56,6 @@ pub struct StartConfig {
     pub distractor_clearance_m: f64,
     /// The arm's joints at the start (rad, joint1..joint6).
     pub arm_rad: Vec<f64>,
-}
-
-/// Errors the simulator injects and the robot is not told.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FaultConfig {
-    /// Added to every diameter the robot measures (m): 0, except to show that the judge
-    /// depends on the truth (`rung trials --diameter-bias-mm`).
-    pub diameter_bias_m: f64,
 }
 
 impl Default for TrialConfig {
@@ -129,6 +122,7 @@ impl TrialConfig {
         if !(bias.is_finite() && bias.abs() < 0.05) {
             return bad(format!("`faults.diameter_bias_m` = {bias}: give less than 0.05 m"));
         }
+        self.faults.realistic.validate("faults.realistic")?;
         self.motion.validate()
     }
 
@@ -196,6 +190,12 @@ pub struct TrialOutcome {
     /// The final estimate's axis off the true axis, as seen from the robot (believed pose
     /// against true pose), across the axis (mm).
     pub centre_error_mm: Option<f64>,
+    /// The faults this trial drew (hidden from the robot).
+    pub faults: Option<TrialFaults>,
+    /// The camera mounting's correction the robot estimated (deg), when it did.
+    pub mounting_correction_deg: Option<f64>,
+    /// Gravity as the robot saw it after its mounting estimate, off the truth (deg).
+    pub gravity_error_deg: Option<f64>,
     /// Frames in which the rung was seen at the start.
     pub sightings_at_start: usize,
     /// Frames in which the rung was seen during the approach.
@@ -229,6 +229,9 @@ impl TrialOutcome {
             start_centre_error_mm: None,
             diameter_error_mm: None,
             centre_error_mm: None,
+            faults: None,
+            mounting_correction_deg: None,
+            gravity_error_deg: None,
             sightings_at_start: 0,
             sightings_on_approach: 0,
             remeasured_at_rest: 0,
@@ -270,6 +273,9 @@ pub struct Simulator {
     pub camera_in_base: Isometry3<f64>,
     /// The arm's joint names (joint1..joint6).
     pub joint_names: Vec<String>,
+    /// How long after the instant they show the camera's images are stamped when no fault is
+    /// drawn (s): what the robot is configured with, so that no fault means none.
+    pub nominal_image_delay_s: f64,
 }
 
 /// The first frame number of the frames measured at rest after a refusal.
@@ -292,7 +298,8 @@ impl Simulator {
         let wheels = DiffDriveGeometry::from_model(model)?;
         let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link)?;
         let joint_names = chain.joints().iter().map(|j| j.name.clone()).collect();
-        Ok(Simulator { config, sensor, judge, wheels, camera_in_base, joint_names })
+        let nominal_image_delay_s = 0.0;
+        Ok(Simulator { config, sensor, judge, wheels, camera_in_base, joint_names, nominal_image_delay_s })
     }
 
     /// The camera as its driver reports it (the `camera_info` the robot is given).
@@ -305,9 +312,25 @@ impl Simulator {
         TrialWorld::generate(&self.config.ladder_protocol(), &self.camera_in_base, seed, 0)
     }
 
-    /// The robot of trial `seed` at the world's start, arm stowed.
+    /// The robot of trial `seed` at the world's start, arm stowed, without faults.
     pub fn robot(&self, world: &TrialWorld, seed: u64) -> SimRobot {
         SimRobot::new(world.start, self.config.start.arm_rad.clone(), self.config.motion, self.wheels.clone(), seed)
+    }
+
+    /// The faults of trial `seed`, as the config's preset draws them. With no stamp delay
+    /// drawn the camera's images are as late as the robot is configured to believe.
+    pub fn faults(&self, seed: u64) -> TrialFaults {
+        let sizes = self.config.faults.sizes();
+        let mut faults = TrialFaults::draw(&sizes, self.joint_names.len(), seed);
+        if sizes.stamp_delay_s == [0.0, 0.0] {
+            faults.stamp_delay_s = self.nominal_image_delay_s;
+        }
+        faults
+    }
+
+    /// The camera of a robot with `faults`, as it truly is.
+    pub fn true_camera(&self, faults: TrialFaults) -> TrueCamera {
+        TrueCamera::new(&self.sensor, &self.camera_in_base, faults)
     }
 
     /// The world traced from the camera of a robot whose base truly stands at `robot.base_true`.
@@ -337,6 +360,7 @@ struct Trial<'a> {
     runner: &'a TrialRunner,
     world: TrialWorld,
     robot: SimRobot,
+    camera: TrueCamera,
     seed: u64,
     outcome: TrialOutcome,
     color: Option<ColorImage>,
@@ -351,6 +375,8 @@ impl TrialRunner {
     /// camera the simulated sensor's `camera_info`, the diameter bias of `config.faults`).
     pub fn new(config: TrialConfig, sensor: SensorConfig, stack: &StackConfig) -> Result<Self, SimError> {
         let sim = Simulator::new(config, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
+        let mut sim = sim;
+        sim.nominal_image_delay_s = stack.hook.perception.image_delay_s;
         let mut robot_stack = RobotStack::new(&sim.camera(), stack)?;
         robot_stack.perception.diameter_offset_m = sim.config.faults.diameter_bias_m;
         Ok(TrialRunner { sim, stack: robot_stack })
@@ -359,11 +385,14 @@ impl TrialRunner {
     /// Runs the trial of `seed`; `keep_evidence` keeps the start frame and plan of a failure.
     pub fn run(&self, seed: u64, keep_evidence: bool) -> Result<TrialOutcome, SimError> {
         let world = self.sim.world(seed)?;
-        let robot = self.sim.robot(&world, seed);
+        let faults = self.sim.faults(seed);
+        let robot = self.sim.robot(&world, seed).with_faults(&faults);
+        let camera = self.sim.true_camera(faults.clone());
         let mut trial = Trial {
             runner: self,
             world,
             robot,
+            camera,
             seed,
             outcome: TrialOutcome::unfinished(seed),
             color: None,
@@ -381,6 +410,15 @@ impl TrialRunner {
         outcome.sightings_at_start = record.sightings_at_start;
         outcome.sightings_on_approach = record.sightings_on_approach;
         outcome.remeasured_at_rest = record.second_looks;
+        outcome.faults = Some(faults);
+        outcome.mounting_correction_deg = record.mounting.map(|m| m.angle_deg());
+        if let Some(m) = record.mounting {
+            // Gravity in the true camera against gravity in the camera the robot believes.
+            let start = trial.world.start.isometry();
+            let truth = (start * trial.camera.camera_in_base).inverse() * -nalgebra::Vector3::z();
+            let believed = m.apply(&self.stack.camera_in_odom(&trial.world.start)).inverse() * -nalgebra::Vector3::z();
+            outcome.gravity_error_deg = Some(truth.angle(&believed).to_degrees());
+        }
         outcome.odometry_error_m = trial.robot.odometry_error_m();
         let log = &trial.robot.log;
         let decimate = |f: fn(&MotionSample) -> [f64; 3]| -> Vec<[f64; 3]> {
@@ -405,6 +443,29 @@ impl TrialRunner {
     }
 }
 
+/// Where the base truly stood at the instant the camera's newest image shows: its stamp (the
+/// robot's clock now) less the camera's true delay.
+fn shown(camera: &TrueCamera, robot: &SimRobot) -> rung_robot::Pose2 {
+    robot.pose_at(robot.clock_s - camera.faults.stamp_delay_s).0
+}
+
+/// Frame `index` of `traced` as the robot's driver delivers it: stamped now, with the camera's
+/// pose in odom as the robot looks it up (odometry at the stamp less the robot's own idea of
+/// the delay, and the URDF's mount).
+fn delivered(
+    camera: &TrueCamera,
+    traced: &Trace,
+    stack: &RobotStack,
+    robot: &SimRobot,
+    seed: u64,
+    index: u64,
+) -> Arc<RgbdFrame> {
+    let Frame { depth, color } = camera.sense(traced, seed, index);
+    let stamp_ns = (robot.clock_s * 1e9).round() as i64;
+    let looked_up = robot.pose_at(stack.image_instant_ns(stamp_ns) as f64 * 1e-9).1;
+    Arc::new(RgbdFrame { depth, color: Some(color), camera_odom: stack.camera_in_odom(&looked_up), stamp_ns })
+}
+
 fn failure(reason: FailureReason, detail: impl Into<String>) -> Failure {
     Failure { reason, detail: detail.into() }
 }
@@ -420,13 +481,7 @@ impl Trial<'_> {
     /// The camera's frame `index` from where the robot truly stands, as the robot's driver
     /// delivers it: stamped, with the camera's pose in odom as the robot believes it.
     fn frame(&self, traced: &Trace, index: u64) -> Arc<RgbdFrame> {
-        let Frame { depth, color } = traced.sense(self.seed, index);
-        Arc::new(RgbdFrame {
-            depth,
-            color: Some(color),
-            camera_odom: self.runner.stack.camera_in_odom(&self.robot.base_odom),
-            stamp_ns: (self.robot.clock_s * 1e9) as i64,
-        })
+        delivered(&self.camera, traced, &self.runner.stack, &self.robot, self.seed, index)
     }
 
     /// Plays the mission to its end: answers each command as the world would.
@@ -438,7 +493,10 @@ impl Trial<'_> {
             self.check_target(mission)?;
             command = match command {
                 Some(Command::Measure { frames, look }) => {
-                    let traced = self.timed(|t| &mut t.render_ms, |s| s.runner.sim.trace(&s.world, &s.robot));
+                    let traced = self.timed(
+                        |t| &mut t.render_ms,
+                        |s| s.camera.trace(&s.world.ladder.scene, &shown(&s.camera, &s.robot)),
+                    );
                     let traced = traced.map_err(render_error)?;
                     let first = match look {
                         Look::Start => {
@@ -477,20 +535,14 @@ impl Trial<'_> {
                     let mut mission_ms = 0.0;
                     let mut render_failed = None;
                     let mut robot = self.robot.clone();
-                    let (sim, world, stack, seed) = (&self.runner.sim, &self.world, &self.runner.stack, self.seed);
+                    let (camera, world, stack, seed) = (&self.camera, &self.world, &self.runner.stack, self.seed);
                     let first = self.rest_frames + self.approach_frames;
                     let mut taken = 0u64;
                     robot.drive(&plan.base_path, &observe, |at| {
                         let t = Instant::now();
-                        let frame = sim.trace(world, at).map(|traced| {
-                            let Frame { depth, color } = traced.sense(seed, first + taken);
-                            Arc::new(RgbdFrame {
-                                depth,
-                                color: Some(color),
-                                camera_odom: stack.camera_in_odom(&at.base_odom),
-                                stamp_ns: (at.clock_s * 1e9) as i64,
-                            })
-                        });
+                        let frame = camera
+                            .trace(&world.ladder.scene, &shown(camera, at))
+                            .map(|traced| delivered(camera, &traced, stack, at, seed, first + taken));
                         render_ms += t.elapsed().as_secs_f64() * 1e3;
                         taken += 1;
                         match frame {

@@ -117,13 +117,11 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<()> {
             let frames: Vec<WindowFrame> = rows
                 .iter()
                 .enumerate()
-                .map(|(k, &i)| WindowFrame {
-                    depth: &depths[k],
-                    color: colors.as_ref().map(|c| &*c[k]),
-                    u: dataset.rows[i].u,
-                    v: dataset.rows[i].v,
+                .map(|(k, &i)| {
+                    let (u, v) = dataset.rows[i].pixel()?;
+                    Ok(WindowFrame { depth: &depths[k], color: colors.as_ref().map(|c| &*c[k]), u, v })
                 })
-                .collect();
+                .collect::<anyhow::Result<_>>()?;
             let start = Instant::now();
             let window = estimator.estimate_window(&frames);
             bar.inc(rows.len() as u64);

@@ -12,6 +12,7 @@ pub mod stack_args;
 pub mod trials;
 mod trials_dds;
 mod trials_report;
+pub mod trials_sweep;
 
 use std::path::Path;
 use std::time::Instant;
@@ -65,7 +66,8 @@ pub fn count_frames(dataset: &Dataset, counter: &PointCounter) -> anyhow::Result
         .map(|row| {
             let depth = dataset.depth(row).with_context(|| format!("frames.csv line {}", row.line))?;
             let start = Instant::now();
-            let measurement = counter.measure(&depth, row.u, row.v).map_err(|e| e.to_string());
+            let (u, v) = row.pixel()?;
+            let measurement = counter.measure(&depth, u, v).map_err(|e| e.to_string());
             let seconds = start.elapsed().as_secs_f64();
             bar.inc(1);
             Ok(FrameCount { measurement, seconds })

@@ -94,6 +94,10 @@ pub struct SimArgs {
     /// Add this much (mm) to every diameter the robot measures: the judge must notice.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub diameter_bias_mm: f64,
+    /// The faults each trial draws, hidden from the robot: none, realistic or harsh (twice
+    /// realistic); default the trials config's `faults.preset`.
+    #[arg(long, value_name = "PRESET")]
+    pub faults: Option<rung_sim::FaultPreset>,
 }
 
 impl SimArgs {
@@ -107,6 +111,9 @@ impl SimArgs {
         }
         if self.diameter_bias_mm != 0.0 {
             out.extend(["--diameter-bias-mm".to_string(), self.diameter_bias_mm.to_string()]);
+        }
+        if let Some(preset) = self.faults {
+            out.extend(["--faults".to_string(), preset.to_string()]);
         }
         out
     }
@@ -128,6 +135,9 @@ impl SimArgs {
             rung_sim::TrialConfig::default,
         )?;
         config.faults.diameter_bias_m += self.diameter_bias_mm * 1e-3;
+        if let Some(preset) = self.faults {
+            config.faults.preset = preset;
+        }
         config.validate()?;
         let sensor_default = config_dir.join("sensor.toml");
         let sensor = super::config_or_default(
@@ -165,6 +175,8 @@ mod tests {
             "t.toml",
             "--diameter-bias-mm",
             "-2.5",
+            "--faults",
+            "harsh",
             "--config-dir",
             "conf",
         ];
@@ -176,6 +188,7 @@ mod tests {
         assert_eq!(first.stack, second.stack);
         assert_eq!(first.sim, second.sim);
         assert!(again.contains(&"--calibration".to_string()) && again.contains(&"-2.5".to_string()));
+        assert_eq!(second.sim.faults, Some(rung_sim::FaultPreset::Harsh));
         // Defaults give no flags.
         let plain = Both::parse_from(["x"]);
         assert!(plain.stack.replay_flags().is_empty() && plain.sim.replay_flags().is_empty());

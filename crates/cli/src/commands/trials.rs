@@ -28,6 +28,18 @@ pub struct TrialsArgs {
     /// `scripts/netns-run.sh rung trials --over-dds ...`.
     #[arg(long)]
     pub over_dds: bool,
+    /// Switch the robot's answers to the world's errors off: no mounting estimate from the
+    /// scene, no image-delay compensation (to measure what they buy).
+    #[arg(long)]
+    pub no_answers: bool,
+    /// A sensitivity sweep: success against the size of one fault group (mounting, position,
+    /// intrinsics, depth, latency, arm, base; `all` for each in turn), the others at zero,
+    /// `--count` trials per point, with and without the robot's answers.
+    #[arg(long, value_name = "GROUP")]
+    pub sweep: Option<String>,
+    /// The sweep's sizes, as multiples of the realistic size.
+    #[arg(long, value_delimiter = ',', default_value = "0,0.5,1,1.5,2")]
+    pub sweep_steps: Vec<f64>,
     #[command(flatten)]
     pub sim: SimArgs,
     #[command(flatten)]
@@ -40,6 +52,9 @@ impl TrialsArgs {
         let mut words =
             vec!["rung".to_string(), "trials".into(), "--seed".into(), seed.to_string(), "--count".into(), "1".into()];
         words.extend(self.sim.replay_flags());
+        if self.no_answers {
+            words.push("--no-answers".into());
+        }
         words.extend(self.stack.replay_flags());
         words.join(" ")
     }
@@ -48,51 +63,88 @@ impl TrialsArgs {
 /// The trial runner the arguments describe.
 pub fn runner(args: &TrialsArgs) -> anyhow::Result<TrialRunner> {
     let (config, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
-    let stack = args.stack.load()?;
+    let mut stack = args.stack.load()?;
+    if args.no_answers {
+        without_answers(&mut stack);
+    }
     Ok(TrialRunner::new(config, sensor, &stack)?)
+}
+
+/// The robot's answers to the world's errors switched off.
+pub fn without_answers(stack: &mut rung_hook::StackConfig) {
+    stack.hook.perception.image_delay_s = 0.0;
+    stack.hook.mounting.estimate = false;
+}
+
+/// Runs trials `seed..seed + count` in parallel, with a progress bar.
+pub fn run_batch(runner: &TrialRunner, seed: u64, count: usize, keep: bool) -> anyhow::Result<Vec<TrialOutcome>> {
+    let bar = crate::progress::bar(count, "trials");
+    let failed = AtomicUsize::new(0);
+    let outcomes = (0..count as u64)
+        .into_par_iter()
+        .map(|k| {
+            let seed = seed.wrapping_add(k);
+            let outcome = runner.run(seed, keep).map_err(|e| anyhow::anyhow!("trial of seed {seed}: {e}"))?;
+            if !outcome.success {
+                let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
+                bar.set_message(format!("{n} failed"));
+            }
+            bar.inc(1);
+            Ok(outcome)
+        })
+        .collect::<anyhow::Result<Vec<TrialOutcome>>>()?;
+    bar.finish_and_clear();
+    Ok(outcomes)
+}
+
+/// The mounting estimates' figures: how far gravity as the robot saw it was from the truth.
+fn print_mounting(outcomes: &[TrialOutcome]) {
+    let errors: Vec<f64> = outcomes.iter().filter_map(|o| o.gravity_error_deg).collect();
+    if errors.is_empty() {
+        return;
+    }
+    let drawn: Vec<f64> = outcomes
+        .iter()
+        .filter_map(|o| o.faults.as_ref())
+        .map(|f| f.mounting_rad[0].hypot(f.mounting_rad[2]).to_degrees())
+        .collect();
+    let (e, d) = (rung_sim::ErrorStats::of(&errors), rung_sim::ErrorStats::of(&drawn));
+    println!(
+        "camera mounting (pitch and roll): drawn off by |mean| {:.2} deg (p95 {:.2}); after the robot's estimate gravity off by |mean| {:.2} deg (p95 {:.2}) in {} trials",
+        d.mean_abs, d.p95_abs, e.mean_abs, e.p95_abs, e.count
+    );
 }
 
 pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
     if args.count == 0 || args.count > 1_000_000 {
         anyhow::bail!("--count {}: give 1 to 1000000 trials", args.count);
     }
+    if args.sweep.is_some() {
+        return super::trials_sweep::run(&args);
+    }
     let runner = runner(&args)?;
     let started = Instant::now();
     let outcomes = if args.over_dds {
         super::trials_dds::run(&args, &runner)?
     } else {
-        let bar = crate::progress::bar(args.count, "trials");
-        let failed = AtomicUsize::new(0);
-        let keep = args.report.is_some();
-        let outcomes = (0..args.count as u64)
-            .into_par_iter()
-            .map(|k| {
-                let seed = args.seed.wrapping_add(k);
-                let outcome = runner.run(seed, keep).map_err(|e| anyhow::anyhow!("trial of seed {seed}: {e}"))?;
-                if !outcome.success {
-                    let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
-                    bar.set_message(format!("{n} failed"));
-                }
-                bar.inc(1);
-                Ok(outcome)
-            })
-            .collect::<anyhow::Result<Vec<TrialOutcome>>>()?;
-        bar.finish_and_clear();
-        outcomes
+        run_batch(&runner, args.seed, args.count, args.report.is_some())?
     };
     let seconds = started.elapsed().as_secs_f64();
     let summary = TrialSummary::of(&outcomes);
     println!(
-        "{} trials{} from seed {} (diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads",
+        "{} trials{} from seed {} (faults {}{}, diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads",
         args.count,
         if args.over_dds { " over DDS" } else { "" },
         args.seed,
+        runner.sim.config.faults.preset,
+        if args.no_answers { ", the robot's answers off" } else { "" },
         runner.sim.config.faults.diameter_bias_m * 1e3,
         seconds,
         60.0 * args.count as f64 / seconds,
         rayon::current_num_threads()
     );
     println!("{summary}");
+    print_mounting(&outcomes);
     for o in outcomes.iter().filter(|o| !o.success).take(10) {
         if let Some(f) = &o.failure {
             println!("  seed {}: {}: {}", o.seed, f.reason.name(), f.detail);

@@ -11,7 +11,7 @@ use rung_sim::{TrialOutcome, TrialSummary};
 
 use super::trials::TrialsArgs;
 
-fn write_file(path: &Path, bytes: impl AsRef<[u8]>) -> anyhow::Result<()> {
+pub(super) fn write_file(path: &Path, bytes: impl AsRef<[u8]>) -> anyhow::Result<()> {
     std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
