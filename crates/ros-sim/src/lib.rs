@@ -188,7 +188,10 @@ fn render_loop(
     while !stop.load(Ordering::Relaxed) {
         let started = Instant::now();
         let base = *pose.lock().unwrap_or_else(|e| e.into_inner());
-        let stamp = clock.now();
+        // Stamped as a camera driver does: as late after the instant it shows as the camera's
+        // delay.
+        let delay_ns = (sim.nominal_image_delay_s * 1e9).round() as i64;
+        let stamp = convert::time_of_ns(convert::time_ns(&clock.now()) + delay_ns);
         let fresh = cached.as_ref().is_none_or(|(p, _)| p != &base);
         if fresh {
             match sim.trace_from(world, &base) {

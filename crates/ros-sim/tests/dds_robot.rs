@@ -37,9 +37,9 @@ fn a_click_on_an_848x480_camera_gives_the_right_diameter() {
     (sensor.camera.width_px, sensor.camera.height_px) = (848, 480);
     (sensor.camera.fx_px, sensor.camera.fy_px, sensor.camera.cx_px, sensor.camera.cy_px) = (608.0, 607.0, 421.3, 243.8);
     let s = stack();
-    let wide: &'static Simulator = Box::leak(Box::new(
-        Simulator::new(Default::default(), sensor, &s.robot_model, &s.robot, &s.planner.claw).unwrap(),
-    ));
+    let mut sim = Simulator::new(Default::default(), sensor, &s.robot_model, &s.robot, &s.planner.claw).unwrap();
+    sim.nominal_image_delay_s = s.hook.perception.image_delay_s;
+    let wide: &'static Simulator = Box::leak(Box::new(sim));
     let (world, index, surface) = target(seed);
     let truth = world.rungs[index].diameter_m;
     let mut nodes = Nodes::new();

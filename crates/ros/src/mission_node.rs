@@ -235,8 +235,9 @@ struct Counters {
     last_refusal: Option<String>,
 }
 
-/// The camera's pose in odom for an image of `frame_id` stamped `stamp_ns`: TF when it carries
-/// the odom frame (or must), else odometry with the URDF's mount.
+/// The camera's pose in odom for an image of `frame_id` stamped `stamp_ns`, at the instant the
+/// image shows (the stamp less the camera's image delay): TF when it carries the odom frame (or
+/// must), else odometry with the URDF's mount.
 fn camera_pose(
     tf: &TfBuffer,
     robot: &RobotInput,
@@ -247,6 +248,7 @@ fn camera_pose(
 ) -> Result<Isometry3<f64>, String> {
     let frames = &config.frames;
     let frame = if frame_id.is_empty() { frames.camera_optical.as_str() } else { frame_id };
+    let stamp_ns = stack.image_instant_ns(stamp_ns);
     let use_tf = match frames.camera_pose {
         CameraPoseSource::Tf => true,
         CameraPoseSource::Odometry => false,

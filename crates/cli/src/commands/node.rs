@@ -151,7 +151,9 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     match args.mode {
         Mode::Sim => {
             let (trials, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
-            let sim = rung_sim::Simulator::new(trials, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
+            let mut sim =
+                rung_sim::Simulator::new(trials, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
+            sim.nominal_image_delay_s = stack.hook.perception.image_delay_s;
             rung_ros_sim::run(&config, &ros, &sim, args.seed, stop)?
         }
         Mode::Assist => rung_ros::assist::run(&config, &ros, &stack, camera, stop)?,

@@ -41,8 +41,11 @@ pub fn sim() -> &'static Simulator {
     static SIM: OnceLock<Simulator> = OnceLock::new();
     SIM.get_or_init(|| {
         let s = stack();
-        Simulator::new(Default::default(), Default::default(), &s.robot_model, &s.robot, &s.planner.claw)
-            .expect("the simulator builds")
+        let mut sim = Simulator::new(Default::default(), Default::default(), &s.robot_model, &s.robot, &s.planner.claw)
+            .expect("the simulator builds");
+        // Its camera as late as the robot believes.
+        sim.nominal_image_delay_s = s.hook.perception.image_delay_s;
+        sim
     })
 }
 
