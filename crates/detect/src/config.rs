@@ -127,6 +127,11 @@ pub struct ClusterConfig {
     /// axis (beyond a rung's radius plus 3 depth-noise sigmas, `grid.gap_m` deep) at most this
     /// fraction of the readings on it. A table's or a box's edge has its top face there.
     pub max_shell_fraction: f64,
+    /// A shell that is all straight behind the axis, with the readings above and below it
+    /// within this ratio of each other, is a wall behind the rung (a ladder leaning on it, its
+    /// top rungs centimetres in front), not an edge's continuing face: the rung stands free of
+    /// it.
+    pub min_backdrop_balance: f64,
 }
 
 impl Default for ClusterConfig {
@@ -139,6 +144,7 @@ impl Default for ClusterConfig {
             axis_inlier_m: 0.03,
             max_gap_m: 0.03,
             max_shell_fraction: 0.1,
+            min_backdrop_balance: 0.3,
         }
     }
 }

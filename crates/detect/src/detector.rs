@@ -270,7 +270,7 @@ impl Detector {
             s_lo = s_lo.min(t);
             s_hi = s_hi.max(t);
         }
-        let first = self.scan(depth, &centroid, &axis, (s_lo, s_hi)).ok_or("its axis leaves the view")?;
+        let first = self.scan(depth, &centroid, &axis, (s_lo, s_hi), down).ok_or("its axis leaves the view")?;
         let (lo, hi) = first.extent();
         let fit = first.sum_within(&first.inliers, lo, hi);
         if fit.count < 3 {
@@ -278,14 +278,20 @@ impl Detector {
         }
         let shift = (fit.mean() - centroid).dot(&axis);
         let (centroid, (axis, _)) = (fit.mean(), self.fitted_axis(&fit, down)?);
-        let second = self.scan(depth, &centroid, &axis, (lo - shift, hi - shift)).ok_or("its axis leaves the view")?;
+        let second =
+            self.scan(depth, &centroid, &axis, (lo - shift, hi - shift), down).ok_or("its axis leaves the view")?;
         let (lo, hi) = second.extent();
         let extent = hi - lo;
         if extent < c.cluster.min_extent_m {
             return Err(format!("{:.0} mm long, at least {:.0} mm needed", extent * 1e3, c.cluster.min_extent_m * 1e3));
         }
-        let (near, shell) = second.counts_within(lo + 0.25 * extent, hi - 0.25 * extent);
-        if shell as f64 > c.cluster.max_shell_fraction * near.max(1) as f64 {
+        let (near, shell, [above, below]) = second.counts_within(lo + 0.25 * extent, hi - 0.25 * extent);
+        // A wall close behind the rung (a ladder leaning on it) fills the shell straight behind
+        // the axis above and below it alike; an edge's own faces continue on one side, or
+        // beside it.
+        let backdrop = (above + below) as f64 >= BACKDROP_SHARE * shell as f64
+            && above.min(below) as f64 >= c.cluster.min_backdrop_balance * above.max(below) as f64;
+        if shell as f64 > c.cluster.max_shell_fraction * near.max(1) as f64 && !backdrop {
             return Err(format!(
                 "not free-standing: {shell} readings just behind its {near} (a surface continues behind it: an edge, not a rung)"
             ));
@@ -380,6 +386,7 @@ impl Detector {
         centroid: &Point3<f64>,
         axis: &Unit<Vector3<f64>>,
         span: (f64, f64),
+        down: &Unit<Vector3<f64>>,
     ) -> Option<LineScan> {
         const REACH_M: f64 = 0.15;
         let c = &self.config.cluster;
@@ -409,6 +416,7 @@ impl Detector {
             inliers: vec![Moments::default(); bins],
             image: vec![Moments::default(); bins],
             shell: vec![0; bins],
+            behind: vec![[0; 2]; bins],
             max_gap_bins: (c.max_gap_m / BIN_M).round() as usize,
         };
         // Per pixel in f32, relative to the centroid (distances of centimetres, to well under
@@ -417,6 +425,9 @@ impl Detector {
             ((c.axis_inlier_m * c.axis_inlier_m) as f32, (inner * inner) as f32, (outer * outer) as f32);
         let (cx, cy, cz) = (centroid.x as f32, centroid.y as f32, centroid.z as f32);
         let (ax, ay, az) = (axis.x as f32, axis.y as f32, axis.z as f32);
+        let view = centroid.coords.normalize();
+        let (vx, vy, vz) = (view.x as f32, view.y as f32, view.z as f32);
+        let (dx, dy, dz) = (down.x as f32, down.y as f32, down.z as f32);
         let (offset32, per_bin, bins32) = (offset as f32, (1.0 / BIN_M) as f32, bins as f32);
         let mut visit = |u: u32, v: u32| {
             let z = depth.data[(v * depth.width + u) as usize];
@@ -437,6 +448,14 @@ impl Detector {
                 scan.image[k as usize].add(&Vector3::new(x as f64, y as f64, 0.0));
             } else if d2 > inner2 && d2 <= outer2 {
                 scan.shell[k as usize] += 1;
+                // From the axis to the reading, across the axis: mostly straight behind the
+                // rung along the line of sight, above or below its axis?
+                let (px, py, pz) = (wx - t * ax, wy - t * ay, wz - t * az);
+                let along_view = px * vx + py * vy + pz * vz;
+                if along_view > BEHIND_COS * d2.sqrt() {
+                    let below = px * dx + py * dy + pz * dz > 0.0;
+                    scan.behind[k as usize][usize::from(below)] += 1;
+                }
             }
         };
         let slope = if (along.1 - along.0).abs() > 1e-9 { (across.1 - across.0) / (along.1 - along.0) } else { 0.0 };
@@ -648,7 +667,31 @@ impl MountingConfig {
             camera_height_m: camera.translation.vector.z,
         }
     }
+
+    /// A camera pose (odom, z up, the floor at z = 0) with this mounting: its height, pitch
+    /// and roll (its heading is arbitrary).
+    ///
+    /// ```
+    /// let m = rung_detect::MountingConfig { camera_pitch_down_deg: 12.0, camera_roll_deg: -1.5, camera_height_m: 0.9 };
+    /// let back = rung_detect::MountingConfig::from_camera_pose(&m.camera_pose());
+    /// assert!((back.camera_pitch_down_deg - 12.0).abs() < 1e-9 && (back.camera_roll_deg + 1.5).abs() < 1e-9);
+    /// assert!((back.camera_height_m - 0.9).abs() < 1e-12);
+    /// ```
+    pub fn camera_pose(&self) -> nalgebra::Isometry3<f64> {
+        let (p, r) = (self.camera_pitch_down_deg.to_radians(), self.camera_roll_deg.to_radians());
+        let down = Vector3::new(p.cos() * r.sin(), p.cos() * r.cos(), p.sin());
+        let rotation = nalgebra::UnitQuaternion::rotation_between(&down, &-Vector3::z())
+            .unwrap_or_else(|| nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+        nalgebra::Isometry3::from_parts(Vector3::new(0.0, 0.0, self.camera_height_m).into(), rotation)
+    }
 }
+
+/// A shell reading is straight behind the axis when its offset from the axis is within
+/// acos(0.7) = 46 deg of the line of sight.
+const BEHIND_COS: f32 = 0.7;
+
+/// A shell whose readings are at least this share straight behind the axis may be a wall.
+const BACKDROP_SHARE: f64 = 0.8;
 
 /// The line scans read every this many pixels along and across the line.
 const SCAN_STEP: usize = 2;
@@ -664,6 +707,9 @@ struct LineScan {
     /// The inliers' normalised image coordinates `(x, y, 0)`, per bin.
     image: Vec<Moments>,
     shell: Vec<usize>,
+    /// Of the shell, the readings straight behind the axis along the line of sight, above and
+    /// below it, per bin.
+    behind: Vec<[usize; 2]>,
     max_gap_bins: usize,
 }
 
@@ -714,13 +760,15 @@ impl LineScan {
         m
     }
 
-    /// Inlier and shell counts of the bins within `[lo, hi]`.
-    fn counts_within(&self, lo: f64, hi: f64) -> (usize, usize) {
+    /// Inlier and shell counts of the bins within `[lo, hi]`, and of the shell the readings
+    /// straight behind the axis above and below it.
+    fn counts_within(&self, lo: f64, hi: f64) -> (usize, usize, [usize; 2]) {
         if hi <= lo {
-            return (0, 0);
+            return (0, 0, [0; 2]);
         }
         let range = self.bins_within(lo, hi);
-        (range.clone().map(|k| self.inliers[k].count).sum(), range.map(|k| self.shell[k]).sum())
+        let behind = range.clone().fold([0; 2], |acc, k| [acc[0] + self.behind[k][0], acc[1] + self.behind[k][1]]);
+        (range.clone().map(|k| self.inliers[k].count).sum(), range.map(|k| self.shell[k]).sum(), behind)
     }
 }
 

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
-use rung_rgbd::{Dataset, FrameRow};
+use rung_rgbd::{Dataset, DepthImage, FrameRow};
 use serde::Deserialize;
 
 use crate::{DetectError, Detection, Detector, MountingConfig};
@@ -309,7 +309,11 @@ impl fmt::Display for DetectionReport {
 
 /// Detects rungs in every frame of `dataset` (frames in parallel) and compares them with the
 /// truth sidecars; frames are seen with the mounting of [`frame_mounting`].
-pub fn evaluate(dataset: &Dataset, detector: &Detector) -> Result<DetectionReport, DetectError> {
+pub fn evaluate(
+    dataset: &Dataset,
+    detector: &Detector,
+    mounting_of: &(dyn Fn(&FrameRow, &DepthImage) -> MountingConfig + Sync),
+) -> Result<DetectionReport, DetectError> {
     let outcomes = dataset
         .rows
         .par_iter()
@@ -321,8 +325,8 @@ pub fn evaluate(dataset: &Dataset, detector: &Detector) -> Result<DetectionRepor
                 })?;
             let truth = read_truth(&dataset.root.join(truth_name))?;
             let depth = dataset.depth(row)?;
-            let mounting = frame_mounting(dataset, row, &detector.config.mounting);
             let start = Instant::now();
+            let mounting = mounting_of(row, &depth);
             let detection = detector.detect(&depth, &mounting);
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let outcome = match detection {

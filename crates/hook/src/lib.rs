@@ -25,7 +25,7 @@ pub use frame::{RgbdFrame, RobotSnapshot};
 pub use mission::{
     Command, Ending, Event, Look, Mission, MissionMode, MissionRecord, MissionTimes, Motion, Refusal, TargetChoice,
 };
-pub use mounting::{estimate_mounting, MountingEstimate, MountingSettings};
+pub use mounting::{estimate_mounting, mounting_from_scene, MountingEstimate, MountingSettings};
 pub use occupancy::{candidate_obstacles, occupancy_obstacles, planner_obstacles};
 pub use perception::{Measured, Perception, Sighting};
 pub use stack::{diameter_model, RobotStack, StackConfig, StackPaths};

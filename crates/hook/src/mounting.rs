@@ -57,6 +57,9 @@ pub struct MountingEstimate {
     pub horizontal_planes: usize,
     /// Rung axes that entered it.
     pub rung_axes: usize,
+    /// The camera's height above the lowest horizontal plane below it (the floor, m), when one
+    /// entered the estimate.
+    pub floor_distance_m: Option<f64>,
 }
 
 impl MountingEstimate {
@@ -67,6 +70,7 @@ impl MountingEstimate {
         vertical_planes: 0,
         horizontal_planes: 0,
         rung_axes: 0,
+        floor_distance_m: None,
     };
 
     /// `camera_odom` (the URDF's mounting) corrected by this estimate.
@@ -102,10 +106,12 @@ impl Samples {
     }
 }
 
-/// A plane through points: its unit normal and how many points it holds.
+/// A plane through points: its unit normal, its offset (`normal . p` on it) and how many
+/// points it holds.
 #[derive(Debug, Clone, Copy)]
 struct Plane {
     normal: Vector3<f64>,
+    offset: f64,
     inliers: usize,
 }
 
@@ -158,7 +164,7 @@ fn planes(points: &mut Vec<Point3<f64>>, settings: &MountingSettings, min: usize
         }
         let (inliers, rest): (Vec<Point3<f64>>, Vec<Point3<f64>>) =
             points.iter().partition(|p| inlier(settings, p, &centre, &normal, 1.0));
-        found.push(Plane { normal, inliers: inliers.len() });
+        found.push(Plane { normal, offset: normal.dot(&centre.coords), inliers: inliers.len() });
         *points = rest;
     }
     found
@@ -201,12 +207,14 @@ pub fn estimate_mounting(
         if along.abs() < tolerance.sin() {
             observations.push(Observation::level(&p.normal, &believed, &e1, &e2, plane_std, Kind::Vertical));
         } else if along.abs() > tolerance.cos() {
-            // Gravity along the normal: its two components across the believed gravity.
+            // Gravity along the normal: believed + x1 e1 + x2 e2 parallel to n.
             let n = p.normal * along.signum();
+            let scale = n.dot(&believed);
             observations.push(Observation {
-                rows: vec![(Vector2::new(1.0, 0.0), n.dot(&e1)), (Vector2::new(0.0, 1.0), n.dot(&e2))],
+                rows: vec![(Vector2::new(1.0, 0.0), n.dot(&e1) / scale), (Vector2::new(0.0, 1.0), n.dot(&e2) / scale)],
                 std: plane_std,
                 kind: Kind::Horizontal,
+                below_m: Some(p.offset * along.signum()),
             });
         }
     }
@@ -221,6 +229,7 @@ pub fn estimate_mounting(
     let mut information = Matrix2::identity() / (prior * prior);
     let mut evidence = Vector2::zeros();
     let mut counts = [0usize; 3];
+    let mut floor_distance_m: Option<f64> = None;
     for o in &observations {
         let covariance = information.try_inverse()?;
         let x = covariance * evidence;
@@ -237,6 +246,9 @@ pub fn estimate_mounting(
             evidence += w * row * *target;
         }
         counts[o.kind as usize] += 1;
+        if let Some(d) = o.below_m.filter(|d| *d > 0.0) {
+            floor_distance_m = Some(floor_distance_m.map_or(d, |f| f.max(d)));
+        }
     }
     if counts.iter().sum::<usize>() == 0 {
         return None;
@@ -252,7 +264,35 @@ pub fn estimate_mounting(
         vertical_planes: counts[Kind::Vertical as usize],
         horizontal_planes: counts[Kind::Horizontal as usize],
         rung_axes: counts[Kind::Rung as usize],
+        floor_distance_m,
     })
+}
+
+/// The mounting of a camera that nothing tells, from its depth frame alone (a recording
+/// without the robot's TF, a folder of frames): gravity from the scene's planes and the rungs
+/// the detector finds, starting from `nominal`, twice (the second time with the rungs found
+/// under the first estimate); the height from the floor when it is seen, else the nominal one.
+/// `settings.prior_deg` and `class_tolerance_deg` should cover how far the camera may be from
+/// `nominal`.
+pub fn mounting_from_scene(
+    depth: &rung_rgbd::DepthImage,
+    detector: &rung_detect::Detector,
+    nominal: &rung_detect::MountingConfig,
+    settings: &MountingSettings,
+) -> rung_detect::MountingConfig {
+    let mut mounting = *nominal;
+    for _ in 0..2 {
+        let pose = mounting.camera_pose();
+        let frame = RgbdFrame { depth: depth.clone(), color: None, camera_odom: pose, stamp_ns: 0 };
+        let detection = detector.detect(depth, &mounting).ok();
+        let Some(m) = estimate_mounting(&frame, &detector.camera, detection.as_ref(), settings) else { break };
+        let height = m.floor_distance_m.unwrap_or(mounting.camera_height_m);
+        mounting = rung_detect::MountingConfig {
+            camera_height_m: height,
+            ..rung_detect::MountingConfig::from_camera_pose(&m.apply(&pose))
+        };
+    }
+    mounting
 }
 
 /// What an observation of gravity comes from.
@@ -268,6 +308,8 @@ struct Observation {
     rows: Vec<(Vector2<f64>, f64)>,
     std: f64,
     kind: Kind,
+    /// For a horizontal plane, how far below the camera it lies (m; negative above).
+    below_m: Option<f64>,
 }
 
 impl Observation {
@@ -280,7 +322,7 @@ impl Observation {
         std: f64,
         kind: Kind,
     ) -> Observation {
-        Observation { rows: vec![(Vector2::new(d.dot(e1), d.dot(e2)), -d.dot(believed))], std, kind }
+        Observation { rows: vec![(Vector2::new(d.dot(e1), d.dot(e2)), -d.dot(believed))], std, kind, below_m: None }
     }
 }
 

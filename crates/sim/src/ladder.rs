@@ -36,6 +36,8 @@ const VISIBLE_STRIP_HALF_M: f64 = 0.08;
 
 /// The random stream row of ladder placements (the paper's protocol uses row 0).
 const LADDER_ROW: u64 = 0x1add;
+/// The random row of the wall clutter (`LadderProtocol::wall_clutter`).
+const CLUTTER_ROW: u64 = 0xc1a7;
 /// The camera's pitch in `urdf/rung_robot.urdf` (`camera_joint`, rpy 0 0.2 0), radians.
 pub const URDF_CAMERA_PITCH_DOWN_RAD: f64 = 0.2;
 /// The camera's height above the floor in `urdf/rung_robot.urdf` (mast 0.175 m + 0.825 m).
@@ -71,6 +73,13 @@ pub struct LadderProtocol {
     /// Every distractor stands at least this much farther aside from the rails (m): 0 for the
     /// detection scenes; trials keep the base's corridor clear of what its camera cannot see.
     pub distractor_clearance_m: f64,
+    /// The wall stands at least this far behind every rung (m); a leaning ladder rests on it
+    /// with its rails' tops either way.
+    pub rung_wall_clearance_m: f64,
+    /// Cables along the wall and shelves on it beside the ladder.
+    pub wall_clutter: bool,
+    /// Whether `frames.csv` gets the camera's true mounting (height, pitch, roll) per frame.
+    pub record_mounting: bool,
 }
 
 impl Default for LadderProtocol {
@@ -98,6 +107,28 @@ impl Default for LadderProtocol {
             lean_deg: (3.0, 15.0),
             visible_min_pixels: 150,
             distractor_clearance_m: 0.0,
+            rung_wall_clearance_m: 0.15,
+            wall_clutter: false,
+            record_mounting: true,
+        }
+    }
+}
+
+impl LadderProtocol {
+    /// The scenes of the world rather than of the robot's own mast: cameras 0.5-1.2 m high
+    /// pitched from 15 deg up to 20 deg down and rolled up to 2 deg, leaning ladders resting on
+    /// the wall (their top rungs centimetres from it), cables along the wall and shelves
+    /// beside the ladder, and no mounting in `frames.csv`: the detector must find it.
+    pub fn world() -> LadderProtocol {
+        LadderProtocol {
+            camera_height_m: (0.5, 1.2),
+            camera_pitch_down_deg: (-15.0, 20.0),
+            camera_roll_deg: 2.0,
+            lean_deg: (5.0, 15.0),
+            rung_wall_clearance_m: 0.0,
+            wall_clutter: true,
+            record_mounting: false,
+            ..LadderProtocol::default()
         }
     }
 }
@@ -137,6 +168,7 @@ impl LadderProtocol {
             ("heading", self.heading_deg, 45.0),
             ("roll", self.camera_roll_deg, 20.0),
             ("distractor clearance", self.distractor_clearance_m, 3.0),
+            ("rung to wall clearance", self.rung_wall_clearance_m, 2.0),
         ] {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
                 return fail(what, v.to_string(), &format!("give 0 to {max}"));
@@ -357,9 +389,10 @@ impl LadderScene {
             });
         }
 
-        // The wall: touching the rails' top when leaning, never nearer than 0.15 m behind a rung.
+        // The wall: touching the rails' top when leaning, never nearer than the clearance behind
+        // a rung.
         let top_touch = foot.x + rail_length * lean.sin() + rail_depth / 2.0;
-        let rung_clear = foot.x + s_top_rung * lean.sin() + diameter / 2.0 + 0.15;
+        let rung_clear = foot.x + s_top_rung * lean.sin() + diameter / 2.0 + protocol.rung_wall_clearance_m;
         let wall_x = if lean_deg > 0.0 { top_touch.max(rung_clear) } else { rung_clear + d.uniform((0.0, 0.35)) };
         scene.add(Shape::plane(Point3::new(wall_x, 0.0, 0.0), -Vector3::x())?, Material::matte(d.pick(&WALL_COLOURS)));
         scene.add(Shape::plane(Point3::origin(), Vector3::z())?, Material::matte(d.pick(&FLOOR_COLOURS)));
@@ -443,6 +476,33 @@ impl LadderScene {
                 ));
             }
             distractors.push(("table".into(), ids));
+        }
+
+        if protocol.wall_clutter {
+            // Drawn from a stream of their own, so that the rest of a scene stays as it was.
+            let mut c = Draw { rng: row_rng(seed, index as u64, Stream::Placement, CLUTTER_ROW) };
+            for _ in 0..c.rng.random_range(1..=3usize) {
+                // A cable: 6-12 mm, level, 1-3 cm in front of the wall, across the whole view.
+                let dia = c.uniform((0.006, 0.012));
+                let x = wall_x - c.uniform((0.01, 0.03)) - dia / 2.0;
+                let id = scene.add(
+                    Shape::pipe(Point3::new(x, lateral + c.sym(0.5), c.uniform((0.3, 1.6))), Vector3::y(), dia, 3.0)?,
+                    Material::pvc(c.pick(&PIPE_COLOURS)),
+                );
+                distractors.push(("cable".into(), vec![id]));
+            }
+            if c.chance(0.6) {
+                // A shelf on the wall beside the ladder: a board 0.25-0.35 m deep.
+                let size = Vector3::new(c.uniform((0.25, 0.35)), c.uniform((0.6, 1.2)), c.uniform((0.018, 0.03)));
+                let side = c.sign();
+                let y = lateral + side * (width / 2.0 + rail_width / 2.0 + c.uniform((0.1, 0.3)) + size.y / 2.0);
+                let pose = Isometry3::from_parts(
+                    Translation3::new(wall_x - size.x / 2.0, y, c.uniform((0.4, 1.4))),
+                    UnitQuaternion::identity(),
+                );
+                let id = scene.add(Shape::cuboid(pose, size)?, Material::matte(c.pick(&THING_COLOURS)));
+                distractors.push(("shelf".into(), vec![id]));
+            }
         }
 
         let (kinds, distractor_primitives): (Vec<String>, Vec<Vec<usize>>) = distractors.into_iter().unzip();
@@ -554,7 +614,10 @@ pub fn write_ladder_dataset(
     if stale.exists() {
         std::fs::remove_file(&stale).map_err(|error| SimError::OutputIo { path: stale.clone(), error })?;
     }
-    let mut dataset = Dataset::create(root, camera.clone(), &LADDER_COLUMNS)?;
+    const MOUNTING: [&str; 3] = ["camera_pitch_down_deg", "camera_roll_deg", "camera_height_m"];
+    let columns: Vec<&str> =
+        LADDER_COLUMNS.iter().copied().filter(|c| protocol.record_mounting || !MOUNTING.contains(c)).collect();
+    let mut dataset = Dataset::create(root, camera.clone(), &columns)?;
     let done = AtomicUsize::new(0);
     let rows: Vec<(Vec<(&str, String)>, LadderTruth)> = (0..protocol.frames)
         .into_par_iter()
@@ -577,7 +640,7 @@ pub fn write_ladder_dataset(
                 }
                 None => ((camera.width as f64 - 1.0) / 2.0, (camera.height as f64 - 1.0) / 2.0, String::new()),
             };
-            let row = vec![
+            let mut row = vec![
                 ("color", color),
                 ("depth", depth),
                 ("u", format!("{u:.3}")),
@@ -593,6 +656,9 @@ pub fn write_ladder_dataset(
                 ("visible_rungs", t.rungs.iter().filter(|r| r.visible).count().to_string()),
                 ("lean_deg", format!("{:.3}", t.lean_deg)),
             ];
+            if !protocol.record_mounting {
+                row.retain(|(name, _)| !MOUNTING.contains(name));
+            }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, protocol.frames);
             Ok((row, ladder.truth))
         })

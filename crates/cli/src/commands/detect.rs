@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use rayon::prelude::*;
-use rung_detect::{evaluate, frame_mounting, CellVerdict, Detection, DetectionConfig, Detector, TargetRule};
-use rung_rgbd::{CameraModel, ColorImage};
+use rung_detect::{
+    evaluate, frame_mounting, CellVerdict, Detection, DetectionConfig, Detector, MountingConfig, TargetRule,
+};
+use rung_rgbd::{CameraModel, ColorImage, Dataset, DepthImage, FrameRow};
 
 use super::input::{BagArgs, Input};
 
@@ -49,6 +51,35 @@ pub struct DetectArgs {
     /// elongation, thickness and verdict.
     #[arg(long)]
     pub cells: bool,
+    /// A frame whose frames.csv row gives no mounting (camera_pitch_down_deg, camera_roll_deg,
+    /// camera_height_m) is detected under the mounting its own depth shows (walls, floor and
+    /// rungs), from the detection config's mounting, which the camera may be this far from
+    /// (deg). 0: take the config's mounting as it is.
+    #[arg(long, default_value_t = 20.0)]
+    pub mounting_prior_deg: f64,
+}
+
+/// The columns of a frame's true mounting in frames.csv.
+const MOUNTING_COLUMNS: [&str; 3] = ["camera_pitch_down_deg", "camera_roll_deg", "camera_height_m"];
+
+/// The mounting of each frame: frames.csv's when its row gives it, else the one its depth
+/// shows (or the config's with `--mounting-prior-deg 0`).
+fn frame_mountings<'a>(
+    dataset: &'a Dataset,
+    detector: &'a Detector,
+    prior_deg: f64,
+) -> impl Fn(&FrameRow, &DepthImage) -> MountingConfig + Sync + 'a {
+    let mut settings = rung_hook::HookConfig::default().mounting;
+    settings.prior_deg = prior_deg.max(1e-3);
+    settings.class_tolerance_deg = (1.5 * prior_deg).clamp(settings.class_tolerance_deg, 40.0);
+    move |row, depth| {
+        let given = MOUNTING_COLUMNS.iter().all(|c| dataset.column(row, c).is_some_and(|t| !t.trim().is_empty()));
+        if given || prior_deg <= 0.0 {
+            frame_mounting(dataset, row, &detector.config.mounting)
+        } else {
+            rung_hook::mounting_from_scene(depth, detector, &detector.config.mounting, &settings)
+        }
+    }
 }
 
 pub(crate) fn detection_config(path: Option<&Path>) -> anyhow::Result<DetectionConfig> {
@@ -72,8 +103,13 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
     let mut estimator = super::estimator_config(args.estimator_config.as_deref())?;
     let model = super::diameter_model(args.calibration.as_deref(), &mut estimator)?;
     let detector = Detector::new(dataset.camera.clone(), config, estimator.point_count.clone(), model)?;
+    if !(args.mounting_prior_deg.is_finite() && (0.0..=45.0).contains(&args.mounting_prior_deg)) {
+        anyhow::bail!("--mounting-prior-deg {}: give 0 to 45 deg", args.mounting_prior_deg);
+    }
+    let mounting_of = frame_mountings(dataset, &detector, args.mounting_prior_deg);
     if args.report {
-        let report = evaluate(dataset, &detector).with_context(|| format!("evaluating {}", input.label))?;
+        let report =
+            evaluate(dataset, &detector, &mounting_of).with_context(|| format!("evaluating {}", input.label))?;
         println!(
             "{}: {} frames, diameters {}, target rule {:?}",
             input.label,
@@ -98,7 +134,7 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
         .map(|i| {
             let row = &dataset.rows[i];
             let depth = input.depth(i)?;
-            let mounting = frame_mounting(dataset, row, &detector.config.mounting);
+            let mounting = mounting_of(row, &depth);
             let name = input.name(i);
             let text = match detector.detect(&depth, &mounting) {
                 Ok(found) => {

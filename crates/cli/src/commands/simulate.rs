@@ -13,8 +13,10 @@ use rung_sim::{
 
 #[derive(clap::Args)]
 pub struct SimulateArgs {
-    /// The protocol: paper-calibration (0.8-1.6 m), paper-evaluation (0.9-1.5 m), or ladder
-    /// (ladders among distractors seen by the mast camera, --count frames, truth per frame).
+    /// The protocol: paper-calibration (0.8-1.6 m), paper-evaluation (0.9-1.5 m), ladder
+    /// (ladders among distractors seen by the mast camera, --count frames, truth per frame), or
+    /// ladder-world (wider masts 0.5-1.2 m high pitched 15 deg up to 20 deg down, leaning ladders
+    /// resting on the wall, cables and shelves, no mounting in frames.csv).
     #[arg(long, required_unless_present = "noise_report")]
     pub preset: Option<PresetChoice>,
     /// Frames of the ladder preset (one fresh scene each).
@@ -89,7 +91,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     };
     let preset = match choice {
         PresetChoice::Paper(preset) => preset,
-        PresetChoice::Ladder => return run_ladder(&sensor, &args, output),
+        PresetChoice::Ladder => return run_ladder(&sensor, &args, output, false),
+        PresetChoice::LadderWorld => return run_ladder(&sensor, &args, output, true),
     };
     let mut protocol = Protocol::preset(preset);
     if let Some(d) = &args.diameters_mm {
@@ -178,6 +181,9 @@ pub(crate) fn sensor_config(path: Option<&Path>) -> anyhow::Result<SensorConfig>
 pub enum PresetChoice {
     Paper(Preset),
     Ladder,
+    /// The world's ladder scenes (`LadderProtocol::world`): wider masts, leaning ladders on the
+    /// wall, cables and shelves, no mounting in frames.csv.
+    LadderWorld,
 }
 
 impl std::str::FromStr for PresetChoice {
@@ -186,17 +192,18 @@ impl std::str::FromStr for PresetChoice {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "ladder" => Ok(PresetChoice::Ladder),
-            other => other
-                .parse::<Preset>()
-                .map(PresetChoice::Paper)
-                .map_err(|_| format!("unknown preset `{other}`; use paper-calibration, paper-evaluation or ladder")),
+            "ladder-world" => Ok(PresetChoice::LadderWorld),
+            other => other.parse::<Preset>().map(PresetChoice::Paper).map_err(|_| {
+                format!("unknown preset `{other}`; use paper-calibration, paper-evaluation, ladder or ladder-world")
+            }),
         }
     }
 }
 
 /// `--preset ladder --count N`: N ladder scenes with their truth sidecars.
-fn run_ladder(sensor: &SensorConfig, args: &SimulateArgs, output: &Path) -> anyhow::Result<()> {
-    let protocol = LadderProtocol { frames: args.count, ..Default::default() };
+fn run_ladder(sensor: &SensorConfig, args: &SimulateArgs, output: &Path, world: bool) -> anyhow::Result<()> {
+    let base = if world { LadderProtocol::world() } else { LadderProtocol::default() };
+    let protocol = LadderProtocol { frames: args.count, ..base };
     protocol.validate().context("simulate --preset ladder")?;
     let bar = crate::progress::bar(protocol.frames, "rendering");
     let summary = write_ladder_dataset(&protocol, sensor, args.seed, output, &|done, _| bar.set_position(done as u64))
