@@ -44,10 +44,101 @@ pub struct TruthRung {
 }
 
 /// A truth sidecar.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 pub struct FrameTruth {
     /// The ladder's rungs (indexed by [`FrameOutcome::missed`]).
     pub rungs: Vec<TruthRung>,
+    /// The camera's height above the floor (m), when the truth gives it.
+    #[serde(default)]
+    pub camera_height_m: Option<f64>,
+    /// The camera's pitch below the horizontal (deg), when given.
+    #[serde(default)]
+    pub camera_pitch_down_deg: Option<f64>,
+    /// How far the ladder leans from upright (deg), when given.
+    #[serde(default)]
+    pub lean_deg: Option<f64>,
+    /// The distractors in the scene, when given.
+    #[serde(default)]
+    pub distractors: Vec<TruthDistractor>,
+}
+
+/// A distractor of a truth sidecar.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct TruthDistractor {
+    /// What it is (`box`, `table`, `cable`, `shelf`, ...).
+    pub kind: String,
+}
+
+/// What the evaluated frames hold: the report says which scenes its figures cover.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Coverage {
+    /// The cameras' heights, min and max (m).
+    pub camera_height_m: Option<(f64, f64)>,
+    /// The cameras' pitches below the horizontal, min and max (deg).
+    pub camera_pitch_down_deg: Option<(f64, f64)>,
+    /// Frames whose ladder stands upright, and leaning (with the lean's range, deg).
+    pub upright: usize,
+    /// Frames whose ladder leans.
+    pub leaning: usize,
+    /// The leans' range (deg).
+    pub lean_deg: Option<(f64, f64)>,
+    /// The rungs' diameters, min and max (mm).
+    pub rung_diameter_mm: Option<(f64, f64)>,
+    /// Frames holding each kind of distractor.
+    pub distractors: std::collections::BTreeMap<String, usize>,
+}
+
+fn widen(range: &mut Option<(f64, f64)>, v: f64) {
+    *range = Some(range.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))));
+}
+
+impl Coverage {
+    fn add(&mut self, t: &FrameTruth) {
+        if let Some(h) = t.camera_height_m {
+            widen(&mut self.camera_height_m, h);
+        }
+        if let Some(p) = t.camera_pitch_down_deg {
+            widen(&mut self.camera_pitch_down_deg, p);
+        }
+        match t.lean_deg {
+            Some(l) if l > 0.0 => {
+                self.leaning += 1;
+                widen(&mut self.lean_deg, l);
+            }
+            Some(_) => self.upright += 1,
+            None => {}
+        }
+        for r in &t.rungs {
+            widen(&mut self.rung_diameter_mm, r.diameter_mm);
+        }
+        let kinds: std::collections::BTreeSet<&str> = t.distractors.iter().map(|d| d.kind.as_str()).collect();
+        for k in kinds {
+            *self.distractors.entry(k.to_string()).or_default() += 1;
+        }
+    }
+}
+
+impl fmt::Display for Coverage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let range = |r: Option<(f64, f64)>, digits: usize| {
+            r.map_or("not given".to_string(), |(lo, hi)| format!("{lo:.digits$} to {hi:.digits$}"))
+        };
+        write!(
+            f,
+            "scenes covered: cameras {} m high, pitched {} deg down; ladders upright {}, leaning {} ({} deg); rungs {} mm",
+            range(self.camera_height_m, 2),
+            range(self.camera_pitch_down_deg, 1),
+            self.upright,
+            self.leaning,
+            range(self.lean_deg, 1),
+            range(self.rung_diameter_mm, 0)
+        )?;
+        if !self.distractors.is_empty() {
+            let kinds: Vec<String> = self.distractors.iter().map(|(k, n)| format!("{k} {n}")).collect();
+            write!(f, "; frames with each distractor: {}", kinds.join(", "))?;
+        }
+        Ok(())
+    }
 }
 
 /// Reads a truth sidecar.
@@ -178,6 +269,8 @@ pub struct DetectionReport {
     pub wrong_target_lines: Vec<u64>,
     /// `(frames.csv line, rung index)` of the visible rungs not found.
     pub missed_rungs: Vec<(u64, usize)>,
+    /// The scenes the frames hold.
+    pub coverage: Coverage,
 }
 
 /// Mean, 95th percentile and maximum.
@@ -299,6 +392,7 @@ impl fmt::Display for DetectionReport {
         t.sort_by(f64::total_cmp);
         let median = if t.is_empty() { f64::NAN } else { t[t.len() / 2] };
         writeln!(f, "detection time per frame:   median {median:.2} ms")?;
+        writeln!(f, "{}", self.coverage)?;
         let lines = |v: &[u64]| v.iter().take(20).map(|l| l.to_string()).collect::<Vec<_>>().join(" ");
         writeln!(f, "frames.csv lines with a distractor reported: {}", lines(&self.distractor_lines))?;
         writeln!(f, "frames.csv lines whose target is not a rung: {}", lines(&self.wrong_target_lines))?;
@@ -337,12 +431,13 @@ pub fn evaluate(
                 },
                 Err(e) => return Err(e),
             };
-            Ok((row.line, outcome, ms))
+            Ok((row.line, outcome, ms, truth))
         })
         .collect::<Result<Vec<_>, DetectError>>()?;
     let mut report = DetectionReport::default();
-    for (line, o, ms) in outcomes {
+    for (line, o, ms, truth) in outcomes {
         report.add(line, o, ms);
+        report.coverage.add(&truth);
     }
     Ok(report)
 }

@@ -214,7 +214,7 @@ fn matching_against_the_truth_counts_rungs_and_distractors() {
         ends_in_view: true,
         visible,
     };
-    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.0, true), rung(0.3, true)] });
+    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.0, true), rung(0.3, true)], ..Default::default() });
     assert_eq!((o.visible_rungs, o.found_rungs, o.false_candidates, o.target_true), (2, 1, 0, Some(true)));
     assert_eq!(o.missed, vec![1]);
     assert!(
@@ -222,6 +222,6 @@ fn matching_against_the_truth_counts_rungs_and_distractors() {
         "{o:?}"
     );
     // Against a truth whose rung is elsewhere, the candidate is a distractor.
-    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.3, false)] });
+    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.3, false)], ..Default::default() });
     assert_eq!((o.found_rungs, o.false_candidates, o.target_true), (0, 1, Some(false)));
 }
