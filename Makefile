@@ -7,11 +7,13 @@ SEED_CALIBRATION ?= 1
 SEED_EVALUATION ?= 2
 TRIALS ?= 200
 SEED_TRIALS ?= 1
+# Seconds each fuzz target runs in `make fuzz`.
+FUZZ_SECONDS ?= 600
 # The binary is built first by `build` (cargo's progress shows on the first, slow build), then run
 # quietly so that the main job's output is its own.
 RUNG = $(CARGO) run --release --quiet -p rung-cli --
 
-.PHONY: deps build run trials test bench paper accuracy clean
+.PHONY: deps build run trials test bench paper accuracy clean fuzz fuzz-build
 
 deps:
 	@scripts/ensure-deps.sh
@@ -49,6 +51,16 @@ accuracy: deps
 
 bench: deps
 	$(CARGO) bench --workspace
+
+## Coverage-guided fuzzing (cargo fuzz, libFuzzer; fuzz/README.md): every target for
+## FUZZ_SECONDS, one after another, with executions, time, crashes and corpus size per target.
+## The stable toolchain takes cargo fuzz's flags with RUSTC_BOOTSTRAP=1.
+fuzz-build: deps
+	@command -v cargo-fuzz > /dev/null || $(CARGO) install cargo-fuzz --locked
+	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz build --sanitizer none --debug-assertions --target-dir ../target/fuzz
+
+fuzz: fuzz-build
+	FUZZ_SECONDS=$(FUZZ_SECONDS) fuzz/run.sh
 
 clean:
 	rm -rf $(OUT)

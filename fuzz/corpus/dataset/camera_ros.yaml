@@ -1,0 +1,20 @@
+image_width: 640
+image_height: 480
+camera_name: xtion_rgb
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [570.3422, 0, 319.5, 0, 570.3422, 239.5, 0, 0, 1]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [0.01, -0.02, 0, 0, 0.003]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [570.3422, 0, 319.5, 0, 0, 570.3422, 239.5, 0, 0, 0, 1, 0]
