@@ -12,7 +12,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use mcap::sans_io::indexed_reader::ReadOrder;
-use mcap::sans_io::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, SummaryReadEvent, SummaryReader};
+use mcap::sans_io::{
+    IndexedReadEvent, IndexedReader, IndexedReaderOptions, LinearReaderOptions, SummaryReadEvent, SummaryReader,
+    SummaryReaderOptions,
+};
 use mcap::{McapError, Summary};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::sensor_msgs::{CameraInfo, Image};
@@ -251,8 +254,22 @@ impl Bag {
 }
 
 /// Reads the summary section of an MCAP file (`None` when it has none).
+/// The file's length: no record in it can be longer, whatever its length field says.
+fn file_len(path: &Path, file: &File) -> Result<u64, RgbdError> {
+    file.metadata().map(|m| m.len()).map_err(|e| RgbdError::io(path, e))
+}
+
+/// Reads every message of an MCAP file in file order, refusing a record longer than the file
+/// (a corrupt length would otherwise be allocated as it stands).
+fn linear_messages(path: &Path, file: File) -> Result<mcap::io::MessageReader<BufReader<File>>, RgbdError> {
+    let limit = usize::try_from(file_len(path, &file)?).unwrap_or(usize::MAX);
+    let options = LinearReaderOptions::default().with_record_length_limit(limit);
+    Ok(mcap::io::MessageReader::new_with_options(BufReader::new(file), options))
+}
+
 fn read_summary(path: &Path, file: &mut File) -> Result<Option<Summary>, RgbdError> {
-    let mut reader = SummaryReader::new();
+    let options = SummaryReaderOptions::default().with_file_size(file_len(path, file)?);
+    let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.map_err(|e| mcap_error(path, e))? {
             SummaryReadEvent::SeekRequest(to) => {
@@ -303,7 +320,7 @@ fn mcap_topics(path: &Path) -> Result<Vec<TopicInfo>, RgbdError> {
         }
         _ => {
             file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
-            for message in mcap::io::MessageReader::new(BufReader::new(file)) {
+            for message in linear_messages(path, file)? {
                 add(&message.map_err(|e| mcap_error(path, e))?.channel, 1);
             }
         }
@@ -321,7 +338,14 @@ pub struct Messages {
 /// The selected messages of one file.
 enum FileMessages {
     /// Through the summary's chunk indexes, in log-time order.
-    Indexed { path: PathBuf, file: File, reader: Box<IndexedReader>, channels: HashMap<u16, Arc<str>>, buffer: Vec<u8> },
+    Indexed {
+        path: PathBuf,
+        file: File,
+        len: u64,
+        reader: Box<IndexedReader>,
+        channels: HashMap<u16, Arc<str>>,
+        buffer: Vec<u8>,
+    },
     /// A file without chunk indexes, read through and sorted by log time.
     Sorted(std::vec::IntoIter<BagMessage>),
 }
@@ -344,6 +368,7 @@ impl FileMessages {
             let reader = IndexedReader::new_with_options(&summary, options).map_err(|e| mcap_error(path, e))?;
             return Ok(FileMessages::Indexed {
                 path: path.to_path_buf(),
+                len: file_len(path, &file)?,
                 file,
                 reader: Box::new(reader),
                 channels,
@@ -353,7 +378,7 @@ impl FileMessages {
         file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
         let mut names: HashMap<String, Arc<str>> = HashMap::new();
         let mut messages = Vec::new();
-        for message in mcap::io::MessageReader::new(BufReader::new(file)) {
+        for message in linear_messages(path, file)? {
             let message = message.map_err(|e| mcap_error(path, e))?;
             if topics.contains(&message.channel.topic) {
                 let topic = names.entry(message.channel.topic.clone()).or_insert_with_key(|t| Arc::from(t.as_str()));
@@ -369,9 +394,11 @@ impl FileMessages {
     }
 
     fn next(&mut self) -> Option<Result<BagMessage, RgbdError>> {
-        let (path, file, reader, channels, buffer) = match self {
+        let (path, file, len, reader, channels, buffer) = match self {
             FileMessages::Sorted(messages) => return messages.next().map(Ok),
-            FileMessages::Indexed { path, file, reader, channels, buffer } => (path, file, reader, channels, buffer),
+            FileMessages::Indexed { path, file, len, reader, channels, buffer } => {
+                (path, file, *len, reader, channels, buffer)
+            }
         };
         loop {
             let event = match reader.next_event()? {
@@ -380,6 +407,14 @@ impl FileMessages {
             };
             match event {
                 IndexedReadEvent::ReadChunkRequest { offset, length } => {
+                    if offset.checked_add(length as u64).is_none_or(|end| end > len) {
+                        return Some(Err(bag_error(
+                            path,
+                            format!(
+                                "its chunk index names {length} bytes at byte {offset}, past the file's end ({len} bytes); the file is truncated or corrupt (re-record it or rewrite it with `mcap recover`)"
+                            ),
+                        )));
+                    }
                     buffer.resize(length, 0);
                     if let Err(e) = file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(buffer)) {
                         return Some(Err(bag_error(path, format!("reading a chunk at byte {offset}: {e}"))));

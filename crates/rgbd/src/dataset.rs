@@ -195,7 +195,7 @@ impl Dataset {
         for (slot, name) in required.iter_mut().zip(REQUIRED) {
             *slot = find(name).ok_or_else(|| {
                 format!(
-                    "no `{name}` column; the header must name at least color,depth,u,v (found {})",
+                    "no `{name}` column; the header must name at least color,depth,u,v (found {:?})",
                     self.headers.join(",")
                 )
             })?;

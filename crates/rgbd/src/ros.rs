@@ -95,8 +95,10 @@ impl ColorImage {
                 ))
             }
         };
+        // Checked before anything is allocated: the size fields may not match the data.
+        let rows = rows(image, 3)?;
         let mut data = Vec::with_capacity(image.width as usize * image.height as usize * 3);
-        for row in rows(image, 3)? {
+        for row in rows {
             if swap {
                 data.extend(row.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]));
             } else {

@@ -1,0 +1,92 @@
+//! Inputs the fuzz targets (`fuzz/`) found crashing the readers, each now a one-line error.
+//! The bag inputs are the fuzzer's own (`tests/data/fuzz/*.bin`, the `bag` target's layout: a
+//! little-endian u16 length, that many bytes of `metadata.yaml`, the rest the `.mcap` file).
+
+use std::path::{Path, PathBuf};
+
+use rung_msgs::sensor_msgs::Image;
+use rung_rgbd::{Bag, ColorImage, Dataset, DepthImage, FrameTopics, RgbdError};
+
+/// Writes a `bag` target input as a bag folder and reads it as the target does: every topic's
+/// messages, then frames on the RealSense topics. Returns the first error.
+fn first_bag_error(name: &str, dir: &Path) -> RgbdError {
+    let data = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(name)).unwrap();
+    let n = u16::from_le_bytes([data[0], data[1]]) as usize;
+    let (meta, mcap) = data[2..].split_at(n);
+    let root: PathBuf = dir.join(name);
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::write(root.join("metadata.yaml"), meta).unwrap();
+    std::fs::write(root.join("rec_0.mcap"), mcap).unwrap();
+    let bag = Bag::open(&root).unwrap();
+    let names: Vec<&str> = bag.topics().iter().map(|t| t.name.as_str()).collect();
+    if let Some(Err(e)) = bag.messages(&names).unwrap().find(Result::is_err) {
+        return e;
+    }
+    bag.frames(&FrameTopics::default(), 0.02).unwrap().find_map(Result::err).expect("an error")
+}
+
+fn one_line(e: &RgbdError) -> String {
+    let text = e.to_string();
+    assert!(!text.contains('\n'), "{text}");
+    text
+}
+
+#[test]
+fn a_record_longer_than_its_file_is_refused_before_it_is_allocated() {
+    // The unchunked reader took a record's length field as it stood: 6.9e18 bytes, an abort.
+    let dir = tempfile::tempdir().unwrap();
+    let e = one_line(&first_bag_error("record_longer_than_file.bin", dir.path()));
+    assert!(e.contains("rec_0.mcap") && e.contains("not a readable MCAP file"), "{e}");
+}
+
+#[test]
+fn a_chunk_index_past_the_end_of_the_file_is_refused() {
+    // The indexed reader sized its chunk buffer from the summary's chunk index: 6.9e13 bytes.
+    let dir = tempfile::tempdir().unwrap();
+    let e = one_line(&first_bag_error("chunk_past_end.bin", dir.path()));
+    assert!(e.contains("rec_0.mcap") && e.contains("past the file's end"), "{e}");
+    let e = one_line(&first_bag_error("oom.bin", dir.path()));
+    assert!(e.contains("rec_0.mcap"), "{e}");
+}
+
+#[test]
+fn an_image_whose_size_fields_lie_is_refused_before_it_is_allocated() {
+    // ColorImage::from_msg reserved width x height x 3 bytes before checking them against the
+    // data: 65536 x 65536 asked for 12.9 GB for 3 bytes (a bag's colour image, a ROS topic).
+    let image = Image {
+        width: 65536,
+        height: 65536,
+        encoding: "rgb8".into(),
+        step: 3 * 65536,
+        data: vec![1, 2, 3],
+        ..Default::default()
+    };
+    let e = ColorImage::from_msg(&image).unwrap_err().to_string();
+    assert!(!e.contains('\n') && e.contains("data holds 3 bytes but height x step is 12884901888"), "{e}");
+    let e = DepthImage::from_msg(&Image { encoding: "16UC1".into(), ..image }).unwrap_err().to_string();
+    assert!(!e.contains('\n') && e.contains("data holds 3 bytes"), "{e}");
+    // The fuzzer's bag: a colour image of 50331900x4294967293 px, whose capacity overflowed.
+    let dir = tempfile::tempdir().unwrap();
+    let e = one_line(&first_bag_error("colour_size.bin", dir.path()));
+    assert!(
+        e.contains("/camera/color/image_raw") && e.contains("50331900x4294967293") && e.contains("shorter than a row"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_frames_header_with_a_line_break_gives_a_one_line_error() {
+    // The header was quoted into the message as it stood, line breaks and all.
+    let dir = tempfile::tempdir().unwrap();
+    rung_rgbd::write_camera_info(
+        &dir.path().join("camera.yaml"),
+        &rung_rgbd::CameraModel::pinhole(8, 6, 5.0, 5.0, 3.5, 2.5),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("frames.csv"), "\"col\nor\",depth,u,v\na,b,1,1\n").unwrap();
+    let e = Dataset::open(dir.path()).unwrap_err().to_string();
+    assert!(
+        !e.contains('\n') && e.contains("no `color` column") && e.contains(r#"(found "col\nor,depth,u,v")"#),
+        "{e}"
+    );
+}
