@@ -189,7 +189,10 @@ impl JointTrajectory {
             return last.positions.clone();
         }
         let k = self.points.partition_point(|p| p.time_from_start_s <= t_s);
-        let (a, b) = (&self.points[k - 1], &self.points[k]);
+        // Times that are not increasing (or not numbers) leave no pair around `t_s`: hold the end.
+        let (Some(a), Some(b)) = (k.checked_sub(1).and_then(|i| self.points.get(i)), self.points.get(k)) else {
+            return last.positions.clone();
+        };
         let h = b.time_from_start_s - a.time_from_start_s;
         let s = (t_s - a.time_from_start_s) / h;
         let (h00, h10, h01, h11) = (
@@ -198,10 +201,14 @@ impl JointTrajectory {
             -2.0 * s.powi(3) + 3.0 * s * s,
             s.powi(3) - s * s,
         );
-        (0..a.positions.len())
-            .map(|j| {
-                h00 * a.positions[j] + h10 * h * a.velocities[j] + h01 * b.positions[j] + h11 * h * b.velocities[j]
-            })
+        // A trajectory without velocities (a ROS one may carry positions only) starts and ends
+        // each segment at rest.
+        let velocity = |p: &TrajectoryPoint, j: usize| p.velocities.get(j).copied().unwrap_or(0.0);
+        a.positions
+            .iter()
+            .zip(&b.positions)
+            .enumerate()
+            .map(|(j, (qa, qb))| h00 * qa + h10 * h * velocity(a, j) + h01 * qb + h11 * h * velocity(b, j))
             .collect()
     }
 
@@ -266,15 +273,29 @@ impl JointTrajectory {
                     .ok_or_else(|| bad(format!("column `{c}` is not a position")))
             })
             .collect::<Result<_>>()?;
-        let mut points = Vec::new();
+        let mut points: Vec<TrajectoryPoint> = Vec::new();
         for (i, rec) in r.records().enumerate() {
             let rec = rec.map_err(|e| bad(e.to_string()))?;
             let v: Vec<f64> = rec
                 .iter()
-                .map(|x| x.trim().parse::<f64>().map_err(|_| bad(format!("row {}: `{x}` is not a number", i + 2))))
+                .map(|x| {
+                    x.trim()
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| bad(format!("row {}: {x:?} is not a finite number", i + 2)))
+                })
                 .collect::<Result<_>>()?;
             if v.len() != cols.len() {
                 return Err(bad(format!("row {} has {} columns, the header {}", i + 2, v.len(), cols.len())));
+            }
+            if let Some(last) = points.last().filter(|p| v[0] < p.time_from_start_s) {
+                return Err(bad(format!(
+                    "row {}: time_from_start_s {} comes before the previous row's {}; rows go forward in time",
+                    i + 2,
+                    v[0],
+                    last.time_from_start_s
+                )));
             }
             points.push(TrajectoryPoint {
                 time_from_start_s: v[0],
