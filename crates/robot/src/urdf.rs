@@ -35,8 +35,10 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// The reason quotes the URDF's own names, which may hold line breaks: they are shown escaped, so
+/// the message stays one line.
 fn invalid(path: &Path, reason: String) -> RobotError {
-    RobotError::UrdfInvalid { path: path.to_path_buf(), reason }
+    RobotError::UrdfInvalid { path: path.to_path_buf(), reason: reason.replace('\n', "\\n").replace('\r', "\\r") }
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {

@@ -61,3 +61,12 @@ fn structural_errors_name_the_culprit() {
     let s = err("not xml at all");
     assert!(s.starts_with("cannot read URDF <string>"), "{s}");
 }
+
+#[test]
+fn a_name_with_a_line_break_is_quoted_escaped() {
+    // Found by the `urdf` fuzz target: a link name holding line breaks (a child link
+    // `left_wheel_linknt>\n\n`) was quoted as it stood, and the error ran over three lines.
+    let s = err("<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/>\
+        <child link='b&#10;&#10;'/></joint></robot>");
+    assert!(s.starts_with("invalid URDF <string>") && s.contains("names link `b\\n\\n`, which is not defined"), "{s}");
+}

@@ -122,7 +122,8 @@ fn cdr() {
         effort: vec![],
         time_from_start: Duration::from_secs_f64(t),
     };
-    let trajectory = JointTrajectory { header: header(0), joint_names: names, points: vec![point(0.0, 0.0), point(1.5, 0.2)] };
+    let trajectory =
+        JointTrajectory { header: header(0), joint_names: names, points: vec![point(0.0, 0.0), point(1.5, 0.2)] };
     put_msg(6, "joint_trajectory", to_cdr(&trajectory));
     put_msg(7, "bool", to_cdr(&Bool { data: true }));
     let estimate = RungEstimate {
@@ -171,7 +172,12 @@ fn mcap_bytes(chunked: bool) -> Vec<u8> {
             .entry(topic)
             .or_insert_with(|| writer.add_channel(schema, topic, "cdr", &BTreeMap::new()).unwrap());
         let log_time = header(ms).stamp.as_nanos() as u64;
-        let header = mcap::records::MessageHeader { channel_id: id, sequence: sequence as u32, log_time, publish_time: log_time };
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: sequence as u32,
+            log_time,
+            publish_time: log_time,
+        };
         writer.write_to_known_channel(&header, &data).unwrap();
     }
     writer.finish().unwrap();
