@@ -64,7 +64,7 @@ fuzz_target!(|data: &[u8]| {
             one_line(color);
             let mut input = CameraInput::new(camera(), config.window.clone());
             input.on_color(&image);
-            input.on_depth(&image, Isometry3::identity());
+            input.on_depth(&image, 0);
         }
         2 => {
             let Some(info) = decode::<CameraInfo>(bytes) else { return };

@@ -244,7 +244,9 @@ impl HookPlan {
         serde_json::from_str(text).map_err(|e| PlanError::Io {
             action: "read",
             what: "plan JSON".into(),
-            message: e.to_string(),
+            // serde quotes the file's own strings, whose escapes may be line breaks: shown
+            // escaped, the message stays one line.
+            message: e.to_string().replace('\n', "\\n").replace('\r', "\\r"),
         })
     }
 

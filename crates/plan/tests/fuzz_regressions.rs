@@ -47,3 +47,13 @@ fn a_trajectory_csv_with_a_value_that_is_not_finite_or_a_time_going_back_is_refu
     let ok = JointTrajectory::read_csv(format!("{header}0,0,0,0\n1,0.5,0,0\n").as_bytes()).unwrap();
     assert_eq!(ok.positions_at(1.0), vec![0.5]);
 }
+
+#[test]
+fn a_plan_json_whose_unknown_phase_name_holds_line_breaks_gives_one_line() {
+    // The `plan_files` target's five crashes: serde_json quotes an unknown phase name as it
+    // decoded it, so the `\n` and `\r` escapes in the file became line breaks in the message.
+    let text = r#"{"timings":{"phases":[{"name":"lift\nnow\r","start_s":0,"end_s":1}]}}"#;
+    let e = rung_plan::HookPlan::from_json(text).unwrap_err().to_string();
+    assert!(!e.contains('\n') && !e.contains('\r'), "{e:?}");
+    assert!(e.starts_with("cannot read plan JSON: unknown variant `lift\\nnow\\r`"), "{e}");
+}
