@@ -60,11 +60,13 @@ pub enum FailureReason {
     BottomInterference,
     /// Through the lift the rung did not come to rest on the lower tine, or slipped off it.
     NotHeld,
+    /// The trial ran longer than its time budget (`budget.trial_s`).
+    OverTimeBudget,
 }
 
 impl FailureReason {
     /// Every reason, in report order.
-    pub const ALL: [FailureReason; 12] = [
+    pub const ALL: [FailureReason; 13] = [
         FailureReason::NoRungDetected,
         FailureReason::RungLost,
         FailureReason::WrongTarget,
@@ -77,6 +79,7 @@ impl FailureReason {
         FailureReason::OutsideRails,
         FailureReason::BottomInterference,
         FailureReason::NotHeld,
+        FailureReason::OverTimeBudget,
     ];
 
     /// The kebab-case name used in reports.
@@ -94,6 +97,7 @@ impl FailureReason {
             FailureReason::OutsideRails => "outside-rails",
             FailureReason::BottomInterference => "bottom-interference",
             FailureReason::NotHeld => "not-held",
+            FailureReason::OverTimeBudget => "over-time-budget",
         }
     }
 }

@@ -62,7 +62,8 @@ pub use robot::{MotionConfig, MotionSample, SimRobot};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
 pub use trial::{
-    Evidence, FaultConfig, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
+    BudgetConfig, Evidence, FaultConfig, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome,
+    TrialRunner,
 };
 pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, TrialSummary};
 pub use world::{RungGeometry, TrialWorld};

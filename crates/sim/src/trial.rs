@@ -37,6 +37,18 @@ pub struct TrialConfig {
     pub motion: MotionConfig,
     /// Errors injected into what the robot does not know.
     pub faults: FaultConfig,
+    /// How long a trial may take.
+    pub budget: BudgetConfig,
+}
+
+/// How long a trial may take before it fails (`[budget]`): a trial that hangs fails with a
+/// reason instead of stopping the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetConfig {
+    /// Wall time one trial may take (s), checked between the mission's steps and frames; a
+    /// trial over it fails as `over-time-budget`.
+    pub trial_s: f64,
 }
 
 /// The start of a trial relative to the ladder.
@@ -128,6 +140,10 @@ impl TrialConfig {
         let bias = self.faults.diameter_bias_m;
         if !(bias.is_finite() && bias.abs() < 0.05) {
             return bad(format!("`faults.diameter_bias_m` = {bias}: give less than 0.05 m"));
+        }
+        let budget = self.budget.trial_s;
+        if !(budget.is_finite() && budget > 0.0 && budget <= 86_400.0) {
+            return bad(format!("`budget.trial_s` = {budget}: give more than 0 and at most 86400 s"));
         }
         self.motion.validate()
     }
@@ -344,6 +360,8 @@ struct Trial<'a> {
     rest_frames: u64,
     second_looks: u64,
     approach_frames: u64,
+    /// When the trial started, for its time budget.
+    started: Instant,
 }
 
 impl TrialRunner {
@@ -370,6 +388,7 @@ impl TrialRunner {
             rest_frames: 0,
             second_looks: 0,
             approach_frames: 0,
+            started: Instant::now(),
         };
         let mut mission = Mission::new(&self.stack, MissionMode::Auto);
         let result = trial.play(&mut mission);
@@ -410,6 +429,19 @@ fn failure(reason: FailureReason, detail: impl Into<String>) -> Failure {
 }
 
 impl Trial<'_> {
+    /// Fails the trial once it has run longer than its budget.
+    fn check_budget(&self) -> Result<(), Failure> {
+        let budget = self.runner.sim.config.budget.trial_s;
+        let took = self.started.elapsed().as_secs_f64();
+        if took > budget {
+            return Err(failure(
+                FailureReason::OverTimeBudget,
+                format!("still running after {took:.3} s, over its budget of {budget} s (`budget.trial_s`, --trial-budget-s)"),
+            ));
+        }
+        Ok(())
+    }
+
     fn timed<T>(&mut self, stage: fn(&mut StageTimes) -> &mut f64, f: impl FnOnce(&mut Self) -> T) -> T {
         let t = Instant::now();
         let out = f(self);
@@ -435,6 +467,7 @@ impl Trial<'_> {
         mission.handle(Event::Robot(self.robot.snapshot()));
         let mut command = mission.handle(Event::Target(TargetChoice::Detected));
         loop {
+            self.check_budget()?;
             self.check_target(mission)?;
             command = match command {
                 Some(Command::Measure { frames, look }) => {
@@ -454,6 +487,7 @@ impl Trial<'_> {
                     };
                     let mut next = None;
                     for k in 0..frames as u64 {
+                        self.check_budget()?;
                         let frame = self.timed(|t| &mut t.render_ms, |s| s.frame(&traced, first + k));
                         if self.color.is_none() {
                             self.color = frame.color.clone();
@@ -480,7 +514,13 @@ impl Trial<'_> {
                     let (sim, world, stack, seed) = (&self.runner.sim, &self.world, &self.runner.stack, self.seed);
                     let first = self.rest_frames + self.approach_frames;
                     let mut taken = 0u64;
+                    let (budget, trial_started) = (sim.config.budget.trial_s, self.started);
                     robot.drive(&plan.base_path, &observe, |at| {
+                        if trial_started.elapsed().as_secs_f64() > budget {
+                            // Over budget: the frames are no longer rendered; the check after
+                            // the drive fails the trial.
+                            return;
+                        }
                         let t = Instant::now();
                         let frame = sim.trace(world, at).map(|traced| {
                             let Frame { depth, color } = traced.sense(seed, first + taken);
@@ -512,6 +552,7 @@ impl Trial<'_> {
                     if let Some(e) = render_failed {
                         return Err(render_error(e));
                     }
+                    self.check_budget()?;
                     mission.handle(Event::Robot(self.robot.snapshot()));
                     mission.handle(Event::MotionDone)
                 }

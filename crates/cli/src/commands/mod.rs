@@ -11,6 +11,7 @@ pub mod simulate;
 pub mod stack_args;
 pub mod trials;
 mod trials_dds;
+mod trials_journal;
 mod trials_report;
 
 use std::path::Path;

@@ -94,6 +94,10 @@ pub struct SimArgs {
     /// Add this much (mm) to every diameter the robot measures: the judge must notice.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub diameter_bias_mm: f64,
+    /// Wall time one trial may take (s) before it fails as over-time-budget (default the
+    /// trials config's `budget.trial_s`).
+    #[arg(long)]
+    pub trial_budget_s: Option<f64>,
 }
 
 impl SimArgs {
@@ -107,6 +111,9 @@ impl SimArgs {
         }
         if self.diameter_bias_mm != 0.0 {
             out.extend(["--diameter-bias-mm".to_string(), self.diameter_bias_mm.to_string()]);
+        }
+        if let Some(budget) = self.trial_budget_s {
+            out.extend(["--trial-budget-s".to_string(), budget.to_string()]);
         }
         out
     }
@@ -128,6 +135,12 @@ impl SimArgs {
             rung_sim::TrialConfig::default,
         )?;
         config.faults.diameter_bias_m += self.diameter_bias_mm * 1e-3;
+        if let Some(budget) = self.trial_budget_s {
+            if !(budget.is_finite() && budget > 0.0 && budget <= 86_400.0) {
+                anyhow::bail!("--trial-budget-s {budget}: give more than 0 and at most 86400 s");
+            }
+            config.budget.trial_s = budget;
+        }
         config.validate()?;
         let sensor_default = config_dir.join("sensor.toml");
         let sensor = super::config_or_default(
@@ -165,6 +178,8 @@ mod tests {
             "t.toml",
             "--diameter-bias-mm",
             "-2.5",
+            "--trial-budget-s",
+            "7.5",
             "--config-dir",
             "conf",
         ];
@@ -176,6 +191,7 @@ mod tests {
         assert_eq!(first.stack, second.stack);
         assert_eq!(first.sim, second.sim);
         assert!(again.contains(&"--calibration".to_string()) && again.contains(&"-2.5".to_string()));
+        assert_eq!(second.sim.trial_budget_s, Some(7.5));
         // Defaults give no flags.
         let plain = Both::parse_from(["x"]);
         assert!(plain.stack.replay_flags().is_empty() && plain.sim.replay_flags().is_empty());

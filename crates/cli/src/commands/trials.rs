@@ -20,9 +20,14 @@ pub struct TrialsArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Write the report here: summary.json, trials.json, index.html with plots, and for each
-    /// failure its overlay image, plan and scene.
+    /// failure its overlay image, plan and scene. While the trials run, each finished trial is
+    /// appended to DIR/trials.partial.jsonl; the report is complete once index.html is there.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Finish the run that was interrupted in --report DIR (same flags): the trials in its
+    /// journal are kept, the others run, and the report is the one an uninterrupted run gives.
+    #[arg(long, requires = "report")]
+    pub resume: bool,
     /// Run each trial as the simulated robot node and the auto node over DDS (in real time,
     /// one after the other), judged as in process. Only in a private network namespace:
     /// `scripts/netns-run.sh rung trials --over-dds ...`.
@@ -56,22 +61,46 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
     if args.count == 0 || args.count > 1_000_000 {
         anyhow::bail!("--count {}: give 1 to 1000000 trials", args.count);
     }
+    if args.resume && args.over_dds {
+        anyhow::bail!("--resume: not with --over-dds (a run over DDS writes its report at the end only); run it again");
+    }
     let runner = runner(&args)?;
     let started = Instant::now();
-    let outcomes = if args.over_dds {
+    let identity = format!("{} --count {}", args.replay_command(args.seed), args.count);
+    let journal = match &args.report {
+        Some(dir) => Some(super::trials_journal::Journal::open(dir, &identity, args.resume)?),
+        None => None,
+    };
+    let (journal, done) = match journal {
+        Some((j, done)) => (Some(j), done),
+        None => (None, Default::default()),
+    };
+    let resumed = done.len();
+    if args.resume {
+        println!("resuming: {resumed} of {} trials done before", args.count);
+    }
+    let mut outcomes = if args.over_dds {
         super::trials_dds::run(&args, &runner)?
     } else {
-        let bar = crate::progress::bar(args.count, "trials");
-        let failed = AtomicUsize::new(0);
+        let todo: Vec<u64> =
+            (0..args.count as u64).map(|k| args.seed.wrapping_add(k)).filter(|s| !done.contains_key(s)).collect();
+        let bar = crate::progress::bar(todo.len(), "trials");
+        let failed = AtomicUsize::new(done.values().filter(|o| !o.success).count());
         let keep = args.report.is_some();
-        let outcomes = (0..args.count as u64)
+        let camera = runner.sim.camera();
+        let outcomes = todo
             .into_par_iter()
-            .map(|k| {
-                let seed = args.seed.wrapping_add(k);
-                let outcome = runner.run(seed, keep).map_err(|e| anyhow::anyhow!("trial of seed {seed}: {e}"))?;
+            .map(|seed| {
+                let mut outcome = runner.run(seed, keep).map_err(|e| anyhow::anyhow!("trial of seed {seed}: {e}"))?;
                 if !outcome.success {
                     let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(format!("{n} failed"));
+                }
+                if let (Some(dir), Some(journal)) = (&args.report, &journal) {
+                    super::trials_report::write_failure(dir, &args, &camera, &outcome)?;
+                    // Written: the evidence (images, the world) need not stay in memory.
+                    outcome.evidence = None;
+                    journal.record(&outcome)?;
                 }
                 bar.inc(1);
                 Ok(outcome)
@@ -80,17 +109,20 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
         bar.finish_and_clear();
         outcomes
     };
+    outcomes.extend(done.into_values());
+    outcomes.sort_by_key(|o| o.seed.wrapping_sub(args.seed));
     let seconds = started.elapsed().as_secs_f64();
     let summary = TrialSummary::of(&outcomes);
     println!(
-        "{} trials{} from seed {} (diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads",
+        "{} trials{} from seed {} (diameter bias {:+.1} mm), {:.1} s wall = {:.1} trials/min on {} threads{}",
         args.count,
         if args.over_dds { " over DDS" } else { "" },
         args.seed,
         runner.sim.config.faults.diameter_bias_m * 1e3,
         seconds,
-        60.0 * args.count as f64 / seconds,
-        rayon::current_num_threads()
+        60.0 * (args.count - resumed) as f64 / seconds,
+        rayon::current_num_threads(),
+        if resumed > 0 { format!(" ({resumed} trials from the interrupted run)") } else { String::new() }
     );
     println!("{summary}");
     for o in outcomes.iter().filter(|o| !o.success).take(10) {
@@ -99,7 +131,16 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(dir) = &args.report {
-        super::trials_report::write(dir, &args, &runner.sim.camera(), &summary, &outcomes, seconds)?;
+        if args.over_dds {
+            let camera = runner.sim.camera();
+            for o in outcomes.iter().filter(|o| !o.success) {
+                super::trials_report::write_failure(dir, &args, &camera, o)?;
+            }
+        }
+        super::trials_report::write(dir, &args, &summary, &outcomes, seconds, resumed)?;
+        if let Some(journal) = journal {
+            journal.finish()?;
+        }
         println!("report in {}", dir.join("index.html").display());
     }
     Ok(())

@@ -1,7 +1,9 @@
 //! The `rung trials --report DIR` folder: summary.json, trials.json, three plots, index.html, and
 //! per failure `failures/<seed>/` with the start frame's detection overlay (the true target rung
 //! drawn in green), the last plan (JSON + trajectory CSV), the world as a scene file for
-//! `rung check`, and the line that replays it.
+//! `rung check`, and the line that replays it. Each failure's folder is written as the trial
+//! ends; the rest once every trial has run, each file under a temporary name renamed into place,
+//! `index.html` last (see `trials_journal`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -10,76 +12,89 @@ use anyhow::Context;
 use rung_sim::{TrialOutcome, TrialSummary};
 
 use super::trials::TrialsArgs;
-
-fn write_file(path: &Path, bytes: impl AsRef<[u8]>) -> anyhow::Result<()> {
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
+use super::trials_journal::{write_atomically, write_file};
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// Writes the report folder.
-pub fn write(
+/// Writes the folder of a failed trial, `failures/<seed>/`: why, the line that replays it, and
+/// from its evidence the start frame's overlay, the world as a scene file and the last plan.
+pub fn write_failure(
     dir: &Path,
     args: &TrialsArgs,
     model: &rung_rgbd::CameraModel,
+    o: &TrialOutcome,
+) -> anyhow::Result<()> {
+    let Some(failure) = &o.failure else { return Ok(()) };
+    let sub = dir.join("failures").join(o.seed.to_string());
+    std::fs::create_dir_all(&sub).with_context(|| format!("creating {}", sub.display()))?;
+    if let Some(e) = &o.evidence {
+        let camera = e.world.ladder.scene.camera_pose;
+        let mut img = match &e.detection {
+            Some(d) => super::detect::overlay(model, &e.color, d),
+            None => e.color.clone(),
+        };
+        if let Some(t) = &o.target {
+            let rung = &e.world.rungs[t.index];
+            let half = rung.axis.into_inner() * rung.half_length_m;
+            let project = |p: nalgebra::Point3<f64>| model.project(&camera.inverse_transform_point(&p));
+            if let (Some(a), Some(b)) = (project(rung.centre - half), project(rung.centre + half)) {
+                super::detect::line(&mut img, a, b, [40, 255, 40], 1);
+            }
+        }
+        write_atomically(&sub.join("overlay.png"), |tmp| Ok(img.write_png(tmp)?))?;
+        write_file(&sub.join("scene.toml"), rung_plan::scene_text(&e.world.obstacles))?;
+        if let Some(plan) = &e.plan {
+            write_file(&sub.join("plan.json"), plan.to_json()?)?;
+            let mut csv = Vec::new();
+            plan.arm.write_csv(&mut csv)?;
+            write_file(&sub.join("trajectory.csv"), csv)?;
+        }
+    }
+    // Last: a folder with failure.txt is whole.
+    write_file(
+        &sub.join("failure.txt"),
+        format!("{}: {}\nreplay: {}\n", failure.reason.name(), failure.detail, args.replay_command(o.seed)),
+    )
+}
+
+/// Writes the report folder (the failures' folders are written as they happen, by
+/// [`write_failure`]); `resumed` trials came from an earlier, interrupted run's journal.
+pub fn write(
+    dir: &Path,
+    args: &TrialsArgs,
     summary: &TrialSummary,
     outcomes: &[TrialOutcome],
     seconds: f64,
+    resumed: usize,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir.join("failures")).with_context(|| format!("creating {}", dir.display()))?;
+    let ran = outcomes.len() - resumed;
     let header = serde_json::json!({
         "first_seed": args.seed,
         "count": args.count,
         "diameter_bias_mm": args.sim.diameter_bias_mm,
         "replay": args.replay_command(args.seed),
         "wall_s": seconds,
-        "trials_per_minute": 60.0 * args.count as f64 / seconds,
+        "resumed_trials": resumed,
+        "trials_per_minute": 60.0 * ran as f64 / seconds,
         "summary": summary,
     });
-    write_file(&dir.join("summary.json"), serde_json::to_string_pretty(&header)?)?;
     write_file(&dir.join("trials.json"), serde_json::to_string_pretty(outcomes)?)?;
-    crate::plots::trial_diameter_errors(&dir.join("diameter_error.png"), outcomes)?;
-    crate::plots::trial_success_by_diameter(&dir.join("success_by_diameter.png"), summary)?;
-    crate::plots::trial_base_paths(&dir.join("base_paths.png"), outcomes)?;
+    write_atomically(&dir.join("diameter_error.png"), |p| crate::plots::trial_diameter_errors(p, outcomes))?;
+    write_atomically(&dir.join("success_by_diameter.png"), |p| crate::plots::trial_success_by_diameter(p, summary))?;
+    write_atomically(&dir.join("base_paths.png"), |p| crate::plots::trial_base_paths(p, outcomes))?;
     let mut rows = String::new();
     for o in outcomes.iter().filter(|o| !o.success) {
         let Some(failure) = &o.failure else { continue };
         let sub = dir.join("failures").join(o.seed.to_string());
-        std::fs::create_dir_all(&sub).with_context(|| format!("creating {}", sub.display()))?;
         let replay = args.replay_command(o.seed);
-        write_file(
-            &sub.join("failure.txt"),
-            format!("{}: {}\nreplay: {replay}\n", failure.reason.name(), failure.detail),
-        )?;
-        let mut links = Vec::new();
-        if let Some(e) = &o.evidence {
-            let camera = e.world.ladder.scene.camera_pose;
-            let mut img = match &e.detection {
-                Some(d) => super::detect::overlay(model, &e.color, d),
-                None => e.color.clone(),
-            };
-            if let Some(t) = &o.target {
-                let rung = &e.world.rungs[t.index];
-                let half = rung.axis.into_inner() * rung.half_length_m;
-                let project = |p: nalgebra::Point3<f64>| model.project(&camera.inverse_transform_point(&p));
-                if let (Some(a), Some(b)) = (project(rung.centre - half), project(rung.centre + half)) {
-                    super::detect::line(&mut img, a, b, [40, 255, 40], 1);
-                }
-            }
-            img.write_png(&sub.join("overlay.png"))?;
-            links.push(format!("<a href=\"failures/{0}/overlay.png\">overlay</a>", o.seed));
-            write_file(&sub.join("scene.toml"), rung_plan::scene_text(&e.world.obstacles))?;
-            links.push(format!("<a href=\"failures/{0}/scene.toml\">scene</a>", o.seed));
-            if let Some(plan) = &e.plan {
-                write_file(&sub.join("plan.json"), plan.to_json()?)?;
-                let mut csv = Vec::new();
-                plan.arm.write_csv(&mut csv)?;
-                write_file(&sub.join("trajectory.csv"), csv)?;
-                links.push(format!("<a href=\"failures/{0}/plan.json\">plan</a>", o.seed));
-            }
-        }
+        let links: Vec<String> = [("overlay.png", "overlay"), ("scene.toml", "scene"), ("plan.json", "plan")]
+            .iter()
+            .filter(|(file, _)| sub.join(file).is_file())
+            .map(|(file, label)| format!("<a href=\"failures/{}/{file}\">{label}</a>", o.seed))
+            .collect();
         let target = o.target.map_or("-".into(), |t| format!("{:.1} mm at {:.2} m", t.diameter_mm, t.height_m));
         let _ = writeln!(
             rows,
@@ -130,7 +145,7 @@ pub fn write(
         seed = args.seed,
         count = summary.trials,
         bias = args.sim.diameter_bias_mm,
-        tpm = 60.0 * args.count as f64 / seconds,
+        tpm = 60.0 * ran as f64 / seconds,
         succ = summary.successes,
         rate = 100.0 * summary.success_rate,
         lo = 100.0 * lo,
@@ -147,5 +162,7 @@ pub fn write(
         x = t.execute_ms,
         j = t.judge_ms,
     );
+    // The two files that say the report is complete, index.html last.
+    write_file(&dir.join("summary.json"), serde_json::to_string_pretty(&header)?)?;
     write_file(&dir.join("index.html"), html)
 }
