@@ -63,7 +63,7 @@ fuzz_target!(|data: &[u8]| {
             }
             one_line(color);
             let mut input = CameraInput::new(camera(), config.window.clone());
-            input.on_color(&image);
+            input.on_color(&image, 0);
             input.on_depth(&image, 0);
         }
         2 => {

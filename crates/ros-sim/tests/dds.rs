@@ -137,7 +137,8 @@ fn a_malformed_image_is_rejected_and_the_node_answers_a_later_good_frame() {
         send(&depth_pub, &t.depth_image, short.clone());
         std::thread::sleep(Duration::from_millis(50));
         let l = &logged()[before..];
-        (l.contains("rejected a depth image") && l.contains("\"mono8\"") && l.contains("data holds")).then_some(())
+        (l.contains("depth image: dropped a message") && l.contains("\"mono8\"") && l.contains("data holds"))
+            .then_some(())
     });
     assert!(seen.is_some(), "the rejections were not logged with their reasons:\n{}", logged());
     assert!(drain(&estimate_sub, &t.estimate).is_empty(), "an estimate from malformed frames");

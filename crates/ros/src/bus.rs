@@ -193,8 +193,8 @@ pub(crate) fn parse_name(name: &str) -> Result<Name, NodeError> {
     Name::parse(name).map_err(|e| NodeError::Config { what: format!("ROS name {name:?}"), message: format!("{e:?}") })
 }
 
-/// Takes every message waiting on `sub` (never blocks); an undecodable one is logged with its
-/// topic and skipped.
+/// Takes every message waiting on `sub` (never blocks); an undecodable one is dropped, its
+/// reason logged with its topic at a bounded rate ([`crate::drops`]).
 pub fn drain<M: RosMessage + 'static>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
     let mut out = Vec::new();
     loop {
@@ -202,7 +202,7 @@ pub fn drain<M: RosMessage + 'static>(sub: &Subscription<M>, topic: &str) -> Vec
             Ok(Some((m, _))) => out.push(m),
             Ok(None) => return out,
             Err(e) => {
-                tracing::warn!("{topic}: rejected a message that does not decode as {}: {e:?}", M::ROS_TYPE);
+                crate::drops::dropped(topic, &format!("does not decode as {}", M::ROS_TYPE), &format!("{e:?}"));
             }
         }
     }

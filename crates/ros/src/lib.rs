@@ -18,6 +18,7 @@ pub mod auto;
 mod bus;
 pub mod config;
 pub mod convert;
+pub mod drops;
 mod error;
 pub mod exec;
 mod guard;

@@ -368,17 +368,36 @@ impl<'a> Node<'a> {
         let mut command: Option<Command> = None;
         while !stop.load(Ordering::Relaxed) {
             let now = self.bus.now_ns();
+            crate::drops::flush_dropped();
             self.refresh_parameters();
             let t = self.config.topics.clone();
             let mut robot_changed = false;
             for o in drain(&self.io.odom, &t.odom) {
-                self.robot.on_odom(&o.header.stamp, convert::odometry_pose(&o), self.stack);
+                let pose = convert::odometry_pose(&o);
+                if let Some(why) = crate::drops::absurd_stamp(&o.header.stamp, now) {
+                    crate::drops::dropped(&t.odom, "a stamp that is not a time", &why);
+                    continue;
+                }
+                if ![pose.x, pose.y, pose.theta].iter().all(|v| v.is_finite()) {
+                    let p = &o.pose.pose.position;
+                    let detail = format!("position {} {} {}, heading {}", p.x, p.y, p.z, pose.theta);
+                    crate::drops::dropped(&t.odom, "a pose that is not finite", &detail);
+                    continue;
+                }
+                self.robot.on_odom(&o.header.stamp, pose, self.stack);
                 self.counters.odom += 1;
                 robot_changed = true;
             }
             if let Some(j) = drain(&self.io.joints, &t.joint_states).pop() {
-                self.robot.arm = convert::joint_positions(&j, &names).or(self.robot.arm.take());
-                robot_changed = true;
+                match convert::joint_positions(&j, &names) {
+                    Some(q) if !q.iter().all(|v| v.is_finite()) => {
+                        crate::drops::dropped(&t.joint_states, "joint positions that are not finite", &format!("{q:?}"))
+                    }
+                    q => {
+                        self.robot.arm = q.or(self.robot.arm.take());
+                        robot_changed = true;
+                    }
+                }
             }
             for msg in drain(&self.io.tf_static, &t.tf_static) {
                 self.tf.insert(&msg, true);
@@ -391,7 +410,7 @@ impl<'a> Node<'a> {
             }
             for image in drain(&self.io.color, &t.color_image) {
                 self.counters.colour += 1;
-                self.camera.on_color(&image);
+                self.camera.on_color(&image, now);
             }
             for image in drain(&self.io.depth, &t.depth_image) {
                 self.counters.depth += 1;

@@ -1,7 +1,8 @@
 //! What the mission nodes receive: colour and depth images paired by stamp into the robot's
 //! frames (with the camera's pose in odom from `/odom` and the URDF's camera mount), the
 //! robot's state from `/odom` and `/joint_states`, and where the operator points. A malformed
-//! image (bad encoding, wrong size) is rejected with a logged reason.
+//! image (bad encoding, wrong size, a stamp that is not a time) is dropped with its reason,
+//! logged at a bounded rate ([`crate::drops`]).
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -15,6 +16,7 @@ use rung_rgbd::{CameraModel, ColorImage, DepthImage};
 use rung_robot::Pose2;
 
 use crate::config::{Frames, WindowSettings};
+use crate::drops::{absurd_stamp, dropped};
 use crate::NodeError;
 
 /// A depth image waiting for its colour image and its camera pose, and when it came (the
@@ -43,6 +45,15 @@ fn describe(image: &Image) -> String {
     )
 }
 
+/// The reason (the key its drops are counted under) an image that did not convert was dropped.
+fn image_reason(image: &Image, encodings: &[&str]) -> &'static str {
+    if encodings.contains(&image.encoding.as_str()) {
+        "a step, size or byte order that does not fit its data"
+    } else {
+        "a wrong encoding"
+    }
+}
+
 fn nanos(t: &Time) -> i64 {
     t.sec as i64 * 1_000_000_000 + t.nanosec as i64
 }
@@ -62,15 +73,18 @@ impl CameraInput {
         (width, height) == (self.camera.width, self.camera.height)
     }
 
-    /// Keeps a colour image for pairing; a malformed one is rejected with the reason.
-    pub fn on_color(&mut self, image: &Image) {
+    /// Keeps a colour image for pairing; a malformed one is dropped with the reason.
+    pub fn on_color(&mut self, image: &Image, now_ns: i64) {
+        const WHAT: &str = "colour image";
+        if let Some(why) = absurd_stamp(&image.header.stamp, now_ns) {
+            return dropped(WHAT, "a stamp that is not a time", &format!("{}: {why}", describe(image)));
+        }
         match ColorImage::from_msg(image) {
-            Err(e) => tracing::warn!("rejected a colour image ({}): {e}", describe(image)),
-            Ok(_) if !self.fits(image.width, image.height) => tracing::warn!(
-                "rejected a colour image ({}): the camera is {}x{}",
-                describe(image),
-                self.camera.width,
-                self.camera.height
+            Err(e) => dropped(WHAT, image_reason(image, &["rgb8", "bgr8"]), &format!("{}: {e}", describe(image))),
+            Ok(_) if !self.fits(image.width, image.height) => dropped(
+                WHAT,
+                "not the camera's size",
+                &format!("{}: the camera is {}x{}", describe(image), self.camera.width, self.camera.height),
             ),
             Ok(c) => {
                 self.colors.push_back((image.header.stamp, c));
@@ -86,19 +100,23 @@ impl CameraInput {
     /// known. A malformed one is rejected with the reason. Returns whether it was taken.
     /// `now_ns`: the node's clock.
     pub fn on_depth(&mut self, image: &Image, now_ns: i64) -> bool {
+        const WHAT: &str = "depth image";
+        if let Some(why) = absurd_stamp(&image.header.stamp, now_ns) {
+            dropped(WHAT, "a stamp that is not a time", &format!("{}: {why}", describe(image)));
+            return false;
+        }
         let depth = match DepthImage::from_msg(image) {
             Err(e) => {
-                tracing::warn!("rejected a depth image ({}): {e}", describe(image));
+                dropped(WHAT, image_reason(image, &["16UC1", "32FC1"]), &format!("{}: {e}", describe(image)));
                 return false;
             }
             Ok(d) => d,
         };
         if !self.fits(depth.width, depth.height) {
-            tracing::warn!(
-                "rejected a depth image ({}): the camera is {}x{}",
-                describe(image),
-                self.camera.width,
-                self.camera.height
+            dropped(
+                WHAT,
+                "not the camera's size",
+                &format!("{}: the camera is {}x{}", describe(image), self.camera.width, self.camera.height),
             );
             return false;
         }
