@@ -129,3 +129,24 @@ fn bad_bag_flags_give_one_line_errors() {
     let e = fails(&["estimate", "--bag", bag, "--pixel", "344,171", "--sync-tolerance-s=-1"]);
     assert!(e.contains("--sync-tolerance-s") && e.contains("seconds >= 0"), "{e}");
 }
+
+#[test]
+fn estimate_replays_a_bag_cut_short_up_to_the_damage_and_says_where() {
+    // The sample bag's MCAP cut at 7,000,000 of its 7,688,848 bytes: a recording stopped short.
+    let whole = std::fs::read(sample_bag().join("sample_bag.mcap")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &whole[..7_000_000]).unwrap();
+    let (success, stdout, stderr) = rung(&["estimate", "--bag", cut.to_str().unwrap(), "--pixel", "344,171"]);
+    assert!(success, "{stdout}\n{stderr}");
+    let warning = stderr.lines().find(|l| l.starts_with("warning: ")).unwrap_or_else(|| panic!("{stderr}"));
+    assert!(
+        warning.contains("cut.mcap: cut short or damaged after byte ")
+            && warning.contains(" of 7000000 ")
+            && warning.contains("replayed the 13 messages before it, 4 RGB-D frames"),
+        "{warning}"
+    );
+    assert!(stdout.contains("4 frames in 1 sequences"), "{stdout}");
+    let fused = number_after(&stdout, "fused diameter ");
+    assert!((fused - 22.0).abs() < 2.5, "fused {fused} mm, truth 22 mm:\n{stdout}");
+}

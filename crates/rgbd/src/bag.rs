@@ -11,6 +11,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use mcap::sans_io::indexed_reader::ReadOrder;
@@ -221,6 +222,7 @@ impl Bag {
             files: self.files.iter().cloned().collect(),
             topics: topics.iter().map(|t| t.to_string()).collect(),
             current: None,
+            damage: Vec::new(),
         })
     }
 
@@ -265,16 +267,59 @@ fn file_len(path: &Path, file: &File) -> Result<u64, RgbdError> {
     file.metadata().map(|m| m.len()).map_err(|e| RgbdError::io(path, e))
 }
 
-/// Reads every message of an MCAP file in file order, refusing a record longer than the file
-/// (a corrupt length would otherwise be allocated as it stands).
-fn linear_messages(path: &Path, file: File) -> Result<mcap::io::MessageReader<BufReader<File>>, RgbdError> {
+/// A reader that counts the bytes taken from it: where in the file a linear read stands.
+struct Counted<R> {
+    inner: R,
+    at: Arc<AtomicU64>,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.at.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+}
+
+/// Every message of an MCAP file in file order, and the bytes read so far (a record is read
+/// whole before its messages come). A record longer than the file is refused (a corrupt length
+/// would otherwise be allocated as it stands).
+type LinearMessages = mcap::io::MessageReader<Counted<BufReader<File>>>;
+
+fn linear_messages(path: &Path, file: File) -> Result<(LinearMessages, Arc<AtomicU64>), RgbdError> {
     let limit = usize::try_from(file_len(path, &file)?).unwrap_or(usize::MAX);
     let options = LinearReaderOptions::default().with_record_length_limit(limit);
-    Ok(mcap::io::MessageReader::new_with_options(BufReader::new(file), options))
+    let at = Arc::new(AtomicU64::new(0));
+    let counted = Counted { inner: BufReader::new(file), at: at.clone() };
+    Ok((mcap::io::MessageReader::new_with_options(counted, options), at))
+}
+
+/// What a linear read says of a file it could not read to its end: where the damage is and
+/// what came before it.
+fn damage_note(path: &Path, len: u64, good_to: u64, messages: usize, e: McapError) -> String {
+    format!(
+        "{}: cut short or damaged after byte {good_to} of {len} ({}): replayed the {messages} messages before it",
+        path.display(),
+        e.to_string().replace('\n', " ")
+    )
+}
+
+/// Whether the file ends with the MCAP magic: a recording cut short (a crash, a full disk, a
+/// copy stopped) has no footer and no summary, and is read through up to its damage.
+fn ends_with_magic(file: &mut File, len: u64) -> bool {
+    let mut tail = [0u8; 8];
+    len >= 16
+        && file.seek(SeekFrom::Start(len - 8)).is_ok()
+        && file.read_exact(&mut tail).is_ok()
+        && tail == mcap::MAGIC
 }
 
 fn read_summary(path: &Path, file: &mut File) -> Result<Option<Summary>, RgbdError> {
-    let options = SummaryReaderOptions::default().with_file_size(file_len(path, file)?);
+    let len = file_len(path, file)?;
+    if !ends_with_magic(file, len) {
+        return Ok(None);
+    }
+    let options = SummaryReaderOptions::default().with_file_size(len);
     let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.map_err(|e| mcap_error(path, e))? {
@@ -326,8 +371,13 @@ fn mcap_topics(path: &Path) -> Result<Vec<TopicInfo>, RgbdError> {
         }
         _ => {
             file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
-            for message in linear_messages(path, file)? {
-                add(&message.map_err(|e| mcap_error(path, e))?.channel, 1);
+            let (messages, _) = linear_messages(path, file)?;
+            // Up to any damage: reading the messages says where it is.
+            for message in messages {
+                match message {
+                    Ok(m) => add(&m.channel, 1),
+                    Err(_) => break,
+                }
             }
         }
     }
@@ -339,6 +389,15 @@ pub struct Messages {
     files: VecDeque<PathBuf>,
     topics: BTreeSet<String>,
     current: Option<FileMessages>,
+    damage: Vec<String>,
+}
+
+impl Messages {
+    /// For each file cut short or damaged, where and how many messages came before it: those
+    /// are replayed, the rest of the file is not.
+    pub fn damage(&self) -> &[String] {
+        &self.damage
+    }
 }
 
 /// The selected messages of one file.
@@ -357,7 +416,7 @@ enum FileMessages {
 }
 
 impl FileMessages {
-    fn open(path: &Path, topics: &BTreeSet<String>) -> Result<Self, RgbdError> {
+    fn open(path: &Path, topics: &BTreeSet<String>, damage: &mut Vec<String>) -> Result<Self, RgbdError> {
         let mut file = open_mcap(path)?;
         if let Some(summary) = read_summary(path, &mut file)?.filter(|s| !s.chunk_indexes.is_empty()) {
             let channels = summary
@@ -379,10 +438,25 @@ impl FileMessages {
             });
         }
         file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
+        let len = file_len(path, &file)?;
         let mut names: HashMap<String, Arc<str>> = HashMap::new();
         let mut messages = Vec::new();
-        for message in linear_messages(path, file)? {
-            let message = message.map_err(|e| mcap_error(path, e))?;
+        let (reader, at) = linear_messages(path, file)?;
+        let (mut read, mut good_to) = (0usize, 0u64);
+        for message in reader {
+            let message = match message {
+                Ok(m) => m,
+                Err(e) if read == 0 && good_to == 0 && !matches!(e, McapError::Io(_)) => {
+                    // Nothing readable at all: not a damaged bag but no bag.
+                    return Err(mcap_error(path, e));
+                }
+                Err(e) => {
+                    damage.push(damage_note(path, len, good_to, read, e));
+                    break;
+                }
+            };
+            read += 1;
+            good_to = at.load(Ordering::Relaxed);
             if topics.contains(&message.channel.topic) {
                 let topic = names.entry(message.channel.topic.clone()).or_insert_with_key(|t| Arc::from(t.as_str()));
                 messages.push(BagMessage {
@@ -458,7 +532,7 @@ impl Iterator for Messages {
                 }
             }
             let path = self.files.pop_front()?;
-            match FileMessages::open(&path, &self.topics) {
+            match FileMessages::open(&path, &self.topics, &mut self.damage) {
                 Ok(file) => self.current = Some(file),
                 Err(e) => {
                     self.files.clear();
@@ -537,6 +611,12 @@ impl BagFrames {
     /// Why depth images were skipped so far (no colour or camera_info near their stamp).
     pub fn skipped(&self) -> &[String] {
         &self.skipped
+    }
+
+    /// The files found cut short or damaged so far, each with where and how many messages came
+    /// before it ([`Messages::damage`]).
+    pub fn damage(&self) -> &[String] {
+        self.messages.damage()
     }
 
     fn decode<T: RosMessage>(message: &BagMessage) -> Result<T, RgbdError> {

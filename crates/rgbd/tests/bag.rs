@@ -334,10 +334,53 @@ fn bad_bags_give_one_line_errors() {
     let e = bag.frames(&topics, 0.02).unwrap().find_map(|f| f.err()).unwrap().to_string();
     assert!(e.contains("/camera/color/image_raw") && e.contains("is not depth"), "{e}");
 
-    // A truncated file: reading its messages fails with an error, not a panic.
+    // A truncated file: its messages up to the damage, which is named (as on the sample bag
+    // below), never a panic.
     let bytes = std::fs::read(root.join("rec_0.mcap")).unwrap();
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-    let result = Bag::open(&cut).and_then(|b| b.messages(&[REALSENSE_DEPTH_TOPIC])?.collect::<Result<Vec<_>, _>>());
-    assert!(result.is_err());
+    let mut messages = Bag::open(&cut).unwrap().messages(&[REALSENSE_DEPTH_TOPIC]).unwrap();
+    let read = messages.by_ref().collect::<Result<Vec<_>, _>>().unwrap();
+    let all = Bag::open(&root.join("rec_0.mcap")).unwrap().messages(&[REALSENSE_DEPTH_TOPIC]).unwrap().count();
+    assert!(read.len() < all && messages.damage().len() == 1, "{} of {all}: {:?}", read.len(), messages.damage());
+    assert!(messages.damage()[0].contains(&format!("of {} (", bytes.len() / 2)), "{:?}", messages.damage());
+}
+
+#[test]
+fn a_bag_cut_short_replays_up_to_the_damage_and_says_where() {
+    // The sample bag's MCAP cut at 7,000,000 of its 7,688,848 bytes (a recording stopped by a
+    // crash or a full disk: no summary, no footer), alone and in its folder.
+    let root = sample_bag();
+    let whole = std::fs::read(root.join("sample_bag.mcap")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("cut");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::copy(root.join("metadata.yaml"), folder.join("metadata.yaml")).unwrap();
+    let cut = folder.join("sample_bag.mcap");
+    std::fs::write(&cut, &whole[..7_000_000]).unwrap();
+    let all = [REALSENSE_COLOR_TOPIC, REALSENSE_DEPTH_TOPIC, REALSENSE_CAMERA_INFO_TOPIC];
+    let complete: Vec<_> = Bag::open(&root).unwrap().messages(&all).unwrap().map(|m| m.unwrap()).collect();
+    for path in [folder.clone(), cut.clone()] {
+        let bag = Bag::open(&path).unwrap();
+        let mut messages = bag.messages(&all).unwrap();
+        let read: Vec<_> = messages.by_ref().map(|m| m.unwrap()).collect();
+        // The messages before the damage, as the whole file has them.
+        assert!(!read.is_empty() && read.len() < complete.len(), "{} of {}", read.len(), complete.len());
+        for (a, b) in read.iter().zip(&complete) {
+            assert_eq!((&a.topic, a.log_time_ns, &a.data), (&b.topic, b.log_time_ns, &b.data));
+        }
+        let damage = messages.damage();
+        assert_eq!(damage.len(), 1, "{damage:?}");
+        let note = &damage[0];
+        assert!(note.contains(&format!("replayed the {} messages before it", read.len())), "{note}");
+        let after: u64 = note.split("after byte ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        // The bytes of the records read whole: every message read lies inside them.
+        let payload: usize = read.iter().map(|m| m.data.len()).sum();
+        assert!(after as usize >= payload && after < 7_000_000, "{note}");
+        assert!(note.contains("sample_bag.mcap: cut short or damaged") && note.contains("of 7000000"), "{note}");
+        // Paired into frames up to it.
+        let mut frames = bag.frames(&FrameTopics::default(), 0.01).unwrap();
+        let n = frames.by_ref().map(|f| f.unwrap()).count();
+        assert!((1..5).contains(&n) && frames.damage().len() == 1, "{n} frames");
+    }
 }

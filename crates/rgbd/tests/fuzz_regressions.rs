@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 use rung_msgs::sensor_msgs::Image;
 use rung_rgbd::{Bag, ColorImage, Dataset, DepthImage, FrameTopics, RgbdError};
 
-/// Writes a `bag` target input as a bag folder and reads it as the target does: every topic's
-/// messages, then frames on the RealSense topics. Returns the first error.
-fn first_bag_error(name: &str, dir: &Path) -> RgbdError {
+/// Writes a `bag` target input as a bag folder and opens it.
+fn bag_input(name: &str, dir: &Path) -> Bag {
     let data = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(name)).unwrap();
     let n = u16::from_le_bytes([data[0], data[1]]) as usize;
     let (meta, mcap) = data[2..].split_at(n);
@@ -17,7 +16,13 @@ fn first_bag_error(name: &str, dir: &Path) -> RgbdError {
     std::fs::create_dir_all(&root).unwrap();
     std::fs::write(root.join("metadata.yaml"), meta).unwrap();
     std::fs::write(root.join("rec_0.mcap"), mcap).unwrap();
-    let bag = Bag::open(&root).unwrap();
+    Bag::open(&root).unwrap()
+}
+
+/// Reads a `bag` target input as the target does: every topic's messages, then frames on the
+/// RealSense topics. Returns the first error.
+fn first_bag_error(name: &str, dir: &Path) -> RgbdError {
+    let bag = bag_input(name, dir);
     let names: Vec<&str> = bag.topics().iter().map(|t| t.name.as_str()).collect();
     if let Some(Err(e)) = bag.messages(&names).unwrap().find(Result::is_err) {
         return e;
@@ -34,9 +39,20 @@ fn one_line(e: &RgbdError) -> String {
 #[test]
 fn a_record_longer_than_its_file_is_refused_before_it_is_allocated() {
     // The unchunked reader took a record's length field as it stood: 6.9e18 bytes, an abort.
+    // After the messages before it, such a record is where the file is damaged: they are
+    // replayed and the damage named, on one line.
     let dir = tempfile::tempdir().unwrap();
-    let e = one_line(&first_bag_error("record_longer_than_file.bin", dir.path()));
-    assert!(e.contains("rec_0.mcap") && e.contains("not a readable MCAP file"), "{e}");
+    let bag = bag_input("record_longer_than_file.bin", dir.path());
+    let names: Vec<&str> = bag.topics().iter().map(|t| t.name.as_str()).collect();
+    let mut messages = bag.messages(&names).unwrap();
+    let read = messages.by_ref().collect::<Result<Vec<_>, _>>().unwrap();
+    let damage = messages.damage().to_vec();
+    assert_eq!(damage.len(), 1, "{damage:?}");
+    assert!(
+        !damage[0].contains('\n') && damage[0].contains("rec_0.mcap: cut short or damaged after byte"),
+        "{damage:?}"
+    );
+    assert!(damage[0].contains(&format!("replayed the {} messages before it", read.len())), "{damage:?}");
 }
 
 #[test]

@@ -78,6 +78,12 @@ impl Input {
         for reason in frames.skipped() {
             tracing::warn!("{}: skipped a {reason}", path.display());
         }
+        for damage in frames.damage() {
+            eprintln!(
+                "warning: {damage}, {} RGB-D frames; re-record the bag or rewrite it with `mcap recover`",
+                decoded.len()
+            );
+        }
         let Some(first) = decoded.first() else {
             anyhow::bail!(
                 "{}: no frame pairs {} with {} and {} within {} s ({} depth images skipped)",
