@@ -86,7 +86,19 @@ fn sigterm_mid_drive_leaves_a_zero_twist_as_the_last_command() {
     let rung = env!("CARGO_BIN_EXE_rung");
     let (config_dir, urdf) = (format!("{ROOT}/config"), format!("{ROOT}/urdf/rung_robot.urdf"));
     let node = |mode: &str| {
-        spawn(&[rung, "node", "--mode", mode, "--seed", "3", "--config-dir", &config_dir, "--urdf", &urdf])
+        spawn(&[
+            rung,
+            "node",
+            "--mode",
+            mode,
+            "--seed",
+            "3",
+            "--allow-unauthenticated",
+            "--config-dir",
+            &config_dir,
+            "--urdf",
+            &urdf,
+        ])
     };
     let config = NodeConfig::default();
     let mut bus = Bus::new("rung_test_sigterm", &config.qos, &RosArgs::default()).unwrap();

@@ -24,6 +24,28 @@ pub struct NodeConfig {
     pub control: ControlSettings,
     /// `[sim]`: the simulated robot node.
     pub sim: SimSettings,
+    /// Who may command motion: set by `rung node`'s flags, never by a file.
+    #[serde(skip)]
+    pub auth: CommandAuth,
+}
+
+/// Whether the node takes motion commands (a confirmation, a hook goal, the auto mode's own
+/// start): only from authenticated participants (DDS Security), or from any with
+/// `--allow-unauthenticated`. Stopping (false on confirm, a cancel) is always taken.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CommandAuth {
+    /// The node's participant runs DDS Security: only authenticated, permitted participants
+    /// reach its topics.
+    pub dds_security: bool,
+    /// Take motion commands without DDS Security (`rung node --allow-unauthenticated`).
+    pub allow_unauthenticated: bool,
+}
+
+impl CommandAuth {
+    /// Whether motion commands are taken.
+    pub fn motion_allowed(&self) -> bool {
+        self.dds_security || self.allow_unauthenticated
+    }
 }
 
 /// Topic names (absolute ROS names).

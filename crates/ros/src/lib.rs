@@ -30,7 +30,7 @@ mod rosout;
 pub mod tf;
 
 pub use bus::{drain, latest, send, Bus, NodeParameters, TopicKind};
-pub use config::{NodeConfig, RosArgs};
+pub use config::{CommandAuth, NodeConfig, RosArgs};
 pub use error::NodeError;
 pub use guard::{ensure_private_network, GuardError};
 pub use mission_node::MissionOutcome;

@@ -349,7 +349,7 @@ impl<'a> Node<'a> {
         {
             let t = &self.config.topics;
             match self.mode {
-                MissionMode::Auto if self.config.control.auto_start => {
+                MissionMode::Auto if self.config.control.auto_start && self.config.auth.motion_allowed() => {
                     tracing::info!("{}: waiting for frames and the robot's state", self.name)
                 }
                 MissionMode::Auto => {
@@ -365,6 +365,21 @@ impl<'a> Node<'a> {
                 ),
             }
         }
+        match (self.config.auth.dds_security, self.config.auth.allow_unauthenticated) {
+            (true, _) => tracing::info!("{}: DDS Security on: only authenticated, permitted participants reach it", self.name),
+            (false, false) => tracing::warn!(
+                "{}: DDS Security is not enabled: any participant on the domain could send goals, confirmations and clicks, so motion commands (true on {}, goals on {}{}) are refused; start it with --allow-unauthenticated on a network you trust",
+                self.name,
+                self.config.topics.confirm,
+                self.config.topics.hook_action,
+                if self.mode == MissionMode::Auto && self.config.control.auto_start { ", the auto start" } else { "" }
+            ),
+            (false, true) => tracing::warn!(
+                "{}: DDS Security is not enabled; --allow-unauthenticated: motion commands from any participant on the domain are taken",
+                self.name
+            ),
+        }
+        let auto_start = self.config.control.auto_start && self.config.auth.motion_allowed();
         let mut command: Option<Command> = None;
         while !stop.load(Ordering::Relaxed) {
             let now = self.bus.now_ns();
@@ -434,6 +449,14 @@ impl<'a> Node<'a> {
             // The operator (assist): true on confirm goes ahead, false cancels.
             if self.mode == MissionMode::Assist {
                 for c in drain(&self.io.confirm, &t.confirm) {
+                    if c.data && !self.config.auth.motion_allowed() {
+                        crate::drops::dropped(
+                            &t.confirm,
+                            "a motion command from an unauthenticated participant",
+                            "DDS Security is not enabled; start the node with --allow-unauthenticated to take it",
+                        );
+                        continue;
+                    }
                     events.push(if c.data { Event::Confirm } else { Event::Cancel });
                 }
             }
@@ -441,6 +464,20 @@ impl<'a> Node<'a> {
             let mut started: Option<TargetChoice> = None;
             for e in self.io.hook.poll(self.bus.now()) {
                 match e {
+                    ServerEvent::Goal(_) if !self.config.auth.motion_allowed() => {
+                        crate::drops::dropped(
+                            &t.hook_action,
+                            "a motion command from an unauthenticated participant",
+                            "DDS Security is not enabled; start the node with --allow-unauthenticated to take it",
+                        );
+                        let result = HookResult {
+                            success: false,
+                            reason: "unauthenticated".into(),
+                            detail: "DDS Security is not enabled and the node was not started with --allow-unauthenticated: it takes no motion command".into(),
+                            ..Default::default()
+                        };
+                        self.io.hook.finish(GoalStatusEnum::Aborted, result);
+                    }
                     ServerEvent::Goal(g) => {
                         let target = if g.goal.use_pixel {
                             TargetChoice::Pixel(g.goal.u, g.goal.v)
@@ -479,7 +516,7 @@ impl<'a> Node<'a> {
                         command = self.on_pointing(&p, now).or(command);
                     }
                     (MissionMode::Auto, _)
-                        if self.config.control.auto_start
+                        if auto_start
                             && self.mission.is_none()
                             && self.robot.snapshot().is_some()
                             && self.camera.newest(now).is_some() =>
@@ -533,11 +570,11 @@ impl<'a> Node<'a> {
                 }
                 self.phase = "idle".into();
                 self.mission = None;
-                if self.mode == MissionMode::Auto && self.config.control.auto_start {
+                if self.mode == MissionMode::Auto && auto_start {
                     return Ok(outcome);
                 }
             }
-            let waiting = self.mission.is_some() || (self.mode == MissionMode::Auto && self.config.control.auto_start);
+            let waiting = self.mission.is_some() || (self.mode == MissionMode::Auto && auto_start);
             if waiting
                 && (now - last_frame_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s
                 && (now - warned_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s

@@ -86,6 +86,13 @@ pub struct NodeArgs {
     /// Check the arguments and every file, print what would run, and exit without starting DDS.
     #[arg(long)]
     pub dry_run: bool,
+    /// Take motion commands (true on the confirm topic, hook goals, the auto mode's own start)
+    /// without DDS Security, from any participant on the domain: only on a network you trust.
+    /// Without it such a node measures and plans but refuses to move (`--allow-unauthenticated`
+    /// alone means true; launch files pass `--allow-unauthenticated=$(var ...)`). The sim node
+    /// moves only the simulated robot and takes it regardless.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub allow_unauthenticated: Option<bool>,
     /// The sim's trial world: that of `rung trials --seed S --count 1`.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -116,6 +123,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     let mut ros = RosArgs::parse(&args.ros_args)?;
     ros.remaps.extend(RosArgs::parse(&args.remaps)?.remaps);
     config.remap(&ros.remaps)?;
+    config.auth.allow_unauthenticated = args.allow_unauthenticated.unwrap_or(false);
     let stack = args.stack.load()?;
     let camera = match &args.camera {
         Some(p) => Some(
@@ -135,7 +143,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         let name = format!("{:?}", args.mode).to_lowercase();
         let configured = ros.configure(&config, &format!("rung_{name}"))?;
         println!(
-            "rung node --mode {name}: namespace {}, camera {} {} {}, the arm on {}, the hook on {}{}, config {}, urdf {}",
+            "rung node --mode {name}: namespace {}, camera {} {} {}, the arm on {}, the hook on {}{}, motion commands {}, config {}, urdf {}",
             ros.namespace.as_deref().unwrap_or("/"),
             configured.topics.color_image,
             configured.topics.depth_image,
@@ -143,6 +151,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             configured.topics.follow_joint_trajectory,
             configured.topics.hook_action,
             if ros.use_sim_time { ", on /clock" } else { "" },
+            if config.auth.motion_allowed() { "from any participant (no DDS Security)" } else { "refused (no DDS Security)" },
             args.stack.config_dir.display(),
             args.stack.urdf.display()
         );
@@ -150,6 +159,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     }
     match args.mode {
         Mode::Sim => {
+            // The simulated robot: its commands move nothing real.
+            config.auth.allow_unauthenticated = true;
             let (trials, sensor) = args.sim.simulator_parts(&args.stack.config_dir)?;
             let sim = rung_sim::Simulator::new(trials, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
             rung_ros_sim::run(&config, &ros, &sim, args.seed, stop)?

@@ -75,6 +75,8 @@ fn trial(seed: u64, runner: &TrialRunner, stack: &rung_hook::StackConfig) -> any
     let remaps: Vec<(String, String)> =
         config.topics.all().iter().map(|(_, t)| (t.to_string(), format!("/trial{seed}{t}"))).collect();
     config.remap(&remaps)?;
+    // The simulated robot and its auto node, alone in a private namespace: nothing real moves.
+    config.auth.allow_unauthenticated = true;
     let ros = RosArgs::default();
     let stop = AtomicBool::new(false);
     let auto_outcome: Mutex<Option<MissionOutcome>> = Mutex::new(None);

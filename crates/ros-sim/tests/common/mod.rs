@@ -84,6 +84,8 @@ pub fn config(prefix: &str) -> NodeConfig {
         c.topics.all().iter().map(|(_, t)| (t.to_string(), format!("/{prefix}{t}"))).collect();
     c.remap(&remaps).unwrap();
     c.control.frame_timeout_s = 1.0;
+    // The tests' own participants, in a private namespace, command the simulated robot.
+    c.auth.allow_unauthenticated = true;
     c
 }
 
