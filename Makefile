@@ -16,7 +16,7 @@ RUNG = $(CARGO) run --release --quiet -p rung-cli --
 PREFIX ?= $(HOME)/.local
 TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)
 
-.PHONY: deps build install run trials test bench paper accuracy clean fuzz fuzz-build
+.PHONY: deps build install run trials test bench paper accuracy clean fuzz fuzz-build keystore soak
 
 deps:
 	@scripts/ensure-deps.sh
@@ -53,7 +53,7 @@ test: deps
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
-	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_faults --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
+	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_auth --test dds_faults --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
 
 ## Every accuracy table of the estimator (horizontal, vertical, unseen diameters, tilts,
 ## intrinsics-only), on seeds the development did not use.
@@ -72,6 +72,19 @@ fuzz-build: deps
 
 fuzz: fuzz-build
 	FUZZ_SECONDS=$(FUZZ_SECONDS) fuzz/run.sh
+
+## A DDS Security keystore as SROS2 lays it out (scripts/keystore.sh, openssl): a CA, the signed
+## governance (security/governance.xml), and per enclave a certificate and signed permissions
+## (security/permissions/): /rung/assist, /rung/auto, /rung/sim, /rung/operator, /rung/viewer.
+KEYSTORE ?= keystore
+keystore:
+	scripts/keystore.sh $(KEYSTORE)
+
+## The assist node fed frames at 30 Hz for SOAK_MINUTES with its RSS and CPU over time
+## (scripts/soak.sh, in the private network namespace).
+SOAK_MINUTES ?= 30
+soak: deps
+	scripts/soak.sh $(SOAK_MINUTES)
 
 clean:
 	rm -rf $(OUT)

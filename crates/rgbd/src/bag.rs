@@ -112,8 +112,11 @@ struct TopicMetadata {
     serialization_format: String,
 }
 
+/// An error about the bag at `path`. The message may quote the file's own strings (topic names,
+/// schema names), which may hold line breaks: they are shown escaped, so it stays one line.
 fn bag_error(path: &Path, message: impl Into<String>) -> RgbdError {
-    RgbdError::Bag { path: path.to_path_buf(), message: message.into() }
+    let message = message.into().replace('\n', "\\n").replace('\r', "\\r");
+    RgbdError::Bag { path: path.to_path_buf(), message }
 }
 
 fn mcap_error(path: &Path, e: McapError) -> RgbdError {
@@ -300,7 +303,7 @@ fn damage_note(path: &Path, len: u64, good_to: u64, messages: usize, e: McapErro
     format!(
         "{}: cut short or damaged after byte {good_to} of {len} ({}): replayed the {messages} messages before it",
         path.display(),
-        e.to_string().replace('\n', " ")
+        e.to_string().replace('\n', "\\n").replace('\r', "\\r")
     )
 }
 

@@ -106,3 +106,12 @@ fn a_frames_header_with_a_line_break_gives_a_one_line_error() {
         "{e}"
     );
 }
+
+#[test]
+fn an_mcap_error_quoting_a_topic_with_a_line_break_gives_one_line() {
+    // The `bag` target: a channel whose topic name holds a line break names a schema the file
+    // lacks; the mcap crate's message quotes the topic as it stands.
+    let dir = tempfile::tempdir().unwrap();
+    let e = one_line(&first_bag_error("topic_with_line_break.bin", dir.path()));
+    assert!(e.contains("rec_0.mcap") && e.contains("referenced unknown schema 1") && e.contains("\\n"), "{e}");
+}
