@@ -1,6 +1,6 @@
 #!/bin/sh
 # A DDS Security keystore as SROS2 (`ros2 security create_keystore` / `create_enclave`) lays it
-# out, made with openssl alone: one CA (prime256v1 ECDSA) as the identity and the permissions CA,
+# out, made with openssl alone: one CA (prime256v1 ECDSA, keys as PKCS#8 PEM as SROS2 writes them) as the identity and the permissions CA,
 # the domain's governance signed by it, and per enclave a key, a certificate the CA signed
 # (subject CN=<enclave>), and permissions signed by it.
 #
@@ -29,7 +29,7 @@ fi
 mkdir -p "$ks/public" "$ks/private" "$ks/enclaves"
 umask 077
 if [ ! -f "$ks/private/ca.key.pem" ]; then
-    openssl ecparam -name prime256v1 -genkey -noout -out "$ks/private/ca.key.pem"
+    openssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:prime256v1 -out "$ks/private/ca.key.pem"
     openssl req -x509 -new -key "$ks/private/ca.key.pem" -out "$ks/public/ca.cert.pem" -days 3650 \
         -subj "/CN=rung_keystore_ca" -sha256 2> /dev/null
 fi
@@ -52,7 +52,7 @@ for spec in "$@"; do
     dir=$ks/enclaves$enclave
     mkdir -p "$dir"
     umask 077
-    openssl ecparam -name prime256v1 -genkey -noout -out "$dir/key.pem"
+    openssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:prime256v1 -out "$dir/key.pem"
     umask 022
     # openssl's -subj separates fields with /: the enclave's own slashes are escaped.
     openssl req -new -key "$dir/key.pem" -out "$dir/req.pem" -subj "/CN=$(echo "$enclave" | sed 's#/#\\/#g')" 2> /dev/null

@@ -6,7 +6,7 @@
 # its CPU share over the last interval, and at the end RSS at start, end and maximum and CPU mean
 # and maximum.
 #
-#   scripts/soak.sh [MINUTES] [HZ]         (RUNG=path/to/rung to take a given binary)
+#   scripts/soak.sh [MINUTES] [HZ]         (RUNG=path/to/rung, FEED=path/to/soak_feed: given binaries)
 #
 # Builds the release binary and the feeder first (cargo, nice). Runs at nice 10.
 set -eu
@@ -19,8 +19,10 @@ if [ -z "${RUNG:-}" ]; then
     nice cargo build --release --quiet -p rung-cli
     RUNG=$TARGET/release/rung
 fi
-nice cargo build --release --quiet -p rung-ros-sim --example soak_feed
-FEED=$TARGET/release/examples/soak_feed
+if [ -z "${FEED:-}" ]; then
+    nice cargo build --release --quiet -p rung-ros-sim --example soak_feed
+    FEED=$TARGET/release/examples/soak_feed
+fi
 SECONDS_TOTAL=$((MINUTES * 60))
 exec scripts/netns-run.sh sh -c '
     set -eu
