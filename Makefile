@@ -53,7 +53,7 @@ test: deps
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
-	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_auth --test dds_faults --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
+	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_auth --test dds_faults --test dds_security --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
 
 ## Every accuracy table of the estimator (horizontal, vertical, unseen diameters, tilts,
 ## intrinsics-only), on seeds the development did not use.

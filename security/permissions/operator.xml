@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- An operator station: it may publish the confirmation, clicks, pixels and hook goals (the action's requests), and read everything the nodes publish. -->
+<!-- An operator station: it may publish the confirmation, clicks, pixels and hook goals (the action's requests), and read everything the nodes publish; it serves its own parameters (rr/*_parameter*Reply) and nothing else. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
     <grant name="@ENCLAVE@">
@@ -24,6 +24,7 @@
             <topic>ros_discovery_info</topic>
             <topic>rt/rosout</topic>
             <topic>rt/parameter_events</topic>
+            <topic>rr/*_parameter*Reply</topic>
           </topics>
         </publish>
         <subscribe>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- A viewer: it may read everything and publish nothing a robot acts on (its confirmations are refused). -->
+<!-- A viewer: it may read everything and publish nothing a robot acts on (its confirmations are refused); it serves its own parameters. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
     <grant name="@ENCLAVE@">
@@ -20,6 +20,7 @@
             <topic>ros_discovery_info</topic>
             <topic>rt/rosout</topic>
             <topic>rt/parameter_events</topic>
+            <topic>rr/*_parameter*Reply</topic>
           </topics>
         </publish>
         <subscribe>

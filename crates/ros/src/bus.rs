@@ -69,8 +69,20 @@ impl Bus {
         parameters: Option<NodeParameters>,
     ) -> Result<Self, NodeError> {
         let domain = std::env::var("ROS_DOMAIN_ID").ok().and_then(|d| d.parse::<u16>().ok()).unwrap_or(0);
-        let context = Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))
-            .map_err(dds("creating the DDS participant"))?;
+        #[allow(unused_mut)]
+        let mut options = ros2_client::ContextOptions::new().domain_id(domain);
+        if let Some(dir) = args.enclave_dir()? {
+            #[cfg(feature = "security")]
+            {
+                options = options.enable_security(&dir, String::new());
+            }
+            #[cfg(not(feature = "security"))]
+            return Err(NodeError::Config {
+                what: format!("the enclave {}", dir.display()),
+                message: "this build has no DDS Security; build with the `security` feature (the default)".into(),
+            });
+        }
+        let context = Context::with_options(options).map_err(dds("creating the DDS participant"))?;
         let name = args.node_name.as_deref().unwrap_or(name);
         let namespace = args.namespace.as_deref().unwrap_or("/");
         let node_name = NodeName::new(namespace, name).map_err(|e| NodeError::Config {

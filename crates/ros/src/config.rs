@@ -356,9 +356,44 @@ pub struct RosArgs {
     pub node_name: Option<String>,
     /// The `use_sim_time` parameter: the node follows `/clock`.
     pub use_sim_time: bool,
+    /// `--enclave /rung/assist`: the node's DDS Security enclave in [`RosArgs::keystore`], as
+    /// SROS2 names them.
+    pub enclave: Option<String>,
+    /// The DDS Security keystore (`make keystore`; `rung node --keystore`): with an enclave, the
+    /// node's participant runs DDS Security with that enclave's certificate and permissions.
+    pub keystore: Option<std::path::PathBuf>,
 }
 
 impl RosArgs {
+    /// The folder of the node's enclave, when DDS Security is asked for (a keystore and an
+    /// enclave, or neither; one alone is an error naming the other).
+    pub fn enclave_dir(&self) -> Result<Option<std::path::PathBuf>, NodeError> {
+        match (&self.keystore, &self.enclave) {
+            (None, None) => Ok(None),
+            (Some(k), Some(e)) => {
+                let dir = k.join("enclaves").join(e.trim_start_matches('/'));
+                if !dir.join("cert.pem").is_file() {
+                    return Err(NodeError::Config {
+                        what: format!("enclave {e} in the keystore {}", k.display()),
+                        message: format!(
+                            "{} has no cert.pem; create it with `make keystore` (scripts/keystore.sh)",
+                            dir.display()
+                        ),
+                    });
+                }
+                Ok(Some(dir))
+            }
+            (Some(k), None) => Err(NodeError::Config {
+                what: format!("keystore {}", k.display()),
+                message: "give the node's enclave too (--enclave /rung/assist, or --ros-args --enclave ...)".into(),
+            }),
+            (None, Some(e)) => Err(NodeError::Config {
+                what: format!("enclave {e}"),
+                message: "give the keystore too (--keystore DIR, made by `make keystore`)".into(),
+            }),
+        }
+    }
+
     /// Parses what follows `--ros-args`: `-r`/`--remap from:=to` (and `__ns:=`, `__node:=`),
     /// `-p`/`--param name:=value`, `--params-file FILE`, and `--remap` values given as plain
     /// `from:=to`.
@@ -379,6 +414,12 @@ impl RosArgs {
                 "--params-file" => {
                     let Some(file) = it.next() else { return bad(arg, "needs a YAML file after it".into()) };
                     out.params_files.push(file.into());
+                }
+                "-e" | "--enclave" => {
+                    let Some(enclave) = it.next() else {
+                        return bad(arg, "needs an enclave such as /rung/assist".into());
+                    };
+                    out.enclave = Some(enclave.to_string());
                 }
                 "-r" | "--remap" | "-p" | "--param" => {
                     let Some(value) = it.next() else { return bad(arg, "needs a name:=value after it".into()) };
@@ -402,7 +443,8 @@ impl RosArgs {
                     None => {
                         return bad(
                             other,
-                            "not a ROS argument (-r from:=to, -p name:=value, --params-file FILE)".into(),
+                            "not a ROS argument (-r from:=to, -p name:=value, --params-file FILE, --enclave NAME)"
+                                .into(),
                         )
                     }
                 },

@@ -609,7 +609,10 @@ impl<'a> Node<'a> {
     fn refresh_parameters(&mut self) {
         let Some((shared, changed)) = &self.parameters else { return };
         if changed.swap(false, Ordering::Relaxed) {
+            // Who may command motion is no parameter: it stays as the node started.
+            let auth = self.config.auth;
             self.config = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            self.config.auth = auth;
             self.camera.set_settings(self.config.window.clone());
         }
     }

@@ -93,6 +93,15 @@ pub struct NodeArgs {
     /// moves only the simulated robot and takes it regardless.
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
     pub allow_unauthenticated: Option<bool>,
+    /// DDS Security: the keystore (`make keystore`, SROS2's layout); with --enclave, the node's
+    /// participant authenticates with that enclave's certificate, its permissions are checked,
+    /// and only authenticated participants reach it: motion commands are then taken.
+    #[arg(long, value_name = "DIR")]
+    pub keystore: Option<PathBuf>,
+    /// The node's enclave in the keystore (`/rung/assist`, `/rung/auto`, `/rung/sim`; or
+    /// `--ros-args --enclave NAME`).
+    #[arg(long, value_name = "NAME")]
+    pub enclave: Option<String>,
     /// The sim's trial world: that of `rung trials --seed S --count 1`.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -124,6 +133,13 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     ros.remaps.extend(RosArgs::parse(&args.remaps)?.remaps);
     config.remap(&ros.remaps)?;
     config.auth.allow_unauthenticated = args.allow_unauthenticated.unwrap_or(false);
+    if args.keystore.is_some() {
+        ros.keystore = args.keystore.clone();
+    }
+    if args.enclave.is_some() {
+        ros.enclave = args.enclave.clone();
+    }
+    config.auth.dds_security = ros.enclave_dir()?.is_some();
     let stack = args.stack.load()?;
     let camera = match &args.camera {
         Some(p) => Some(
@@ -151,7 +167,11 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             configured.topics.follow_joint_trajectory,
             configured.topics.hook_action,
             if ros.use_sim_time { ", on /clock" } else { "" },
-            if config.auth.motion_allowed() { "from any participant (no DDS Security)" } else { "refused (no DDS Security)" },
+            match (config.auth.dds_security, config.auth.motion_allowed()) {
+                (true, _) => "from authenticated participants (DDS Security)",
+                (false, true) => "from any participant (no DDS Security)",
+                (false, false) => "refused (no DDS Security)",
+            },
             args.stack.config_dir.display(),
             args.stack.urdf.display()
         );

@@ -113,9 +113,22 @@ impl Nodes {
     }
 
     pub fn assist(&mut self, config: &NodeConfig) {
+        self.assist_with(config, RosArgs::default());
+    }
+
+    /// The assist node with these ROS arguments (an enclave, say).
+    pub fn assist_with(&mut self, config: &NodeConfig, ros: RosArgs) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).expect("the assist node runs")
+            rung_ros::assist::run(&c, &ros, stack(), None, &stop).expect("the assist node runs")
+        }));
+    }
+
+    /// The sim node with these ROS arguments.
+    pub fn sim_args(&mut self, config: &NodeConfig, ros: RosArgs, seed: u64) {
+        let (c, stop) = (config.clone(), self.stop.clone());
+        self.handles.push(std::thread::spawn(move || {
+            rung_ros_sim::run(&c, &ros, sim(), seed, &stop).expect("the sim node runs")
         }));
     }
 
