@@ -287,23 +287,78 @@ impl<R: Read> Read for Counted<R> {
 /// Every message of an MCAP file in file order, and the bytes read so far (a record is read
 /// whole before its messages come). A record longer than the file is refused (a corrupt length
 /// would otherwise be allocated as it stands).
-type LinearMessages = mcap::io::MessageReader<Counted<BufReader<File>>>;
+type LinearMessages = mcap::io::MessageReader<Counted<std::io::Take<BufReader<File>>>>;
 
-fn linear_messages(path: &Path, file: File) -> Result<(LinearMessages, Arc<AtomicU64>), RgbdError> {
-    let limit = usize::try_from(file_len(path, &file)?).unwrap_or(usize::MAX);
+/// Every message of an MCAP file up to its sound part ([`sound_prefix`]), the bytes read so
+/// far, and why the rest is not read (when a chunk is unsound).
+fn linear_messages(path: &Path, mut file: File) -> Result<(LinearMessages, Arc<AtomicU64>, Option<String>), RgbdError> {
+    let len = file_len(path, &file)?;
+    let limit = usize::try_from(len).unwrap_or(usize::MAX);
+    let (prefix, unsound) = sound_prefix(&mut file, len);
+    file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
     let options = LinearReaderOptions::default().with_record_length_limit(limit);
     let at = Arc::new(AtomicU64::new(0));
-    let counted = Counted { inner: BufReader::new(file), at: at.clone() };
-    Ok((mcap::io::MessageReader::new_with_options(counted, options), at))
+    let counted = Counted { inner: BufReader::new(file).take(prefix), at: at.clone() };
+    Ok((mcap::io::MessageReader::new_with_options(counted, options), at, unsound))
+}
+
+/// How much of an MCAP file a linear read may take: all of it, or up to the first chunk whose
+/// records do not fit inside it (the mcap crate's linear reader takes such a chunk's remaining
+/// length below zero), with the reason. Only uncompressed chunks are looked into; a record cut
+/// short by the file's end is left to the reader, which says so.
+fn sound_prefix(file: &mut File, len: u64) -> (u64, Option<String>) {
+    const CHUNK: u8 = 0x06;
+    const DATA_END: u8 = 0x0f;
+    let mut read_at =
+        |at: u64, buf: &mut [u8]| file.seek(SeekFrom::Start(at)).and_then(|_| file.read_exact(buf)).is_ok();
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+    let mut at = 8u64;
+    let mut head = [0u8; 9];
+    while at + 9 <= len && read_at(at, &mut head) {
+        let (opcode, record_len) = (head[0], u64_at(&head, 1));
+        let Some(end) = (at + 9).checked_add(record_len).filter(|&e| e <= len) else { break };
+        if opcode == DATA_END {
+            break;
+        }
+        if opcode == CHUNK {
+            // message_start_time, message_end_time, uncompressed_size (u64 each), crc (u32),
+            // compression (u32 length + bytes), then the records (u64 length + bytes).
+            let mut fixed = [0u8; 32];
+            let body = at + 9;
+            if record_len >= 32 && read_at(body, &mut fixed) {
+                let name_len = u32::from_le_bytes(fixed[28..32].try_into().expect("4 bytes")) as u64;
+                let mut records_len = [0u8; 8];
+                let records_at = body + 32 + name_len;
+                if name_len == 0 && records_at + 8 <= end && read_at(records_at, &mut records_len) {
+                    let records_end = records_at + 8 + u64::from_le_bytes(records_len);
+                    let mut inner = records_at + 8;
+                    let mut bad = records_end > end;
+                    while !bad && inner < records_end {
+                        let fits = inner + 9 <= records_end && read_at(inner, &mut head);
+                        let inner_end = (inner + 9).checked_add(u64_at(&head, 1));
+                        match inner_end {
+                            Some(e) if fits && e <= records_end => inner = e,
+                            _ => bad = true,
+                        }
+                    }
+                    if bad {
+                        return (at, Some(format!("the chunk at byte {at} holds a record longer than the chunk")));
+                    }
+                }
+            }
+        }
+        at = end;
+    }
+    (len, None)
 }
 
 /// What a linear read says of a file it could not read to its end: where the damage is and
 /// what came before it.
-fn damage_note(path: &Path, len: u64, good_to: u64, messages: usize, e: McapError) -> String {
+fn damage_note(path: &Path, len: u64, good_to: u64, messages: usize, why: String) -> String {
     format!(
         "{}: cut short or damaged after byte {good_to} of {len} ({}): replayed the {messages} messages before it",
         path.display(),
-        e.to_string().replace('\n', "\\n").replace('\r', "\\r")
+        why.replace('\n', "\\n").replace('\r', "\\r")
     )
 }
 
@@ -374,7 +429,7 @@ fn mcap_topics(path: &Path) -> Result<Vec<TopicInfo>, RgbdError> {
         }
         _ => {
             file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
-            let (messages, _) = linear_messages(path, file)?;
+            let (messages, _, _) = linear_messages(path, file)?;
             // Up to any damage: reading the messages says where it is.
             for message in messages {
                 match message {
@@ -444,17 +499,18 @@ impl FileMessages {
         let len = file_len(path, &file)?;
         let mut names: HashMap<String, Arc<str>> = HashMap::new();
         let mut messages = Vec::new();
-        let (reader, at) = linear_messages(path, file)?;
+        let (reader, at, mut unsound) = linear_messages(path, file)?;
         let (mut read, mut good_to) = (0usize, 0u64);
         for message in reader {
             let message = match message {
                 Ok(m) => m,
-                Err(e) if read == 0 && good_to == 0 && !matches!(e, McapError::Io(_)) => {
+                Err(e) if read == 0 && good_to == 0 && unsound.is_none() && !matches!(e, McapError::Io(_)) => {
                     // Nothing readable at all: not a damaged bag but no bag.
                     return Err(mcap_error(path, e));
                 }
                 Err(e) => {
-                    damage.push(damage_note(path, len, good_to, read, e));
+                    let why = unsound.take().unwrap_or_else(|| e.to_string());
+                    damage.push(damage_note(path, len, good_to, read, why));
                     break;
                 }
             };
@@ -468,6 +524,10 @@ impl FileMessages {
                     data: message.data.into_owned(),
                 });
             }
+        }
+        if let Some(why) = unsound {
+            // The reader ended cleanly at the unsound chunk: the damage is still said.
+            damage.push(damage_note(path, len, good_to, read, why));
         }
         messages.sort_by_key(|m| m.log_time_ns);
         Ok(FileMessages::Sorted(messages.into_iter()))

@@ -115,3 +115,20 @@ fn an_mcap_error_quoting_a_topic_with_a_line_break_gives_one_line() {
     let e = one_line(&first_bag_error("topic_with_line_break.bin", dir.path()));
     assert!(e.contains("rec_0.mcap") && e.contains("referenced unknown schema 1") && e.contains("\\n"), "{e}");
 }
+
+#[test]
+fn an_uncompressed_chunk_holding_a_record_longer_than_itself_is_damage_not_a_panic() {
+    // The `bag` target, once bags cut short were read through: the mcap crate's linear reader
+    // took such a chunk's remaining length below zero (an overflow panic in a debug build). The
+    // chunk is now found first, and the file read up to it.
+    let dir = tempfile::tempdir().unwrap();
+    let bag = bag_input("chunk_record_past_chunk.bin", dir.path());
+    let names: Vec<&str> = bag.topics().iter().map(|t| t.name.as_str()).collect();
+    let mut messages = bag.messages(&names).unwrap();
+    let read: Vec<_> = messages.by_ref().collect();
+    let damage = messages.damage().to_vec();
+    assert!(read.iter().all(Result::is_ok), "{read:?}");
+    assert_eq!(damage.len(), 1, "{damage:?}");
+    assert!(damage[0].contains("holds a record longer than the chunk") && !damage[0].contains('\n'), "{damage:?}");
+    assert!(damage[0].contains(&format!("replayed the {} messages before it", read.len())), "{damage:?}");
+}
