@@ -2,7 +2,8 @@
 # Minimises each target's committed corpus (fuzz/corpus/<target>) together with its working
 # corpus (target/fuzz/corpus/<target>, grown by fuzz/run.sh): libFuzzer's set-cover merge on
 # edges alone keeps the fewest inputs that reach every edge either reached. The named seeds
-# that fuzz/seed.sh writes are kept as well.
+# that fuzz/seed.sh writes are kept as well; minimised inputs over CMIN_MAX_KB (32) are left out
+# so that the committed corpus stays small (the big plan JSONs' paths are the named seed's).
 #   fuzz/cmin.sh [target ...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +23,7 @@ for t in "${TARGETS[@]}"; do
   find "fuzz/corpus/$t" -type f -regextype posix-extended -regex '.*/[0-9a-f]{40}' -delete
   named=$(for f in "fuzz/corpus/$t"/*; do sha1sum < "$f" | cut -c1-40; done)
   for f in "$new"/*; do
+    [ "$(stat -c %s "$f")" -le $(( ${CMIN_MAX_KB:-32} * 1024 )) ] || continue
     grep -qx "$(basename "$f")" <<< "$named" || cp "$f" "fuzz/corpus/$t/"
   done
   rm -rf "$new"

@@ -3,8 +3,8 @@
 # (30) by crates/ros-sim/examples/soak_feed.rs (colour, aligned depth, camera_info, odometry at
 # rest, a click every 5 s, each plan declined), both inside the private network namespace
 # (scripts/netns-run.sh). Every SAMPLE_S (10) seconds it prints the node's resident memory and
-# its CPU share over the last interval, and at the end RSS at start, end and maximum and CPU mean
-# and maximum.
+# its CPU share over the last interval, and at the end RSS at start (the first sample), end and
+# maximum and CPU mean and maximum.
 #
 #   scripts/soak.sh [MINUTES] [HZ]         (RUNG=path/to/rung, FEED=path/to/soak_feed: given binaries)
 #
@@ -48,6 +48,8 @@ exec scripts/netns-run.sh sh -c '
         last_cpu=$now_cpu
         [ "$now_rss" -gt "$max_rss" ] && max_rss=$now_rss
         n=$((n + 1))
+        # The start: the first sample, once the node is up (at 0 s it has only just started).
+        [ "$n" -eq 1 ] && start_rss=$now_rss
         sum=$(awk -v a="$sum" -v b="$pct" "BEGIN {print a + b}")
         max_cpu=$(awk -v a="$max_cpu" -v b="$pct" "BEGIN {print (b > a) ? b : a}")
         echo "$t $(echo "$now_rss" | awk "{printf \"%.1f\", \$1 / 1024}") $pct"
