@@ -380,7 +380,7 @@ fn a_bag_cut_short_replays_up_to_the_damage_and_says_where() {
         assert!(note.contains("sample_bag.mcap: cut short or damaged") && note.contains("of 7000000"), "{note}");
         // Paired into frames up to it.
         let mut frames = bag.frames(&FrameTopics::default(), 0.01).unwrap();
-        let n = frames.by_ref().map(|f| f.unwrap()).count();
+        let n = frames.by_ref().collect::<Result<Vec<_>, _>>().unwrap().len();
         assert!((1..5).contains(&n) && frames.damage().len() == 1, "{n} frames");
     }
 }

@@ -379,12 +379,13 @@ impl<'a> Node<'a> {
                 self.name
             ),
         }
-        let auto_start = self.config.control.auto_start && self.config.auth.motion_allowed();
         let mut command: Option<Command> = None;
         while !stop.load(Ordering::Relaxed) {
             let now = self.bus.now_ns();
             crate::drops::flush_dropped();
             self.refresh_parameters();
+            // The auto mode's own start is a motion command too (a parameter may change it).
+            let auto_start = self.config.control.auto_start && self.config.auth.motion_allowed();
             let t = self.config.topics.clone();
             let mut robot_changed = false;
             for o in drain(&self.io.odom, &t.odom) {
