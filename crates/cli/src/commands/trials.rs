@@ -66,7 +66,12 @@ pub fn run(args: TrialsArgs) -> anyhow::Result<()> {
     }
     let runner = runner(&args)?;
     let started = Instant::now();
-    let identity = format!("{} --count {}", args.replay_command(args.seed), args.count);
+    // The run a journal belongs to: its seed, count and every flag that changes a trial.
+    let mut identity =
+        vec!["rung trials --seed".to_string(), args.seed.to_string(), "--count".into(), args.count.to_string()];
+    identity.extend(args.sim.replay_flags());
+    identity.extend(args.stack.replay_flags());
+    let identity = identity.join(" ");
     let journal = match &args.report {
         Some(dir) => Some(super::trials_journal::Journal::open(dir, &identity, args.resume)?),
         None => None,
