@@ -7,6 +7,8 @@ SEED_CALIBRATION ?= 1
 SEED_EVALUATION ?= 2
 TRIALS ?= 200
 SEED_TRIALS ?= 1
+# Seconds each fuzz target runs in `make fuzz`.
+FUZZ_SECONDS ?= 600
 # The binary is built first by `build` (cargo's progress shows on the first, slow build), then run
 # quietly so that the main job's output is its own.
 RUNG = $(CARGO) run --release --quiet -p rung-cli --
@@ -14,7 +16,7 @@ RUNG = $(CARGO) run --release --quiet -p rung-cli --
 PREFIX ?= $(HOME)/.local
 TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)
 
-.PHONY: deps build install run trials test bench paper accuracy clean
+.PHONY: deps build install run trials test bench paper accuracy clean fuzz fuzz-build keystore soak
 
 deps:
 	@scripts/ensure-deps.sh
@@ -51,7 +53,7 @@ test: deps
 	check_urdf urdf/rung_robot.urdf
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
-	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
+	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_auth --test dds_faults --test dds_security --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
 
 ## Every accuracy table of the estimator (horizontal, vertical, unseen diameters, tilts,
 ## intrinsics-only), on seeds the development did not use.
@@ -60,6 +62,29 @@ accuracy: deps
 
 bench: deps
 	$(CARGO) bench --workspace
+
+## Coverage-guided fuzzing (cargo fuzz, libFuzzer; fuzz/README.md): every target for
+## FUZZ_SECONDS, one after another, with executions, time, crashes and corpus size per target.
+## The stable toolchain takes cargo fuzz's flags with RUSTC_BOOTSTRAP=1.
+fuzz-build: deps
+	@command -v cargo-fuzz > /dev/null || $(CARGO) install cargo-fuzz --locked
+	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz build --sanitizer none --debug-assertions --target-dir ../target/fuzz
+
+fuzz: fuzz-build
+	FUZZ_SECONDS=$(FUZZ_SECONDS) fuzz/run.sh
+
+## A DDS Security keystore as SROS2 lays it out (scripts/keystore.sh, openssl): a CA, the signed
+## governance (security/governance.xml), and per enclave a certificate and signed permissions
+## (security/permissions/): /rung/assist, /rung/auto, /rung/sim, /rung/operator, /rung/viewer.
+KEYSTORE ?= keystore
+keystore:
+	scripts/keystore.sh $(KEYSTORE)
+
+## The assist node fed frames at 30 Hz for SOAK_MINUTES with its RSS and CPU over time
+## (scripts/soak.sh, in the private network namespace).
+SOAK_MINUTES ?= 30
+soak: deps
+	scripts/soak.sh $(SOAK_MINUTES)
 
 clean:
 	rm -rf $(OUT)

@@ -11,10 +11,14 @@ use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use mcap::sans_io::indexed_reader::ReadOrder;
-use mcap::sans_io::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, SummaryReadEvent, SummaryReader};
+use mcap::sans_io::{
+    IndexedReadEvent, IndexedReader, IndexedReaderOptions, LinearReaderOptions, SummaryReadEvent, SummaryReader,
+    SummaryReaderOptions,
+};
 use mcap::{McapError, Summary};
 use rung_msgs::builtin_interfaces::Time;
 use rung_msgs::sensor_msgs::{CameraInfo, Image};
@@ -108,8 +112,11 @@ struct TopicMetadata {
     serialization_format: String,
 }
 
+/// An error about the bag at `path`. The message may quote the file's own strings (topic names,
+/// schema names), which may hold line breaks: they are shown escaped, so it stays one line.
 fn bag_error(path: &Path, message: impl Into<String>) -> RgbdError {
-    RgbdError::Bag { path: path.to_path_buf(), message: message.into() }
+    let message = message.into().replace('\n', "\\n").replace('\r', "\\r");
+    RgbdError::Bag { path: path.to_path_buf(), message }
 }
 
 fn mcap_error(path: &Path, e: McapError) -> RgbdError {
@@ -218,6 +225,7 @@ impl Bag {
             files: self.files.iter().cloned().collect(),
             topics: topics.iter().map(|t| t.to_string()).collect(),
             current: None,
+            damage: Vec::new(),
         })
     }
 
@@ -257,8 +265,120 @@ impl Bag {
 }
 
 /// Reads the summary section of an MCAP file (`None` when it has none).
+/// The file's length: no record in it can be longer, whatever its length field says.
+fn file_len(path: &Path, file: &File) -> Result<u64, RgbdError> {
+    file.metadata().map(|m| m.len()).map_err(|e| RgbdError::io(path, e))
+}
+
+/// A reader that counts the bytes taken from it: where in the file a linear read stands.
+struct Counted<R> {
+    inner: R,
+    at: Arc<AtomicU64>,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.at.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+}
+
+/// Every message of an MCAP file in file order, and the bytes read so far (a record is read
+/// whole before its messages come). A record longer than the file is refused (a corrupt length
+/// would otherwise be allocated as it stands).
+type LinearMessages = mcap::io::MessageReader<Counted<std::io::Take<BufReader<File>>>>;
+
+/// Every message of an MCAP file up to its sound part ([`sound_prefix`]), the bytes read so
+/// far, and why the rest is not read (when a chunk is unsound).
+fn linear_messages(path: &Path, mut file: File) -> Result<(LinearMessages, Arc<AtomicU64>, Option<String>), RgbdError> {
+    let len = file_len(path, &file)?;
+    let limit = usize::try_from(len).unwrap_or(usize::MAX);
+    let (prefix, unsound) = sound_prefix(&mut file, len);
+    file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
+    let options = LinearReaderOptions::default().with_record_length_limit(limit);
+    let at = Arc::new(AtomicU64::new(0));
+    let counted = Counted { inner: BufReader::new(file).take(prefix), at: at.clone() };
+    Ok((mcap::io::MessageReader::new_with_options(counted, options), at, unsound))
+}
+
+/// How much of an MCAP file a linear read may take: all of it, or up to the first chunk whose
+/// records do not fit inside it (the mcap crate's linear reader takes such a chunk's remaining
+/// length below zero), with the reason. Only uncompressed chunks are looked into; a record cut
+/// short by the file's end is left to the reader, which says so.
+fn sound_prefix(file: &mut File, len: u64) -> (u64, Option<String>) {
+    const CHUNK: u8 = 0x06;
+    const DATA_END: u8 = 0x0f;
+    let mut read_at =
+        |at: u64, buf: &mut [u8]| file.seek(SeekFrom::Start(at)).and_then(|_| file.read_exact(buf)).is_ok();
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+    let mut at = 8u64;
+    let mut head = [0u8; 9];
+    while at + 9 <= len && read_at(at, &mut head) {
+        let (opcode, record_len) = (head[0], u64_at(&head, 1));
+        let Some(end) = (at + 9).checked_add(record_len).filter(|&e| e <= len) else { break };
+        if opcode == DATA_END {
+            break;
+        }
+        if opcode == CHUNK {
+            // message_start_time, message_end_time, uncompressed_size (u64 each), crc (u32),
+            // compression (u32 length + bytes), then the records (u64 length + bytes).
+            let mut fixed = [0u8; 32];
+            let body = at + 9;
+            if record_len >= 32 && read_at(body, &mut fixed) {
+                let name_len = u32::from_le_bytes(fixed[28..32].try_into().expect("4 bytes")) as u64;
+                let mut records_len = [0u8; 8];
+                let records_at = body + 32 + name_len;
+                if name_len == 0 && records_at + 8 <= end && read_at(records_at, &mut records_len) {
+                    let records_end = records_at + 8 + u64::from_le_bytes(records_len);
+                    let mut inner = records_at + 8;
+                    let mut bad = records_end > end;
+                    while !bad && inner < records_end {
+                        let fits = inner + 9 <= records_end && read_at(inner, &mut head);
+                        let inner_end = (inner + 9).checked_add(u64_at(&head, 1));
+                        match inner_end {
+                            Some(e) if fits && e <= records_end => inner = e,
+                            _ => bad = true,
+                        }
+                    }
+                    if bad {
+                        return (at, Some(format!("the chunk at byte {at} holds a record longer than the chunk")));
+                    }
+                }
+            }
+        }
+        at = end;
+    }
+    (len, None)
+}
+
+/// What a linear read says of a file it could not read to its end: where the damage is and
+/// what came before it.
+fn damage_note(path: &Path, len: u64, good_to: u64, messages: usize, why: String) -> String {
+    format!(
+        "{}: cut short or damaged after byte {good_to} of {len} ({}): replayed the {messages} messages before it",
+        path.display(),
+        why.replace('\n', "\\n").replace('\r', "\\r")
+    )
+}
+
+/// Whether the file ends with the MCAP magic: a recording cut short (a crash, a full disk, a
+/// copy stopped) has no footer and no summary, and is read through up to its damage.
+fn ends_with_magic(file: &mut File, len: u64) -> bool {
+    let mut tail = [0u8; 8];
+    len >= 16
+        && file.seek(SeekFrom::Start(len - 8)).is_ok()
+        && file.read_exact(&mut tail).is_ok()
+        && tail == mcap::MAGIC
+}
+
 fn read_summary(path: &Path, file: &mut File) -> Result<Option<Summary>, RgbdError> {
-    let mut reader = SummaryReader::new();
+    let len = file_len(path, file)?;
+    if !ends_with_magic(file, len) {
+        return Ok(None);
+    }
+    let options = SummaryReaderOptions::default().with_file_size(len);
+    let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.map_err(|e| mcap_error(path, e))? {
             SummaryReadEvent::SeekRequest(to) => {
@@ -309,8 +429,13 @@ fn mcap_topics(path: &Path) -> Result<Vec<TopicInfo>, RgbdError> {
         }
         _ => {
             file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
-            for message in mcap::io::MessageReader::new(BufReader::new(file)) {
-                add(&message.map_err(|e| mcap_error(path, e))?.channel, 1);
+            let (messages, _, _) = linear_messages(path, file)?;
+            // Up to any damage: reading the messages says where it is.
+            for message in messages {
+                match message {
+                    Ok(m) => add(&m.channel, 1),
+                    Err(_) => break,
+                }
             }
         }
     }
@@ -322,18 +447,34 @@ pub struct Messages {
     files: VecDeque<PathBuf>,
     topics: BTreeSet<String>,
     current: Option<FileMessages>,
+    damage: Vec<String>,
+}
+
+impl Messages {
+    /// For each file cut short or damaged, where and how many messages came before it: those
+    /// are replayed, the rest of the file is not.
+    pub fn damage(&self) -> &[String] {
+        &self.damage
+    }
 }
 
 /// The selected messages of one file.
 enum FileMessages {
     /// Through the summary's chunk indexes, in log-time order.
-    Indexed { path: PathBuf, file: File, reader: Box<IndexedReader>, channels: HashMap<u16, Arc<str>>, buffer: Vec<u8> },
+    Indexed {
+        path: PathBuf,
+        file: File,
+        len: u64,
+        reader: Box<IndexedReader>,
+        channels: HashMap<u16, Arc<str>>,
+        buffer: Vec<u8>,
+    },
     /// A file without chunk indexes, read through and sorted by log time.
     Sorted(std::vec::IntoIter<BagMessage>),
 }
 
 impl FileMessages {
-    fn open(path: &Path, topics: &BTreeSet<String>) -> Result<Self, RgbdError> {
+    fn open(path: &Path, topics: &BTreeSet<String>, damage: &mut Vec<String>) -> Result<Self, RgbdError> {
         let mut file = open_mcap(path)?;
         if let Some(summary) = read_summary(path, &mut file)?.filter(|s| !s.chunk_indexes.is_empty()) {
             let channels = summary
@@ -347,6 +488,7 @@ impl FileMessages {
             let reader = IndexedReader::new_with_options(&summary, options).map_err(|e| mcap_error(path, e))?;
             return Ok(FileMessages::Indexed {
                 path: path.to_path_buf(),
+                len: file_len(path, &file)?,
                 file,
                 reader: Box::new(reader),
                 channels,
@@ -354,10 +496,26 @@ impl FileMessages {
             });
         }
         file.seek(SeekFrom::Start(0)).map_err(|e| RgbdError::io(path, e))?;
+        let len = file_len(path, &file)?;
         let mut names: HashMap<String, Arc<str>> = HashMap::new();
         let mut messages = Vec::new();
-        for message in mcap::io::MessageReader::new(BufReader::new(file)) {
-            let message = message.map_err(|e| mcap_error(path, e))?;
+        let (reader, at, mut unsound) = linear_messages(path, file)?;
+        let (mut read, mut good_to) = (0usize, 0u64);
+        for message in reader {
+            let message = match message {
+                Ok(m) => m,
+                Err(e) if read == 0 && good_to == 0 && unsound.is_none() && !matches!(e, McapError::Io(_)) => {
+                    // Nothing readable at all: not a damaged bag but no bag.
+                    return Err(mcap_error(path, e));
+                }
+                Err(e) => {
+                    let why = unsound.take().unwrap_or_else(|| e.to_string());
+                    damage.push(damage_note(path, len, good_to, read, why));
+                    break;
+                }
+            };
+            read += 1;
+            good_to = at.load(Ordering::Relaxed);
             if topics.contains(&message.channel.topic) {
                 let topic = names.entry(message.channel.topic.clone()).or_insert_with_key(|t| Arc::from(t.as_str()));
                 messages.push(BagMessage {
@@ -367,14 +525,20 @@ impl FileMessages {
                 });
             }
         }
+        if let Some(why) = unsound {
+            // The reader ended cleanly at the unsound chunk: the damage is still said.
+            damage.push(damage_note(path, len, good_to, read, why));
+        }
         messages.sort_by_key(|m| m.log_time_ns);
         Ok(FileMessages::Sorted(messages.into_iter()))
     }
 
     fn next(&mut self) -> Option<Result<BagMessage, RgbdError>> {
-        let (path, file, reader, channels, buffer) = match self {
+        let (path, file, len, reader, channels, buffer) = match self {
             FileMessages::Sorted(messages) => return messages.next().map(Ok),
-            FileMessages::Indexed { path, file, reader, channels, buffer } => (path, file, reader, channels, buffer),
+            FileMessages::Indexed { path, file, len, reader, channels, buffer } => {
+                (path, file, *len, reader, channels, buffer)
+            }
         };
         loop {
             let event = match reader.next_event()? {
@@ -383,6 +547,14 @@ impl FileMessages {
             };
             match event {
                 IndexedReadEvent::ReadChunkRequest { offset, length } => {
+                    if offset.checked_add(length as u64).is_none_or(|end| end > len) {
+                        return Some(Err(bag_error(
+                            path,
+                            format!(
+                                "its chunk index names {length} bytes at byte {offset}, past the file's end ({len} bytes); the file is truncated or corrupt (re-record it or rewrite it with `mcap recover`)"
+                            ),
+                        )));
+                    }
                     buffer.resize(length, 0);
                     if let Err(e) = file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(buffer)) {
                         return Some(Err(bag_error(path, format!("reading a chunk at byte {offset}: {e}"))));
@@ -423,7 +595,7 @@ impl Iterator for Messages {
                 }
             }
             let path = self.files.pop_front()?;
-            match FileMessages::open(&path, &self.topics) {
+            match FileMessages::open(&path, &self.topics, &mut self.damage) {
                 Ok(file) => self.current = Some(file),
                 Err(e) => {
                     self.files.clear();
@@ -502,6 +674,12 @@ impl BagFrames {
     /// Why depth images were skipped so far (no colour or camera_info near their stamp).
     pub fn skipped(&self) -> &[String] {
         &self.skipped
+    }
+
+    /// The files found cut short or damaged so far, each with where and how many messages came
+    /// before it ([`Messages::damage`]).
+    pub fn damage(&self) -> &[String] {
+        self.messages.damage()
     }
 
     fn decode<T: RosMessage>(message: &BagMessage) -> Result<T, RgbdError> {

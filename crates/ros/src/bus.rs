@@ -69,8 +69,20 @@ impl Bus {
         parameters: Option<NodeParameters>,
     ) -> Result<Self, NodeError> {
         let domain = std::env::var("ROS_DOMAIN_ID").ok().and_then(|d| d.parse::<u16>().ok()).unwrap_or(0);
-        let context = Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))
-            .map_err(dds("creating the DDS participant"))?;
+        #[allow(unused_mut)]
+        let mut options = ros2_client::ContextOptions::new().domain_id(domain);
+        if let Some(dir) = args.enclave_dir()? {
+            #[cfg(feature = "security")]
+            {
+                options = options.enable_security(&dir, String::new());
+            }
+            #[cfg(not(feature = "security"))]
+            return Err(NodeError::Config {
+                what: format!("the enclave {}", dir.display()),
+                message: "this build has no DDS Security; build with the `security` feature (the default)".into(),
+            });
+        }
+        let context = Context::with_options(options).map_err(dds("creating the DDS participant"))?;
         let name = args.node_name.as_deref().unwrap_or(name);
         let namespace = args.namespace.as_deref().unwrap_or("/");
         let node_name = NodeName::new(namespace, name).map_err(|e| NodeError::Config {
@@ -193,8 +205,8 @@ pub(crate) fn parse_name(name: &str) -> Result<Name, NodeError> {
     Name::parse(name).map_err(|e| NodeError::Config { what: format!("ROS name {name:?}"), message: format!("{e:?}") })
 }
 
-/// Takes every message waiting on `sub` (never blocks); an undecodable one is logged with its
-/// topic and skipped.
+/// Takes every message waiting on `sub` (never blocks); an undecodable one is dropped, its
+/// reason logged with its topic at a bounded rate ([`crate::drops`]).
 pub fn drain<M: RosMessage + 'static>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
     let mut out = Vec::new();
     loop {
@@ -202,7 +214,7 @@ pub fn drain<M: RosMessage + 'static>(sub: &Subscription<M>, topic: &str) -> Vec
             Ok(Some((m, _))) => out.push(m),
             Ok(None) => return out,
             Err(e) => {
-                tracing::warn!("{topic}: rejected a message that does not decode as {}: {e:?}", M::ROS_TYPE);
+                crate::drops::dropped(topic, &format!("does not decode as {}", M::ROS_TYPE), &format!("{e:?}"));
             }
         }
     }

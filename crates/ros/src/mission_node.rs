@@ -351,7 +351,7 @@ impl<'a> Node<'a> {
         {
             let t = &self.config.topics;
             match self.mode {
-                MissionMode::Auto if self.config.control.auto_start => {
+                MissionMode::Auto if self.config.control.auto_start && self.config.auth.motion_allowed() => {
                     tracing::info!("{}: waiting for frames and the robot's state", self.name)
                 }
                 MissionMode::Auto => {
@@ -367,20 +367,55 @@ impl<'a> Node<'a> {
                 ),
             }
         }
+        match (self.config.auth.dds_security, self.config.auth.allow_unauthenticated) {
+            (true, _) => tracing::info!("{}: DDS Security on: only authenticated, permitted participants reach it", self.name),
+            (false, false) => tracing::warn!(
+                "{}: DDS Security is not enabled: any participant on the domain could send goals, confirmations and clicks, so motion commands (true on {}, goals on {}{}) are refused; start it with --allow-unauthenticated on a network you trust",
+                self.name,
+                self.config.topics.confirm,
+                self.config.topics.hook_action,
+                if self.mode == MissionMode::Auto && self.config.control.auto_start { ", the auto start" } else { "" }
+            ),
+            (false, true) => tracing::warn!(
+                "{}: DDS Security is not enabled; --allow-unauthenticated: motion commands from any participant on the domain are taken",
+                self.name
+            ),
+        }
         let mut command: Option<Command> = None;
         while !stop.load(Ordering::Relaxed) {
             let now = self.bus.now_ns();
+            crate::drops::flush_dropped();
             self.refresh_parameters();
+            // The auto mode's own start is a motion command too (a parameter may change it).
+            let auto_start = self.config.control.auto_start && self.config.auth.motion_allowed();
             let t = self.config.topics.clone();
             let mut robot_changed = false;
             for o in drain(&self.io.odom, &t.odom) {
-                self.robot.on_odom(&o.header.stamp, convert::odometry_pose(&o), self.stack);
+                let pose = convert::odometry_pose(&o);
+                if let Some(why) = crate::drops::absurd_stamp(&o.header.stamp, now) {
+                    crate::drops::dropped(&t.odom, "a stamp that is not a time", &why);
+                    continue;
+                }
+                if ![pose.x, pose.y, pose.theta].iter().all(|v| v.is_finite()) {
+                    let p = &o.pose.pose.position;
+                    let detail = format!("position {} {} {}, heading {}", p.x, p.y, p.z, pose.theta);
+                    crate::drops::dropped(&t.odom, "a pose that is not finite", &detail);
+                    continue;
+                }
+                self.robot.on_odom(&o.header.stamp, pose, self.stack);
                 self.counters.odom += 1;
                 robot_changed = true;
             }
             if let Some(j) = drain(&self.io.joints, &t.joint_states).pop() {
-                self.robot.arm = convert::joint_positions(&j, &names).or(self.robot.arm.take());
-                robot_changed = true;
+                match convert::joint_positions(&j, &names) {
+                    Some(q) if !q.iter().all(|v| v.is_finite()) => {
+                        crate::drops::dropped(&t.joint_states, "joint positions that are not finite", &format!("{q:?}"))
+                    }
+                    q => {
+                        self.robot.arm = q.or(self.robot.arm.take());
+                        robot_changed = true;
+                    }
+                }
             }
             for msg in drain(&self.io.tf_static, &t.tf_static) {
                 self.tf.insert(&msg, true);
@@ -393,7 +428,7 @@ impl<'a> Node<'a> {
             }
             for image in drain(&self.io.color, &t.color_image) {
                 self.counters.colour += 1;
-                self.camera.on_color(&image);
+                self.camera.on_color(&image, now);
             }
             for image in drain(&self.io.depth, &t.depth_image) {
                 self.counters.depth += 1;
@@ -417,6 +452,14 @@ impl<'a> Node<'a> {
             // The operator (assist): true on confirm goes ahead, false cancels.
             if self.mode == MissionMode::Assist {
                 for c in drain(&self.io.confirm, &t.confirm) {
+                    if c.data && !self.config.auth.motion_allowed() {
+                        crate::drops::dropped(
+                            &t.confirm,
+                            "a motion command from an unauthenticated participant",
+                            "DDS Security is not enabled; start the node with --allow-unauthenticated to take it",
+                        );
+                        continue;
+                    }
                     events.push(if c.data { Event::Confirm } else { Event::Cancel });
                 }
             }
@@ -424,6 +467,20 @@ impl<'a> Node<'a> {
             let mut started: Option<TargetChoice> = None;
             for e in self.io.hook.poll(self.bus.now()) {
                 match e {
+                    ServerEvent::Goal(_) if !self.config.auth.motion_allowed() => {
+                        crate::drops::dropped(
+                            &t.hook_action,
+                            "a motion command from an unauthenticated participant",
+                            "DDS Security is not enabled; start the node with --allow-unauthenticated to take it",
+                        );
+                        let result = HookResult {
+                            success: false,
+                            reason: "unauthenticated".into(),
+                            detail: "DDS Security is not enabled and the node was not started with --allow-unauthenticated: it takes no motion command".into(),
+                            ..Default::default()
+                        };
+                        self.io.hook.finish(GoalStatusEnum::Aborted, result);
+                    }
                     ServerEvent::Goal(g) => {
                         let target = if g.goal.use_pixel {
                             TargetChoice::Pixel(g.goal.u, g.goal.v)
@@ -462,7 +519,7 @@ impl<'a> Node<'a> {
                         command = self.on_pointing(&p, now).or(command);
                     }
                     (MissionMode::Auto, _)
-                        if self.config.control.auto_start
+                        if auto_start
                             && self.mission.is_none()
                             && self.robot.snapshot().is_some()
                             && self.camera.newest(now).is_some() =>
@@ -516,11 +573,11 @@ impl<'a> Node<'a> {
                 }
                 self.phase = "idle".into();
                 self.mission = None;
-                if self.mode == MissionMode::Auto && self.config.control.auto_start {
+                if self.mode == MissionMode::Auto && auto_start {
                     return Ok(outcome);
                 }
             }
-            let waiting = self.mission.is_some() || (self.mode == MissionMode::Auto && self.config.control.auto_start);
+            let waiting = self.mission.is_some() || (self.mode == MissionMode::Auto && auto_start);
             if waiting
                 && (now - last_frame_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s
                 && (now - warned_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s
@@ -555,7 +612,10 @@ impl<'a> Node<'a> {
     fn refresh_parameters(&mut self) {
         let Some((shared, changed)) = &self.parameters else { return };
         if changed.swap(false, Ordering::Relaxed) {
+            // Who may command motion is no parameter: it stays as the node started.
+            let auth = self.config.auth;
             self.config = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            self.config.auth = auth;
             self.camera.set_settings(self.config.window.clone());
         }
     }

@@ -64,7 +64,9 @@ pub use render::{render, trace, Frame, Trace};
 pub use robot::{MotionConfig, MotionSample, SimRobot};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
-pub use trial::{Evidence, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner};
+pub use trial::{
+    BudgetConfig, Evidence, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
+};
 pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, TrialSummary};
 pub use true_camera::{LensWarp, TrueCamera};
 pub use world::{RungGeometry, TrialWorld};

@@ -98,6 +98,10 @@ pub struct SimArgs {
     /// realistic); default the trials config's `faults.preset`.
     #[arg(long, value_name = "PRESET")]
     pub faults: Option<rung_sim::FaultPreset>,
+    /// Wall time one trial may take (s) before it fails as over-time-budget (default the
+    /// trials config's `budget.trial_s`).
+    #[arg(long)]
+    pub trial_budget_s: Option<f64>,
 }
 
 impl SimArgs {
@@ -114,6 +118,9 @@ impl SimArgs {
         }
         if let Some(preset) = self.faults {
             out.extend(["--faults".to_string(), preset.to_string()]);
+        }
+        if let Some(budget) = self.trial_budget_s {
+            out.extend(["--trial-budget-s".to_string(), budget.to_string()]);
         }
         out
     }
@@ -137,6 +144,12 @@ impl SimArgs {
         config.faults.diameter_bias_m += self.diameter_bias_mm * 1e-3;
         if let Some(preset) = self.faults {
             config.faults.preset = preset;
+        }
+        if let Some(budget) = self.trial_budget_s {
+            if !(budget.is_finite() && budget > 0.0 && budget <= 86_400.0) {
+                anyhow::bail!("--trial-budget-s {budget}: give more than 0 and at most 86400 s");
+            }
+            config.budget.trial_s = budget;
         }
         config.validate()?;
         let sensor_default = config_dir.join("sensor.toml");
@@ -177,6 +190,8 @@ mod tests {
             "-2.5",
             "--faults",
             "harsh",
+            "--trial-budget-s",
+            "7.5",
             "--config-dir",
             "conf",
         ];
@@ -189,6 +204,7 @@ mod tests {
         assert_eq!(first.sim, second.sim);
         assert!(again.contains(&"--calibration".to_string()) && again.contains(&"-2.5".to_string()));
         assert_eq!(second.sim.faults, Some(rung_sim::FaultPreset::Harsh));
+        assert_eq!(second.sim.trial_budget_s, Some(7.5));
         // Defaults give no flags.
         let plain = Both::parse_from(["x"]);
         assert!(plain.stack.replay_flags().is_empty() && plain.sim.replay_flags().is_empty());

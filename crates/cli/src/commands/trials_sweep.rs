@@ -115,7 +115,7 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: cannot create it: {e}", dir.display()))?;
         let json = dir.join("sweep.json");
         let text = serde_json::to_string_pretty(&points)?;
-        super::trials_report::write_file(&json, text.as_bytes())?;
+        super::trials_journal::write_file(&json, text.as_bytes())?;
         for &group in &groups {
             let png = dir.join(format!("sweep-{}.png", group.name()));
             let of: Vec<&SweepPoint> = points.iter().filter(|p| p.group == group).collect();

@@ -87,6 +87,8 @@ pub fn config(prefix: &str) -> NodeConfig {
         c.topics.all().iter().map(|(_, t)| (t.to_string(), format!("/{prefix}{t}"))).collect();
     c.remap(&remaps).unwrap();
     c.control.frame_timeout_s = 1.0;
+    // The tests' own participants, in a private namespace, command the simulated robot.
+    c.auth.allow_unauthenticated = true;
     c
 }
 
@@ -114,9 +116,22 @@ impl Nodes {
     }
 
     pub fn assist(&mut self, config: &NodeConfig) {
+        self.assist_with(config, RosArgs::default());
+    }
+
+    /// The assist node with these ROS arguments (an enclave, say).
+    pub fn assist_with(&mut self, config: &NodeConfig, ros: RosArgs) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).expect("the assist node runs")
+            rung_ros::assist::run(&c, &ros, stack(), None, &stop).expect("the assist node runs")
+        }));
+    }
+
+    /// The sim node with these ROS arguments.
+    pub fn sim_args(&mut self, config: &NodeConfig, ros: RosArgs, seed: u64) {
+        let (c, stop) = (config.clone(), self.stop.clone());
+        self.handles.push(std::thread::spawn(move || {
+            rung_ros_sim::run(&c, &ros, sim(), seed, &stop).expect("the sim node runs")
         }));
     }
 
