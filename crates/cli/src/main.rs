@@ -21,6 +21,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Teleop assist in a browser against the simulated world, in process (no DDS): the page
+    /// shows the camera; click a rung, preview the hook, confirm while holding the deadman.
+    Assist(commands::assist::AssistArgs),
     /// Fit the count-to-diameter model on a dataset folder with known diameters.
     Calibrate(commands::calibrate::CalibrateArgs),
     /// Find the rungs in each frame of a dataset folder (no pointing), draw them, report accuracy.
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
     // The nodes' own log also goes to /rosout (nothing else starts a ROS node).
     tracing_subscriber::registry().with(terminal).with(rung_ros::RosoutLayer).init();
     let result = match cli.command {
+        Command::Assist(args) => commands::assist::run(args),
         Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Detect(args) => commands::detect::run(args),
         Command::Estimate(args) => commands::estimate::run(args),

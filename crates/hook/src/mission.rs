@@ -318,6 +318,28 @@ impl<'a> Mission<'a> {
         }
     }
 
+    /// The rung it was told to hook.
+    pub fn target(&self) -> TargetChoice {
+        self.target
+    }
+
+    /// While measuring at rest: the frames taken so far, how many are wanted, and why.
+    pub fn measuring(&self) -> Option<(&[Arc<RgbdFrame>], usize, Look)> {
+        match &self.stage {
+            Stage::Measuring { look, wanted, frames } => Some((frames, *wanted, *look)),
+            _ => None,
+        }
+    }
+
+    /// The plan shown for confirmation and the motion it is for, while the mission waits for
+    /// the operator (assist mode).
+    pub fn awaiting_confirmation(&self) -> Option<(&Arc<HookPlan>, Motion)> {
+        match &self.stage {
+            Stage::Confirming { plan, motion } => Some((plan, *motion)),
+            _ => None,
+        }
+    }
+
     /// Whether the robot is moving on the mission's command (a drive or an arm phase).
     pub fn is_moving(&self) -> bool {
         matches!(self.stage, Stage::Driving { .. } | Stage::Arm { .. })

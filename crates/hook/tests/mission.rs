@@ -300,9 +300,18 @@ fn assist_mode_measures_at_the_click_and_waits_for_each_confirmation() {
     assert!(mission.handle(robot.snapshot()).is_none());
     assert!(mission.handle(Event::Confirm).is_none());
     let mut command = mission.handle(Event::Target(TargetChoice::Pixel(u, v)));
+    assert_eq!(mission.target(), TargetChoice::Pixel(u, v));
+    // Measuring at rest: the frames so far are there to show, the first of five at first.
+    assert!(matches!(mission.measuring(), Some((frames, 5, Look::Start)) if frames.is_empty()));
+    mission.handle(Event::Frame(robot.frame()));
+    assert!(matches!(mission.measuring(), Some((frames, 5, Look::Start)) if frames.len() == 1));
+    assert!(mission.awaiting_confirmation().is_none());
     let mut confirmations = Vec::new();
     while let Some(c) = command {
-        if let Command::Confirm { motion, .. } = &c {
+        if let Command::Confirm { motion, plan } = &c {
+            let (shown, waiting_for) = mission.awaiting_confirmation().expect("a plan shown");
+            assert!(Arc::ptr_eq(shown, plan) && waiting_for == *motion);
+            assert!(mission.measuring().is_none());
             confirmations.push(*motion);
             // Not moving until confirmed: frames and state change nothing.
             let frame = robot.frame();

@@ -37,6 +37,7 @@ mod scene;
 mod seed;
 mod shading;
 mod speckle;
+mod stepped;
 mod trial;
 mod trial_summary;
 mod world;
@@ -58,9 +59,10 @@ pub use presets::{
 pub use primitive::{Primitive, Shape};
 pub use ray::{Hit, Ray};
 pub use render::{render, trace, Frame, Trace};
-pub use robot::{MotionConfig, MotionSample, SimRobot};
+pub use robot::{path_pose_at, MotionConfig, MotionSample, SimRobot};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
+pub use stepped::{MotionStepper, StepOutcome};
 pub use trial::{
     Evidence, FaultConfig, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
 };

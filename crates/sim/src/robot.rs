@@ -198,6 +198,28 @@ impl SimRobot {
         }
     }
 
+    /// One control period along a planned base path: the wheels roll the arc from the path's
+    /// pose at `from_s` to its pose at `to_s` (times on the path's clock, the poses interpolated
+    /// between its points), as [`SimRobot::drive`] rolls each planned step, and the clock
+    /// advances by the difference. Returns the twist of that arc, (v m/s, omega rad/s).
+    pub fn drive_period(&mut self, path: &[BasePathPoint], from_s: f64, to_s: f64) -> (f64, f64) {
+        let dt = to_s - from_s;
+        let (Some(from), Some(to)) = (path_pose_at(path, from_s), path_pose_at(path, to_s)) else {
+            return (0.0, 0.0);
+        };
+        let step = from.relative(&to);
+        let ds = step.x.hypot(step.y) * if step.x < 0.0 { -1.0 } else { 1.0 };
+        let half = 0.5 * self.wheels.tread_m * step.theta;
+        self.roll(ds - half, ds + half);
+        self.clock_s += dt;
+        self.push(Phase::BasePath);
+        if dt > 0.0 {
+            (ds / dt, step.theta / dt)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
     /// Runs `phase` of `arm` (its points between `start_s` and `end_s` on the plan's clock):
     /// the servos follow the command each control period until they settle at its end.
     pub fn run_arm(&mut self, arm: &JointTrajectory, phase: Phase, start_s: f64, end_s: f64) {
@@ -228,6 +250,11 @@ impl SimRobot {
         }
     }
 
+    /// Whether the servos are within the settle tolerance of `target` (rad).
+    pub fn arm_settled_at(&self, target: &[f64]) -> bool {
+        self.arm_encoders.iter().zip(target).all(|(q, r)| (q - r).abs() <= self.motion.settle_tolerance_rad)
+    }
+
     /// One control period of `dt` commanded as a controller would: the base by the twist
     /// `(v, omega)`, the servos toward `arm_target` (the arm `phase`). Logged when anything
     /// moved, under the arm's phase or else [`Phase::BasePath`].
@@ -248,4 +275,22 @@ impl SimRobot {
             self.push(phase);
         }
     }
+}
+
+/// The pose of a timed base path at `t_s` (s on its clock): interpolated between its points,
+/// held at its ends; `None` for an empty path.
+pub fn path_pose_at(path: &[BasePathPoint], t_s: f64) -> Option<Pose2> {
+    let (first, last) = (path.first()?, path.last()?);
+    if t_s <= first.time_from_start_s {
+        return Some(first.pose.into());
+    }
+    if t_s >= last.time_from_start_s {
+        return Some(last.pose.into());
+    }
+    let i = path.partition_point(|p| p.time_from_start_s <= t_s).max(1);
+    let (a, b) = (&path[i - 1], &path[i]);
+    let s = ((t_s - a.time_from_start_s) / (b.time_from_start_s - a.time_from_start_s).max(1e-12)).clamp(0.0, 1.0);
+    let (pa, pb): (Pose2, Pose2) = (a.pose.into(), b.pose.into());
+    let turn = pa.relative(&pb).theta;
+    Some(Pose2::new(pa.x + s * (pb.x - pa.x), pa.y + s * (pb.y - pa.y), pa.theta + s * turn))
 }

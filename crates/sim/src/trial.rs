@@ -305,6 +305,27 @@ impl Simulator {
         TrialWorld::generate(&self.config.ladder_protocol(), &self.camera_in_base, seed, 0)
     }
 
+    /// The world of trial `seed` with every rung `diameter_m` across (to a nanometre: the
+    /// diameter is still drawn, from a range that narrow, so every other draw is
+    /// [`Simulator::world`]'s): the same ladder, place and distractors, for trying one diameter.
+    ///
+    /// ```
+    /// # let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    /// # let paths = rung_hook::StackPaths { config_dir: root.join("config"), urdf: root.join("urdf/rung_robot.urdf"), ..Default::default() };
+    /// # let stack = rung_hook::StackConfig::load(&paths).unwrap();
+    /// # let sim = rung_sim::Simulator::new(Default::default(), Default::default(), &stack.robot_model, &stack.robot, &stack.planner.claw).unwrap();
+    /// let drawn = sim.world(4).unwrap();
+    /// let fixed = sim.world_with_rung_diameter(4, 0.032).unwrap();
+    /// assert!(fixed.rungs.iter().all(|r| (r.diameter_m - 0.032).abs() < 1e-8));
+    /// assert_eq!(fixed.rungs.len(), drawn.rungs.len());
+    /// assert!((fixed.rungs[0].centre - drawn.rungs[0].centre).norm() < 1e-12);
+    /// ```
+    pub fn world_with_rung_diameter(&self, seed: u64, diameter_m: f64) -> Result<TrialWorld, SimError> {
+        let protocol =
+            LadderProtocol { rung_diameter_m: (diameter_m, diameter_m + 1e-9), ..self.config.ladder_protocol() };
+        TrialWorld::generate(&protocol, &self.camera_in_base, seed, 0)
+    }
+
     /// The robot of trial `seed` at the world's start, arm stowed.
     pub fn robot(&self, world: &TrialWorld, seed: u64) -> SimRobot {
         SimRobot::new(world.start, self.config.start.arm_rad.clone(), self.config.motion, self.wheels.clone(), seed)

@@ -1,5 +1,6 @@
 //! One module per `rung` subcommand, and what they share.
 
+pub mod assist;
 pub mod calibrate;
 pub mod detect;
 pub mod estimate;
