@@ -14,7 +14,7 @@ RUNG = $(CARGO) run --release --quiet -p rung-cli --
 PREFIX ?= $(HOME)/.local
 TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)
 
-.PHONY: deps build install run trials test bench paper accuracy clean
+.PHONY: deps build install run trials assist test bench paper accuracy clean
 
 deps:
 	@scripts/ensure-deps.sh
@@ -38,6 +38,13 @@ run: trials
 trials: build
 	$(RUNG) trials --count $(TRIALS) --seed $(SEED_TRIALS) --report $(OUT)/trials
 
+## Teleop assist in a browser against the simulated world (in process, no DDS): prints the
+## URL with its token; open it, click a rung, confirm while holding the deadman. Ctrl-C stops.
+ASSIST_WEB ?= 127.0.0.1:8765
+SEED_ASSIST ?= 1
+assist: build
+	$(RUNG) assist --sim --web $(ASSIST_WEB) --seed $(SEED_ASSIST)
+
 ## The paper's experiment in simulation: calibrate on one seed, evaluate on another, print the
 ## accuracy table.
 paper: build
@@ -49,7 +56,7 @@ paper: build
 test: deps
 	scripts/check-self-contained.sh
 	check_urdf urdf/rung_robot.urdf
-	$(CARGO) test --workspace --all-targets
+	RUNG_REQUIRE_BROWSER=1 $(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
 	scripts/netns-run.sh $(CARGO) test -p rung-ros-sim -p rung-cli --test dds --test dds_robot --test cyclone --test launch_dds -- --ignored --test-threads=1
 

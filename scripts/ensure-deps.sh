@@ -12,6 +12,9 @@ dpkg -s libopencv-dev >/dev/null 2>&1 || need+=(libopencv-dev)
 dpkg -s libclang-dev >/dev/null 2>&1 || need+=(libclang-dev)
 command -v clang >/dev/null 2>&1 || need+=(clang)
 command -v pkg-config >/dev/null 2>&1 || need+=(pkg-config)
+# Headless Chromium and its WebDriver for the teleop assist page's browser tests.
+command -v chromium >/dev/null 2>&1 || need+=(chromium)
+command -v chromedriver >/dev/null 2>&1 || need+=(chromium-driver)
 
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing missing Debian packages: ${need[*]}"

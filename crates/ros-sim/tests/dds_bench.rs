@@ -51,7 +51,7 @@ fn frame_to_estimate_latency_and_cpu_at_30_hz() {
         std::thread::spawn(move || {
             let me = std::fs::read_link("/proc/thread-self").unwrap();
             tid_tx.send(me.file_name().unwrap().to_string_lossy().into_owned()).unwrap();
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).unwrap()
+            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, None, &stop).unwrap()
         })
     };
     let tid = tid_rx.recv().unwrap();

@@ -4,7 +4,8 @@
 //! that pixel over the next frames, publishes the estimate and markers (sphere, rung and axis,
 //! edges), plans the approach and shows the planned claw poses. Each motion waits for a `true`
 //! on `topics.confirm` (`std_msgs/Bool`): the approach, then (after the re-plan from where the
-//! robot stands) the hook. A `false` cancels and stops the robot.
+//! robot stands) the hook. A `false` cancels and stops the robot. With a web front
+//! (`--web ADDR`) the operator does all this in a browser instead (`rung-web`'s page).
 
 use std::sync::atomic::AtomicBool;
 
@@ -15,13 +16,14 @@ use crate::config::{NodeConfig, RosArgs};
 use crate::mission_node;
 use crate::NodeError;
 
-/// Runs teleop assist until `stop` is set.
+/// Runs teleop assist until `stop` is set, with the browser's page on `web` when given.
 pub fn run(
     config: &NodeConfig,
     args: &RosArgs,
     stack: &StackConfig,
     camera: Option<CameraModel>,
+    web: Option<&rung_web::WebFront>,
     stop: &AtomicBool,
 ) -> Result<(), NodeError> {
-    mission_node::run(MissionMode::Assist, config, args, stack, camera, stop).map(|_| ())
+    mission_node::run(MissionMode::Assist, config, args, stack, camera, web, stop).map(|_| ())
 }

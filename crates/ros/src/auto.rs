@@ -22,5 +22,5 @@ pub fn run(
     camera: Option<CameraModel>,
     stop: &AtomicBool,
 ) -> Result<MissionOutcome, NodeError> {
-    mission_node::run(MissionMode::Auto, config, args, stack, camera, stop)
+    mission_node::run(MissionMode::Auto, config, args, stack, camera, None, stop)
 }

@@ -19,7 +19,7 @@ use crate::perceive::RobotInput;
 #[derive(Debug, Clone)]
 enum Motion {
     Base { path: Vec<BasePathPoint> },
-    Arm { phase: Phase },
+    Arm { phase: Phase, duration_s: f64 },
 }
 
 /// How the motion is going.
@@ -42,6 +42,8 @@ pub struct Executor {
     cmd_vel_topic: String,
     current: Option<(Motion, i64)>,
     last_twist_ns: Option<i64>,
+    /// The twist sent last (a cell: sent from `&self` while the motion is borrowed).
+    twist: std::cell::Cell<(f64, f64)>,
 }
 
 fn twist(v: f64, omega: f64) -> Twist {
@@ -68,12 +70,43 @@ impl Executor {
     /// An executor publishing twists on `cmd_vel` (`cmd_vel_topic`, for logs) and sending
     /// trajectories to `arm`.
     pub fn new(arm: ArmController, cmd_vel: ros2_client::Publisher<Twist>, cmd_vel_topic: &str) -> Self {
-        Executor { arm, cmd_vel, cmd_vel_topic: cmd_vel_topic.into(), current: None, last_twist_ns: None }
+        Executor {
+            arm,
+            cmd_vel,
+            cmd_vel_topic: cmd_vel_topic.into(),
+            current: None,
+            last_twist_ns: None,
+            twist: std::cell::Cell::new((0.0, 0.0)),
+        }
     }
 
     /// A zero twist: the base stops.
     pub fn stop_base(&self) {
-        send(&self.cmd_vel, &self.cmd_vel_topic, twist(0.0, 0.0));
+        self.send_twist(0.0, 0.0);
+    }
+
+    fn send_twist(&self, v: f64, omega: f64) {
+        self.twist.set((v, omega));
+        send(&self.cmd_vel, &self.cmd_vel_topic, twist(v, omega));
+    }
+
+    /// The twist sent last, (v m/s, omega rad/s).
+    pub fn twist(&self) -> (f64, f64) {
+        self.twist.get()
+    }
+
+    /// The phase under way and the fraction of its planned time elapsed at `now_ns` (0 to 1).
+    pub fn progress(&self, now_ns: i64) -> Option<(Phase, f64)> {
+        let (motion, started_ns) = self.current.as_ref()?;
+        let elapsed = (now_ns - started_ns) as f64 * 1e-9;
+        let (phase, duration) = match motion {
+            Motion::Base { path } => {
+                let t0 = path[0].time_from_start_s;
+                (Phase::BasePath, path.last().map_or(0.0, |p| p.time_from_start_s - t0))
+            }
+            Motion::Arm { phase, duration_s } => (*phase, *duration_s),
+        };
+        Some((phase, (elapsed / duration.max(1e-9)).clamp(0.0, 1.0)))
     }
 
     /// Starts driving `plan`'s base path at `now_ns`.
@@ -94,7 +127,7 @@ impl Executor {
         if let Err(e) = self.arm.send(msg, control.arm_tolerance_rad, control.arm_timeout_s, now_ns) {
             return Progress::Failed(e.to_string());
         }
-        self.current = Some((Motion::Arm { phase }, now_ns));
+        self.current = Some((Motion::Arm { phase, duration_s: timing.end_s - timing.start_s }, now_ns));
         Progress::Running
     }
 
@@ -123,7 +156,7 @@ impl Executor {
         let Some((motion, started_ns)) = &self.current else { return Progress::Idle };
         let elapsed = (now_ns - started_ns) as f64 * 1e-9;
         match motion {
-            Motion::Arm { phase } => {
+            Motion::Arm { phase, .. } => {
                 let phase = *phase;
                 match self.arm.poll(now_ns, control.arm_timeout_s) {
                     GoalProgress::Pending | GoalProgress::Accepted => Progress::Running,
@@ -180,7 +213,7 @@ impl Executor {
                     self.current = None;
                     return Progress::Done;
                 }
-                send(&self.cmd_vel, &self.cmd_vel_topic, twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0)));
+                self.send_twist(v.clamp(-0.3, 0.3), w.clamp(-1.0, 1.0));
                 Progress::Running
             }
         }

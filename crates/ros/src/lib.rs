@@ -4,6 +4,8 @@
 //!   pixel; the robot's mission measures it, shows the estimate and the planned claw poses as
 //!   markers, and moves only after each confirmation on `/rung/confirm`.
 //! - [`auto`]: the robot's mission on its own: detect, measure, plan, approach, re-plan, hook.
+//! - With `--web ADDR`, assist mode also serves the browser's page of `rung-web` (the camera,
+//!   the click, the estimate, the plan previewed, Confirm under a deadman, Stop).
 //!
 //! Both translate topics into the events of the robot's mission (`rung-hook`) and its commands
 //! into topics ([`mission_node`]); no mission or perception logic lives here. The simulated
@@ -27,6 +29,7 @@ pub mod params;
 pub mod perceive;
 mod rosout;
 pub mod tf;
+mod web_page;
 
 pub use bus::{drain, latest, send, Bus, NodeParameters, TopicKind};
 pub use config::{NodeConfig, RosArgs};

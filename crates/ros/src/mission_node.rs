@@ -33,6 +33,7 @@ use rung_msgs::tf2_msgs::TFMessage;
 use rung_msgs::visualization_msgs::MarkerArray;
 use rung_msgs::{HookFeedback, HookGoal, HookResult};
 use rung_rgbd::CameraModel;
+use rung_web::OperatorRequest;
 
 use crate::actions::{ArmController, GoalServer, ServerEvent};
 use crate::bus::{drain, send, Bus, NodeParameters, TopicKind};
@@ -41,6 +42,7 @@ use crate::exec::{Executor, Progress};
 use crate::markers::{estimate_msg, markers};
 use crate::perceive::{CameraInput, Pointing, RobotInput};
 use crate::tf::{Lookup, TfBuffer};
+use crate::web_page::WebPage;
 use crate::{convert, params, NodeError};
 
 /// How a mission on the robot ended.
@@ -158,13 +160,15 @@ fn parameters(config: &NodeConfig, shared: Arc<Mutex<NodeConfig>>, changed: Arc<
 }
 
 /// Runs the mission node in `mode` until `stop` is set; in auto mode it returns when its
-/// mission ends. `camera`: the camera file's model, else the first `camera_info`'s.
+/// mission ends. `camera`: the camera file's model, else the first `camera_info`'s. `web`: the
+/// browser's page to serve the operator on (assist mode).
 pub fn run(
     mode: MissionMode,
     config: &NodeConfig,
     args: &RosArgs,
     stack: &StackConfig,
     camera: Option<CameraModel>,
+    web: Option<&rung_web::WebFront>,
     stop: &AtomicBool,
 ) -> Result<MissionOutcome, NodeError> {
     let name = match mode {
@@ -220,6 +224,7 @@ pub fn run(
     let robot_stack = RobotStack::new(&camera, stack).map_err(|e| NodeError::Stack(e.to_string()))?;
     let mut node = Node::new(name, mode, config, &robot_stack, camera, io, executor, bus);
     node.parameters = Some((shared, changed));
+    node.web = web.map(|front| WebPage::new(front, &robot_stack));
     node.run(stop)
 }
 
@@ -287,6 +292,8 @@ struct Node<'a> {
     phase: String,
     counters: Counters,
     parameters: Option<(Arc<Mutex<NodeConfig>>, Arc<AtomicBool>)>,
+    /// The browser's page, when served.
+    web: Option<WebPage<'a>>,
 }
 
 impl<'a> Node<'a> {
@@ -322,6 +329,7 @@ impl<'a> Node<'a> {
             phase: "idle".into(),
             counters: Counters { since_ns: now, ..Default::default() },
             parameters: None,
+            web: None,
         }
     }
 
@@ -334,6 +342,9 @@ impl<'a> Node<'a> {
         let command = mission.handle(Event::Target(target));
         self.mission = Some(mission);
         self.published_start = false;
+        if let Some(web) = self.web.as_mut() {
+            web.begun();
+        }
         command
     }
 
@@ -411,6 +422,7 @@ impl<'a> Node<'a> {
                 self.counters.frames_to_mission += 1;
                 self.counters.latency_sum_s += (now - f.stamp_ns) as f64 * 1e-9;
             }
+            let newest = frames.last().cloned();
             events.extend(frames.into_iter().map(Event::Frame));
             // The operator (assist): true on confirm goes ahead, false cancels.
             if self.mode == MissionMode::Assist {
@@ -445,6 +457,10 @@ impl<'a> Node<'a> {
                     command = Some(c);
                 }
             }
+            if let (Some(web), Some(frame)) = (self.web.as_mut(), &newest) {
+                web.frame(frame, self.mission.as_ref());
+            }
+            command = self.on_page(now).or(command);
             let pointing = drain(&self.io.click, &t.clicked_point)
                 .iter()
                 .map(Pointing::clicked)
@@ -472,6 +488,17 @@ impl<'a> Node<'a> {
             }
             if let Some(c) = command.take() {
                 command = self.carry_out(c, now);
+            }
+            // A motion confirmed from the page goes on only under its permit.
+            if let Some(web) = self.web.as_mut() {
+                let permit = web.permit();
+                if web.confirmed_here && self.executor.is_busy() && !permit.is_granted() {
+                    web.message = format!("stopped: {permit}; the base has a zero twist and the arm's goal is cancelled");
+                    tracing::warn!("{}: {}", self.name, web.message);
+                    self.executor.stop();
+                    self.still_since_ns = now;
+                    command = self.event(Event::Cancel).or(command);
+                }
             }
             // A camera silent on the approach stops the base.
             if self.executor.is_driving() && (now - last_frame_ns) as f64 * 1e-9 > self.config.control.frame_timeout_s {
@@ -513,6 +540,10 @@ impl<'a> Node<'a> {
                     self.counters.last_refusal = Some(detail.clone());
                 }
                 self.phase = "idle".into();
+                if let (Some(web), Some(mission)) = (self.web.as_mut(), self.mission.as_ref()) {
+                    let base = self.robot.snapshot().map_or(rung_robot::Pose2::new(0.0, 0.0, 0.0), |s| s.base_odom);
+                    web.ended(mission, &base);
+                }
                 self.mission = None;
                 if self.mode == MissionMode::Auto && self.config.control.auto_start {
                     return Ok(outcome);
@@ -531,6 +562,11 @@ impl<'a> Node<'a> {
                 );
                 warned_ns = now;
             }
+            if let Some(web) = self.web.as_mut() {
+                let base = self.robot.snapshot().map_or(rung_robot::Pose2::new(0.0, 0.0, 0.0), |s| s.base_odom);
+                let progress = self.executor.progress(now);
+                web.publish(self.mission.as_ref(), progress, &base, self.executor.twist(), now);
+            }
             if (now - diagnosed_ns) as f64 * 1e-9 >= 1.0 {
                 self.diagnose(now);
                 diagnosed_ns = now;
@@ -547,6 +583,48 @@ impl<'a> Node<'a> {
             self.executor.stop_base();
         }
         Ok(MissionOutcome::Stopped)
+    }
+
+    /// The page's requests: a click starts a mission at its pixel (unless the robot moves), a
+    /// confirmation goes to the mission, a stop stops the robot and the mission.
+    fn on_page(&mut self, now: i64) -> Option<Command> {
+        let requests = self.web.as_ref().map(|w| w.requests()).unwrap_or_default();
+        let mut command = None;
+        for request in requests {
+            match request {
+                OperatorRequest::Click { u, v } => {
+                    if self.mission.as_ref().is_some_and(|m| m.is_moving()) {
+                        if let Some(web) = self.web.as_mut() {
+                            web.message = "the robot moves: press Stop before pointing at another rung".into();
+                        }
+                        continue;
+                    }
+                    self.hook_goal = false;
+                    tracing::info!("{}: the page points at pixel ({u:.1}, {v:.1})", self.name);
+                    command = self.begin(TargetChoice::Pixel(u, v));
+                    if let Some(web) = self.web.as_mut() {
+                        web.message = format!("measuring the rung at pixel ({u:.0}, {v:.0})");
+                    }
+                }
+                OperatorRequest::Confirm => {
+                    if let Some(web) = self.web.as_mut() {
+                        web.confirmed_here = true;
+                        web.message = "confirmed: the robot moves while the deadman is held".into();
+                    }
+                    command = self.event(Event::Confirm).or(command);
+                }
+                OperatorRequest::Stop => {
+                    tracing::info!("{}: stopped from the page", self.name);
+                    self.executor.stop();
+                    self.still_since_ns = now;
+                    if let Some(web) = self.web.as_mut() {
+                        web.message = "stopped by the operator".into();
+                    }
+                    command = self.event(Event::Cancel).or(command);
+                }
+            }
+        }
+        command
     }
 
     /// Takes parameters changed through the parameter services.

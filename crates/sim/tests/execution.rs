@@ -396,3 +396,50 @@ fn the_judge_holds_the_facts_not_the_planner() {
     assert_eq!(failure.reason, FailureReason::NotHeld, "{}", failure.detail);
     assert!(failure.detail.contains("less than 10 mm"), "{}", failure.detail);
 }
+
+#[test]
+fn a_plan_stepped_a_control_period_at_a_time_ends_where_it_was_planned_to_and_stops_at_once() {
+    use rung_sim::{MotionStepper, StepOutcome};
+    use std::sync::Arc;
+    let s = setup();
+    let p = Arc::new(plan(&s, RungEstimate::horizontal_across([1.0, 0.2, 0.6], 0.032, 0.0005, 0.001)));
+    let mut state = robot(&s, &exact(), 1);
+    let mut stepper = MotionStepper::new();
+    // Idle: only the clock runs.
+    assert_eq!(stepper.step(&mut state), StepOutcome::Idle);
+    assert!((state.clock_s - 0.01).abs() < 1e-12 && state.log.is_empty());
+    stepper.drive(p.clone());
+    let mut periods = 0;
+    while stepper.step(&mut state) == StepOutcome::Running {
+        periods += 1;
+        let (phase, done) = stepper.progress().unwrap();
+        assert!(phase == Phase::BasePath && (0.0..=1.0).contains(&done));
+    }
+    // As many periods as the path's duration takes, and odometry at its end.
+    let duration = p.base_path.last().unwrap().time_from_start_s - p.base_path[0].time_from_start_s;
+    let n = (periods + 1) as f64;
+    assert!(n >= duration / 0.01 - 1e-6 && n < duration / 0.01 + 1.0 + 1e-6, "{n} periods for {duration} s");
+    let g = p.base_goal;
+    assert!((state.base_odom.x - g.x_m).hypot(state.base_odom.y - g.y_m) < 2e-4, "{:?} vs {g:?}", state.base_odom);
+    assert!(!stepper.is_moving() && stepper.twist() == (0.0, 0.0));
+    for phase in Phase::ARM {
+        stepper.arm(p.clone(), phase).unwrap();
+        while stepper.step(&mut state) == StepOutcome::Running {}
+    }
+    let last = p.arm.points.last().unwrap();
+    assert!(state.arm_encoders.iter().zip(&last.positions).all(|(q, r)| (q - r).abs() < 1e-6));
+    // Stopped mid-drive: the twist is zero and the base stays where it was.
+    let mut state = robot(&s, &exact(), 1);
+    stepper.drive(p.clone());
+    for _ in 0..100 {
+        stepper.step(&mut state);
+    }
+    let (v, omega) = stepper.twist();
+    assert!(v.abs() + omega.abs() > 0.01, "moving at {v} m/s, {omega} rad/s");
+    stepper.stop();
+    let at = state.base_true;
+    for _ in 0..10 {
+        assert_eq!(stepper.step(&mut state), StepOutcome::Idle);
+    }
+    assert_eq!((state.base_true, stepper.twist()), (at, (0.0, 0.0)));
+}

@@ -111,6 +111,7 @@ async function showFrame(data) {
   if (lastFrame) lastFrame.bitmap.close();
   lastFrame = { bitmap, header };
   drawView();
+  view.dataset.seq = String(header.seq);
   drawn += 1;
   send({ type: "shown", seq: header.seq });
 }
@@ -171,7 +172,7 @@ function drawTop(m) {
   if (m.plan) pts.push(...m.plan.base_path, ...m.plan.claw);
   let [xmin, xmax, ymin, ymax] = [Infinity, -Infinity, Infinity, -Infinity];
   for (const [x, y] of pts) { xmin = Math.min(xmin, x); xmax = Math.max(xmax, x); ymin = Math.min(ymin, y); ymax = Math.max(ymax, y); }
-  const span = Math.max(xmax - xmin, ymax - ymin, 0.5) * 1.3;
+  const span = Math.max(xmax - xmin, ymax - ymin, 1.5) * 1.3;
   const cx = (xmin + xmax) / 2, cy = (ymin + ymax) / 2;
   const s = w / span;
   const px = ([x, y]) => [w / 2 - (y - cy) * s, h / 2 - (x - cx) * s];
@@ -222,7 +223,7 @@ function showStatus(s) {
   else badge("role", s.control_free ? "view only: control is free" : "view only: another page holds control", "bad");
   $("take").hidden = operator || !s.control_free;
   $("deadman").dataset.held = String(s.deadman);
-  $("deadman").textContent = s.deadman ? "deadman held: the robot may move" : "deadman released: " + s.permit;
+  $("deadman").textContent = s.deadman ? "deadman held: the robot may move" : "deadman released: the robot does not move";
   if (!m) return;
   const phase = $("phase");
   phase.textContent = m.phase;

@@ -8,6 +8,7 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Instant;
 
+use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::http::{header, StatusCode};
@@ -115,12 +116,15 @@ async fn state(State(shared): State<Arc<Shared>>, Query(query): Query<HashMap<St
 async fn websocket(
     State(shared): State<Arc<Shared>>,
     Query(query): Query<HashMap<String, String>>,
-    upgrade: WebSocketUpgrade,
+    upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Response {
     if !authorised(&shared, &query) {
         return forbidden();
     }
-    upgrade.on_upgrade(move |socket| session(socket, shared))
+    match upgrade {
+        Ok(upgrade) => upgrade.on_upgrade(move |socket| session(socket, shared)),
+        Err(rejection) => rejection.into_response(),
+    }
 }
 
 /// A frame as the binary message a page gets.

@@ -86,6 +86,10 @@ pub struct NodeArgs {
     /// Check the arguments and every file, print what would run, and exit without starting DDS.
     #[arg(long)]
     pub dry_run: bool,
+    /// Assist mode: also serve the operator's page in a browser here (`127.0.0.1:PORT` for this
+    /// machine only; port 0 picks a free one). The URL printed carries the access token.
+    #[arg(long, value_name = "ADDR")]
+    pub web: Option<std::net::SocketAddr>,
     /// The sim's trial world: that of `rung trials --seed S --count 1`.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -99,6 +103,9 @@ pub struct NodeArgs {
 }
 
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
+    if args.web.is_some() && args.mode != Mode::Assist {
+        anyhow::bail!("--web serves the operator's page of assist mode: give it with --mode assist");
+    }
     if args.network == Network::Private && !args.dry_run {
         rung_ros::ensure_private_network()?;
     }
@@ -154,7 +161,19 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             let sim = rung_sim::Simulator::new(trials, sensor, &stack.robot_model, &stack.robot, &stack.planner.claw)?;
             rung_ros_sim::run(&config, &ros, &sim, args.seed, stop)?
         }
-        Mode::Assist => rung_ros::assist::run(&config, &ros, &stack, camera, stop)?,
+        Mode::Assist => {
+            let web = match args.web {
+                Some(addr) => {
+                    let front = rung_web::WebFront::start(addr, rung_web::WebSettings::default())?;
+                    println!("rung node --mode assist: the operator's page: open {}", front.url());
+                    use std::io::Write;
+                    std::io::stdout().flush().ok();
+                    Some(front)
+                }
+                None => None,
+            };
+            rung_ros::assist::run(&config, &ros, &stack, camera, web.as_ref(), stop)?
+        }
         Mode::Auto => {
             let outcome = rung_ros::auto::run(&config, &ros, &stack, camera, stop)?;
             println!("auto: {outcome:?}");

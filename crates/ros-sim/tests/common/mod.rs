@@ -113,7 +113,7 @@ impl Nodes {
     pub fn assist(&mut self, config: &NodeConfig) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, &stop).expect("the assist node runs")
+            rung_ros::assist::run(&c, &RosArgs::default(), stack(), None, None, &stop).expect("the assist node runs")
         }));
     }
 
