@@ -57,7 +57,10 @@ fn browser() -> Option<(PathBuf, PathBuf)> {
         (Some(c), Some(d)) => Some((c, d)),
         _ => {
             let why = "no chromium and chromedriver on PATH (Debian: apt-get install chromium chromium-driver; scripts/ensure-deps.sh installs them)";
-            assert!(std::env::var_os("RUNG_REQUIRE_BROWSER").is_none(), "RUNG_REQUIRE_BROWSER is set (make test) but {why}");
+            assert!(
+                std::env::var_os("RUNG_REQUIRE_BROWSER").is_none(),
+                "RUNG_REQUIRE_BROWSER is set (make test) but {why}"
+            );
             eprintln!("skipped: {why}");
             None
         }
@@ -152,7 +155,9 @@ fn http_get(base: &str, path: &str, headers: &[(&str, &str)]) -> (u16, String) {
     let head = String::from_utf8_lossy(&bytes[..head_end]).to_string();
     let length = head
         .lines()
-        .find_map(|l| l.to_ascii_lowercase().strip_prefix("content-length:").map(|v| v.trim().parse::<usize>().unwrap()))
+        .find_map(|l| {
+            l.to_ascii_lowercase().strip_prefix("content-length:").map(|v| v.trim().parse::<usize>().unwrap())
+        })
         .unwrap_or(0);
     while bytes.len() < head_end + length {
         let n = stream.read(&mut chunk).unwrap();
@@ -234,6 +239,14 @@ impl Browser {
         let path = self.shots.join(format!("{:02}-{step}.png", self.taken));
         std::fs::write(&path, png).unwrap();
         println!("screenshot: {}", path.display());
+    }
+
+    /// A screenshot with the page scrolled to the element `id` (the panel below the image on
+    /// a phone), then back to the top.
+    async fn screenshot_at(&mut self, step: &str, id: &str) {
+        self.js(&format!("document.getElementById('{id}').scrollIntoView({{block: 'center'}});")).await;
+        self.screenshot(step).await;
+        self.js("window.scrollTo(0, 0);").await;
     }
 
     async fn js(&self, script: &str) -> Value {
@@ -395,6 +408,7 @@ fn the_operator_clicks_the_rung_confirms_while_holding_the_deadman_and_the_hook_
         assert_eq!(state["mission"]["plan"]["motion"], "approach");
         assert_eq!(state["mission"]["plan"]["claw"].as_array().unwrap().len(), 3);
         page.screenshot("approach-preview").await;
+        page.screenshot_at("approach-preview-from-above", "top").await;
         // Confirm without the deadman: refused, nothing moves.
         page.client.find(Locator::Id("confirm")).await.unwrap().click().await.unwrap();
         wait_for("the refusal to confirm", || async {
@@ -425,6 +439,7 @@ fn the_operator_clicks_the_rung_confirms_while_holding_the_deadman_and_the_hook_
         })
         .await;
         page.screenshot("hook-done").await;
+        page.screenshot_at("hook-done-verdict", "top").await;
         page.client.release_actions().await.unwrap();
         assert_eq!(success, "true", "{}", page.text("verdict").await);
         let metrics = &assist.state()["metrics"];

@@ -493,7 +493,8 @@ impl<'a> Node<'a> {
             if let Some(web) = self.web.as_mut() {
                 let permit = web.permit();
                 if web.confirmed_here && self.executor.is_busy() && !permit.is_granted() {
-                    web.message = format!("stopped: {permit}; the base has a zero twist and the arm's goal is cancelled");
+                    web.message =
+                        format!("stopped: {permit}; the base has a zero twist and the arm's goal is cancelled");
                     tracing::warn!("{}: {}", self.name, web.message);
                     self.executor.stop();
                     self.still_since_ns = now;

@@ -95,7 +95,7 @@ function drawView() {
     viewCtx.arc(s.a[0], s.a[1], 5, 0, 2 * Math.PI);
     viewCtx.fill();
   }
-  if (clickedAt) {
+  if (clickedAt && !clickedAt.measured) {
     viewCtx.strokeStyle = "#ff40ff";
     viewCtx.lineWidth = 2;
     viewCtx.beginPath();
@@ -215,6 +215,14 @@ function drawTop(m) {
   topCtx.fill();
 }
 
+// A notice (a refused request) shows for five seconds.
+let noticeTimer = null;
+function showNotice(text) {
+  $("notice").textContent = text;
+  clearTimeout(noticeTimer);
+  noticeTimer = setTimeout(() => { $("notice").textContent = ""; }, 5000);
+}
+
 function showStatus(s) {
   const m = s.mission;
   const operator = s.role === "operator";
@@ -241,7 +249,9 @@ function showStatus(s) {
   verdict.textContent = m.verdict ? (m.verdict.success ? "judged: hooked — " : "judged: failed — ") + m.verdict.detail : "";
   drawTop(m);
   if (clickedAt && m.phase === "measuring") sawMeasuring = true;
-  if (clickedAt && sawMeasuring && m.estimate && clickedAt.t !== null) {
+  // The click's marker gives way to the measured axis.
+  if (clickedAt && sawMeasuring && m.estimate && m.estimate.complete) clickedAt.measured = true;
+  if (operator && clickedAt && sawMeasuring && m.estimate && clickedAt.t !== null) {
     const t0 = clickedAt.t;
     clickedAt.t = null;
     requestAnimationFrame(() => send({ type: "click_to_estimate", ms: performance.now() - t0 }));
@@ -262,7 +272,7 @@ function connect() {
     if (typeof ev.data === "string") {
       const m = JSON.parse(ev.data);
       if (m.type === "status") showStatus(m);
-      else if (m.type === "notice") $("notice").textContent = m.text;
+      else if (m.type === "notice") showNotice(m.text);
     } else {
       onFrame(ev.data);
     }

@@ -253,7 +253,8 @@ impl WebFront {
         let seq = self.seq.fetch_add(1, Ordering::Relaxed) + 1;
         self.shared.metrics().published(seq, Instant::now());
         let (lock, wake) = &*self.slot;
-        lock.lock().unwrap_or_else(|e| e.into_inner()).pending = Some(PendingFrame { seq, frame: frame.clone(), overlay });
+        lock.lock().unwrap_or_else(|e| e.into_inner()).pending =
+            Some(PendingFrame { seq, frame: frame.clone(), overlay });
         wake.notify_one();
     }
 

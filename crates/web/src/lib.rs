@@ -43,7 +43,5 @@ pub use metrics::{LatencyStats, Metrics, MetricsReport};
 pub use overlay::{project_segment, FrameOverlay, ImageSegment};
 pub use panel::AssistPanel;
 pub use picture::{depth_colour_map, encode_jpeg};
-pub use status::{
-    EstimateView, MethodView, MissionStatus, PlanPreview, RobotView, TopView, Verdict,
-};
+pub use status::{EstimateView, MethodView, MissionStatus, PlanPreview, RobotView, TopView, Verdict};
 pub use token::AccessToken;

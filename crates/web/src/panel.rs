@@ -71,8 +71,7 @@ fn motion_name(motion: Motion) -> &'static str {
 
 fn preview(plan: &HookPlan, motion: Motion) -> PlanPreview {
     let step = plan.base_path.len().div_ceil(PATH_POINTS).max(1);
-    let mut base_path: Vec<[f64; 2]> =
-        plan.base_path.iter().step_by(step).map(|p| [p.pose.x_m, p.pose.y_m]).collect();
+    let mut base_path: Vec<[f64; 2]> = plan.base_path.iter().step_by(step).map(|p| [p.pose.x_m, p.pose.y_m]).collect();
     if let Some(last) = plan.base_path.last() {
         base_path.push([last.pose.x_m, last.pose.y_m]);
     }
@@ -206,7 +205,9 @@ impl<'a> AssistPanel<'a> {
         }
         if let Some(ending) = mission.ending() {
             let (phase, why) = match ending {
-                Ending::Hooked => ("hooked", String::new()),
+                Ending::Hooked => {
+                    ("hooked", "the lift is done: the claw holds the rung, as far as the robot can tell".into())
+                }
                 Ending::Refused(r) => ("refused", r.to_string()),
                 Ending::Cancelled => ("stopped", String::new()),
             };

@@ -48,11 +48,7 @@ enum PageMessage {
 
 /// The routes, all behind the token.
 pub(crate) fn router(shared: Arc<Shared>) -> Router {
-    Router::new()
-        .route("/", get(index))
-        .route("/ws", get(websocket))
-        .route("/api/state", get(state))
-        .with_state(shared)
+    Router::new().route("/", get(index)).route("/ws", get(websocket)).route("/api/state", get(state)).with_state(shared)
 }
 
 /// Refused: no token, or the wrong one.

@@ -136,8 +136,15 @@ pub fn run(args: AssistArgs) -> anyhow::Result<()> {
     use std::io::Write;
     std::io::stdout().flush().ok();
     let body = runner.sim.robot(&world, args.seed);
-    let mut sim =
-        SimWorld { runner: &runner, world, body, stepper: MotionStepper::new(), seed: args.seed, frames: 0, trace: None };
+    let mut sim = SimWorld {
+        runner: &runner,
+        world,
+        body,
+        stepper: MotionStepper::new(),
+        seed: args.seed,
+        frames: 0,
+        trace: None,
+    };
     let result = serve(&mut sim, &front, args.fps, &stop);
     let m = front.metrics();
     println!(
