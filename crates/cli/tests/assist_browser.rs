@@ -309,12 +309,13 @@ struct Truth {
     range_m: f64,
 }
 
-fn truth() -> Truth {
+/// The truth of the world `rung assist` runs with `trials` (config/trials.toml, or another).
+fn truth_with(trials: &Path) -> Truth {
     let root = root();
     let paths =
         StackPaths { config_dir: root.join("config"), urdf: root.join("urdf/rung_robot.urdf"), ..Default::default() };
     let stack = StackConfig::load(&paths).unwrap();
-    let trials = TrialConfig::from_file(&root.join("config/trials.toml")).unwrap();
+    let trials = TrialConfig::from_file(trials).unwrap();
     let sensor = SensorConfig::load(&root.join("config/sensor.toml")).unwrap();
     let runner = TrialRunner::new(trials, sensor, &stack).unwrap();
     let world = runner.sim.world_with_rung_diameter(SEED, DIAMETER_MM * 1e-3).unwrap();
@@ -327,6 +328,10 @@ fn truth() -> Truth {
     let front = rung.centre + across * (0.5 * rung.diameter_m);
     let pixel = camera.project(&camera_pose.inverse_transform_point(&front)).expect("the rung is in view");
     Truth { pixel, centre: rung.centre, diameter_m: rung.diameter_m, range_m: to_eye.norm() }
+}
+
+fn truth() -> Truth {
+    truth_with(&root().join("config/trials.toml"))
 }
 
 fn runtime() -> tokio::runtime::Runtime {
@@ -517,14 +522,20 @@ fn closing_the_operators_page_mid_drive_stops_the_base_and_a_second_page_only_vi
 
 /// Measures the page: the click-to-first-estimate latency over several clicks, each frame's
 /// time to display and the page's frame rate, and the estimate from a click against the
-/// truth. Prints the figures; asserts only the estimate (within 1 mm).
+/// truth, the robot starting 0.8 m from the ladder so that the camera sees the rung from
+/// about 1 m. Prints the figures; asserts only the estimate (within 1 mm).
 #[test]
 #[ignore = "a measurement: cargo test --release -p rung-cli --test assist_browser -- --ignored --nocapture"]
 fn measure_the_pages_latency_and_the_estimate_at_one_metre() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, driver)) = browser() else { return };
-    let truth = truth();
-    let assist = Assist::start(&[]);
+    let dir = tempfile::tempdir().unwrap();
+    let trials = dir.path().join("trials.toml");
+    let text = std::fs::read_to_string(root().join("config/trials.toml")).unwrap();
+    assert!(text.contains("distance_m = 1.0"), "config/trials.toml starts 1 m from the ladder");
+    std::fs::write(&trials, text.replacen("distance_m = 1.0", "distance_m = 0.8", 1)).unwrap();
+    let truth = truth_with(&trials);
+    let assist = Assist::start(&["--trials-config", trials.to_str().unwrap()]);
     let clicks = 8;
     let errors = runtime().block_on(async {
         let mut page = Browser::open(&chromium, &driver, "measure").await;
