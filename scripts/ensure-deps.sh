@@ -15,6 +15,9 @@ command -v pkg-config >/dev/null 2>&1 || need+=(pkg-config)
 # DDS Security (RustDDS's security feature links the system OpenSSL; make keystore runs openssl).
 dpkg -s libssl-dev >/dev/null 2>&1 || need+=(libssl-dev)
 command -v openssl >/dev/null 2>&1 || need+=(openssl)
+# Headless Chromium and its WebDriver for the teleop assist page's browser tests.
+command -v chromium >/dev/null 2>&1 || need+=(chromium)
+command -v chromedriver >/dev/null 2>&1 || need+=(chromium-driver)
 
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing missing Debian packages: ${need[*]}"

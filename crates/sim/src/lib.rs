@@ -38,6 +38,7 @@ mod scene;
 mod seed;
 mod shading;
 mod speckle;
+mod stepped;
 mod trial;
 mod trial_summary;
 mod true_camera;
@@ -61,9 +62,10 @@ pub use presets::{
 pub use primitive::{Primitive, Shape};
 pub use ray::{Hit, Ray};
 pub use render::{render, trace, Frame, Trace};
-pub use robot::{MotionConfig, MotionSample, SimRobot};
+pub use robot::{path_pose_at, MotionConfig, MotionSample, SimRobot};
 pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
+pub use stepped::{MotionStepper, StepOutcome};
 pub use trial::{
     BudgetConfig, Evidence, Simulator, StageTimes, StartConfig, TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
 };

@@ -123,7 +123,7 @@ impl Nodes {
     pub fn assist_with(&mut self, config: &NodeConfig, ros: RosArgs) {
         let (c, stop) = (config.clone(), self.stop.clone());
         self.handles.push(std::thread::spawn(move || {
-            rung_ros::assist::run(&c, &ros, stack(), None, &stop).expect("the assist node runs")
+            rung_ros::assist::run(&c, &ros, stack(), None, None, &stop).expect("the assist node runs")
         }));
     }
 
