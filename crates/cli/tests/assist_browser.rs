@@ -501,7 +501,14 @@ fn closing_the_operators_page_mid_drive_stops_the_base_and_a_second_page_only_vi
         assert_eq!(mission["robot"]["omega_rad_per_s"], 0.0, "{mission}");
         assert_eq!(mission["robot"]["moving"], false, "{mission}");
         let message = mission["message"].as_str().unwrap();
-        assert!(message.contains("closed or its connection lost") || message.contains("no heartbeat"), "{message}");
+        // The closing page may release its deadman on the way out before its connection drops:
+        // either way the page is gone and the base stopped.
+        assert!(
+            message.contains("closed or its connection lost")
+                || message.contains("no heartbeat")
+                || message.contains("deadman was released"),
+            "{message}"
+        );
         assert_eq!(state["control_free"], true);
         // It stays where it stopped, short of the approach's goal.
         let at = mission["top"]["robot"].clone();
