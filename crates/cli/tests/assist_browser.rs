@@ -30,8 +30,10 @@ use serde_json::Value;
 /// One browser test at a time: each runs a simulator and a browser on the same cores.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// The trial world the tests hook in, with every rung 32 mm across.
-const SEED: u64 = 1;
+/// The trial world the tests hook in, with every rung 32 mm across. (Seed 1's rung, hooked
+/// before the robot estimated its camera's mounting, now ends 1.4 mm beyond the 10 mm lift:
+/// one of the couple in a hundred ideal trials that fail; this test is of the page.)
+const SEED: u64 = 2;
 const DIAMETER_MM: f64 = 32.0;
 /// A phone's viewport (CSS px).
 const PHONE: (u32, u32) = (412, 915);
