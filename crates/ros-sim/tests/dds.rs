@@ -151,9 +151,13 @@ fn a_malformed_image_is_rejected_and_the_node_answers_a_later_good_frame() {
         send(&info_pub, &t.camera_info, convert::camera_info_msg(&camera, header(k)));
         send(&color_pub, &t.color_image, convert::color_msg(&good.color, header(k)));
         send(&depth_pub, &t.depth_image, convert::depth_msg(&good.depth, header(k)));
-        // The robot at rest where the frame was rendered: its odometry covers each frame.
-        let odom_header = convert::header(header(k).stamp, &c.frames.odom);
-        send(&odom_pub, &t.odom, convert::odometry_msg(&start_pose, 0.0, 0.0, odom_header, &c.frames.base));
+        // The robot at rest where the frame was rendered: its odometry covers each frame, from
+        // the instant it shows (the camera's delay before its stamp) to the stamp.
+        for back_ns in [100_000_000, 0] {
+            let at = convert::time_of_ns(convert::time_ns(&header(k).stamp) - back_ns);
+            let odom_header = convert::header(at, &c.frames.odom);
+            send(&odom_pub, &t.odom, convert::odometry_msg(&start_pose, 0.0, 0.0, odom_header, &c.frames.base));
+        }
         std::thread::sleep(Duration::from_millis(100));
         if k % 5 == 0 {
             send(&click_pub, &t.clicked_point, click.clone());

@@ -79,8 +79,13 @@ impl Operator {
             send(&self.info, &t.camera_info, convert::camera_info_msg(&camera, h.clone()));
             send(&self.color, &t.color_image, convert::color_msg(&good.color, h.clone()));
             send(&self.depth, &t.depth_image, convert::depth_msg(&good.depth, h.clone()));
-            let odom_header = convert::header(h.stamp, &c.frames.odom);
-            send(&self.odom, &t.odom, convert::odometry_msg(&world.start, 0.0, 0.0, odom_header, &c.frames.base));
+            // Odometry from the instant the frame shows (the camera's delay before its stamp)
+            // to its stamp.
+            for back_ns in [100_000_000, 0] {
+                let at = convert::time_of_ns(convert::time_ns(&h.stamp) - back_ns);
+                let odom_header = convert::header(at, &c.frames.odom);
+                send(&self.odom, &t.odom, convert::odometry_msg(&world.start, 0.0, 0.0, odom_header, &c.frames.base));
+            }
             std::thread::sleep(Duration::from_millis(100));
             if k % 5 == 0 {
                 let click = PointStamped { header: Self::header(c, k), point: convert::point_msg(&local) };
