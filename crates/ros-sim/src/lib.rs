@@ -215,21 +215,6 @@ fn render_loop(
     }
 }
 
-/// The QoS of `/tf_static`: reliable and transient-local, as ROS 2 publishes it.
-fn static_qos() -> ros2_client::QosProfile {
-    ros2_client::QosProfile::publisher_default()
-        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(100)))
-        .durability(ros2_client::qos::Durability::TransientLocal)
-        .history(ros2_client::qos::History::KeepLast { depth: 100 })
-}
-
-/// The QoS of `/tf`: reliable, volatile.
-fn tf_qos() -> ros2_client::QosProfile {
-    ros2_client::QosProfile::publisher_default()
-        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(10)))
-        .history(ros2_client::qos::History::KeepLast { depth: 100 })
-}
-
 /// Runs the simulated robot of trial world `seed` until `stop` is set.
 pub fn run(
     config: &NodeConfig,
@@ -248,8 +233,8 @@ pub fn run(
     let joints_pub = bus.publisher::<JointState>(&t.joint_states, TopicKind::Command)?;
     let verdict_pub = bus.publisher::<StringMsg>(&t.verdict, TopicKind::Command)?;
     let cmd_sub = bus.subscription::<Twist>(&t.cmd_vel, TopicKind::Command)?;
-    let tf_pub = bus.publisher_with::<TFMessage>(&t.tf, tf_qos())?;
-    let tf_static_pub = bus.publisher_with::<TFMessage>(&t.tf_static, static_qos())?;
+    let tf_pub = bus.publisher_with::<TFMessage>(&t.tf, rung_ros::tf::tf_qos())?;
+    let tf_static_pub = bus.publisher_with::<TFMessage>(&t.tf_static, rung_ros::tf::static_qos())?;
     let clock_pub = bus.publisher::<Clock>(&t.clock, TopicKind::Command)?;
     let mut arm_server: GoalServer<
         FollowJointTrajectoryGoal,

@@ -89,22 +89,6 @@ struct Io {
     hook: GoalServer<HookGoal, HookResult, HookFeedback>,
 }
 
-/// The QoS of `/tf_static`: reliable and transient-local, so that a late subscriber gets the
-/// fixed frames published long before.
-fn static_qos() -> ros2_client::QosProfile {
-    ros2_client::QosProfile::publisher_default()
-        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(100)))
-        .durability(ros2_client::qos::Durability::TransientLocal)
-        .history(ros2_client::qos::History::KeepLast { depth: 100 })
-}
-
-/// The QoS of `/tf` as ROS 2 publishes it: reliable, volatile.
-fn tf_qos() -> ros2_client::QosProfile {
-    ros2_client::QosProfile::publisher_default()
-        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(10)))
-        .history(ros2_client::qos::History::KeepLast { depth: 100 })
-}
-
 impl Io {
     fn new(bus: &mut Bus, config: &NodeConfig) -> Result<Self, NodeError> {
         let t = &config.topics;
@@ -117,8 +101,8 @@ impl Io {
             confirm: bus.subscription(&t.confirm, TopicKind::Command)?,
             odom: bus.subscription(&t.odom, TopicKind::Command)?,
             joints: bus.subscription(&t.joint_states, TopicKind::Command)?,
-            tf: bus.subscription_with(&t.tf, tf_qos())?,
-            tf_static: bus.subscription_with(&t.tf_static, static_qos())?,
+            tf: bus.subscription_with(&t.tf, crate::tf::tf_qos())?,
+            tf_static: bus.subscription_with(&t.tf_static, crate::tf::static_qos())?,
             estimate: bus.publisher(&t.estimate, TopicKind::Command)?,
             markers: bus.publisher(&t.markers, TopicKind::Command)?,
             diagnostics: bus.publisher(&t.diagnostics, TopicKind::Command)?,

@@ -260,3 +260,19 @@ mod tests {
         assert!(matches!(tf.lookup("odom", "base", 2_500_000_000), Lookup::Found(_)));
     }
 }
+
+/// The QoS of `/tf_static`: reliable and transient-local, as ROS 2 publishes it, so that a late
+/// subscriber gets the fixed frames published long before.
+pub fn static_qos() -> ros2_client::QosProfile {
+    ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(std::time::Duration::from_millis(100)))
+        .durability(ros2_client::qos::Durability::TransientLocal)
+        .history(ros2_client::qos::History::KeepLast { depth: 100 })
+}
+
+/// The QoS of `/tf` as ROS 2 publishes it: reliable, volatile.
+pub fn tf_qos() -> ros2_client::QosProfile {
+    ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(std::time::Duration::from_millis(10)))
+        .history(ros2_client::qos::History::KeepLast { depth: 100 })
+}
