@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{HookError, MountingSettings};
+use crate::{ClawLookSettings, HookError, MountingSettings};
 
 /// Every setting of the robot's hooking behaviour.
 ///
@@ -26,6 +26,8 @@ pub struct HookConfig {
     pub mission: MissionConfig,
     /// How the camera's mounting is estimated from what it sees.
     pub mounting: MountingSettings,
+    /// How the robot looks at its claw beside the rung before the hook.
+    pub claw_look: ClawLookSettings,
 }
 
 /// How sightings become an estimate (`[perception]`).
@@ -199,7 +201,7 @@ impl HookConfig {
         if o.min_points == 0 {
             return Err("`occupancy.min_points` = 0: give at least 1".into());
         }
-        Ok(())
+        self.claw_look.range_error()
     }
 }
 
@@ -215,6 +217,9 @@ mod tests {
             ("[occupancy]\npixel_step = 0", "occupancy.pixel_step"),
             ("[mission]\nobservation_gate_m = -0.1", "mission.observation_gate_m"),
             ("[perception]\ntarget_height_m = nan", "perception.target_height_m"),
+            ("[claw_look]\nrise_candidates_m = [0.15, 0.0, 0.1]", "claw_look.rise_candidates_m"),
+            ("[claw_look]\nframes = 0", "claw_look.frames"),
+            ("[claw_look]\nmin_points = 3", "claw_look.min_points"),
         ] {
             let err = HookConfig::from_toml(text).unwrap_err().to_string();
             assert!(err.contains(field), "{text}: {err}");

@@ -10,6 +10,7 @@
 //! Frames are REP-105: `odom` with z up and the floor at z = 0; camera frames are optical
 //! (REP-103: x right, y down, z forward); SI units.
 
+mod claw_look;
 mod config;
 mod error;
 mod frame;
@@ -19,11 +20,13 @@ mod occupancy;
 mod perception;
 mod stack;
 
+pub use claw_look::{register_claw, ClawLookSettings, ClawModel, ClawPart, ClawSighting};
 pub use config::{HookConfig, MissionConfig, OccupancySettings, PerceptionConfig};
 pub use error::HookError;
 pub use frame::{RgbdFrame, RobotSnapshot};
 pub use mission::{
-    Command, Ending, Event, Look, Mission, MissionMode, MissionRecord, MissionTimes, Motion, Refusal, TargetChoice,
+    ClawLook, Command, Ending, Event, Look, Mission, MissionMode, MissionRecord, MissionTimes, Motion, Refusal,
+    TargetChoice,
 };
 pub use mounting::{estimate_mounting, mounting_from_scene, MountingEstimate, MountingSettings};
 pub use occupancy::{candidate_obstacles, occupancy_obstacles, planner_obstacles};

@@ -38,12 +38,15 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use rung_detect::Detection;
 use rung_plan::{HookPlan, Phase, PlanError, PlanRequest, RungEstimate};
 use rung_robot::Obstacle;
 
-use crate::{estimate_mounting, Measured, MountingEstimate, RgbdFrame, RobotSnapshot, RobotStack, Sighting};
+use crate::{
+    estimate_mounting, register_claw, ClawPart, Measured, MountingEstimate, RgbdFrame, RobotSnapshot, RobotStack,
+    Sighting,
+};
 
 /// Who chooses the rung and whether each motion waits for a confirmation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,6 +92,8 @@ pub enum Look {
     Start,
     /// The planner found the estimate too uncertain: a second look before planning again.
     Again,
+    /// The claw held above the rung, both in view: the last look before the hook.
+    Claw,
 }
 
 /// Which motion a plan is for.
@@ -224,8 +229,25 @@ pub struct MissionRecord {
     pub plan: Option<Arc<HookPlan>>,
     /// The camera's mounting as estimated from the first frames at rest.
     pub mounting: Option<MountingEstimate>,
+    /// The last look at the claw beside the rung, when it was taken.
+    pub claw_look: Option<ClawLook>,
     /// Time per stage.
     pub times: MissionTimes,
+}
+
+/// What the last look at the claw beside the rung found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClawLook {
+    /// The claw's mean offset from where the arm's model puts it (odom, m), when registered.
+    pub claw_offset: Option<Vector3<f64>>,
+    /// Frames in which the claw was registered, and in which the rung was seen.
+    pub claw_frames: usize,
+    /// Frames in which the rung was seen beside it.
+    pub rung_frames: usize,
+    /// How far the look moved the rung across its axis (m).
+    pub correction_m: f64,
+    /// Why the claw was not registered, when it was not (the last frame's reason).
+    pub failure: Option<String>,
 }
 
 /// The mission's stage.
@@ -243,6 +265,8 @@ enum Stage {
     Driving { plan: Arc<HookPlan>, motion: Motion, taken: Vec<bool> },
     /// Running an arm phase.
     Arm { plan: Arc<HookPlan>, phase: Phase },
+    /// Raising the claw above the rung for the last look.
+    ToView,
     /// Over.
     Finished(Ending),
 }
@@ -347,7 +371,7 @@ impl<'a> Mission<'a> {
 
     /// Whether the robot is moving on the mission's command (a drive or an arm phase).
     pub fn is_moving(&self) -> bool {
-        matches!(self.stage, Stage::Driving { .. } | Stage::Arm { .. })
+        matches!(self.stage, Stage::Driving { .. } | Stage::Arm { .. } | Stage::ToView)
     }
 
     /// Takes one event; returns the new command when the mission wants something new.
@@ -376,6 +400,7 @@ impl<'a> Mission<'a> {
                 let doing = match &self.stage {
                     Stage::Driving { motion, .. } => format!("the base path of the {motion:?} plan").to_lowercase(),
                     Stage::Arm { phase, .. } => format!("the arm's {phase}"),
+                    Stage::ToView => "the arm's move to view the claw".into(),
                     _ => "the last motion".into(),
                 };
                 Some(self.finish(Ending::Refused(Refusal::MotionFailed { doing, detail })))
@@ -484,6 +509,7 @@ impl<'a> Mission<'a> {
                 match look {
                     Look::Start => self.measure_start(&frames),
                     Look::Again => self.measure_again(&frames),
+                    Look::Claw => self.measure_claw(&frames),
                 }
             }
             Stage::Driving { plan, motion: Motion::Approach, taken } => {
@@ -680,8 +706,154 @@ impl<'a> Mission<'a> {
             self.stage = Stage::Driving { plan: plan.clone(), motion, taken };
             return Command::Drive { plan, motion };
         }
+        self.start_arm(plan)
+    }
+
+    /// The arm's part of the hook from where the base stands: first the claw raised above the
+    /// rung for the last look (once, when `[claw_look]` is enabled and a view pose is
+    /// planned), else straight to pre-insert.
+    fn start_arm(&mut self, plan: Arc<HookPlan>) -> Command {
+        let settings = self.stack.config.claw_look;
+        if settings.enabled && self.record.claw_look.is_none() {
+            if let (Some(robot), Some(estimate)) = (self.robot.clone(), self.estimate.clone()) {
+                // The view: the hook of a rung that much higher, from where the base stands.
+                let mut refused = None;
+                for rise in settings.rise_candidates_m {
+                    let mut raised = estimate.clone();
+                    raised.centre.z += rise;
+                    let request = PlanRequest {
+                        estimate: raised,
+                        base: robot.base_odom,
+                        arm: robot.arm.clone(),
+                        obstacles: self.obstacles.clone(),
+                    };
+                    let planned = Self::timed(
+                        |t| &mut t.plan_ms,
+                        &mut self.record.times,
+                        || self.stack.planner.plan_in_place(&request),
+                    );
+                    match planned {
+                        Ok(view) => {
+                            tracing::info!(
+                                "mission: raising the claw {:.0} mm above the rung to look at both",
+                                rise * 1e3
+                            );
+                            self.stage = Stage::ToView;
+                            return Command::Arm { plan: Arc::new(view), phase: Phase::ToPreInsert };
+                        }
+                        Err(e) => refused = Some(e),
+                    }
+                }
+                if let Some(e) = refused {
+                    tracing::warn!("mission: no view pose above the rung ({e}); hooking without the last look");
+                }
+            }
+        }
         self.stage = Stage::Arm { plan: plan.clone(), phase: Phase::ToPreInsert };
         Command::Arm { plan, phase: Phase::ToPreInsert }
+    }
+
+    /// The last look: the claw registered in each frame (its offset from where the arm's model
+    /// puts it), the rung sighted beside it; the rung moved across its axis by the claw's
+    /// offset, then the hook planned again from where the arm holds the claw.
+    fn measure_claw(&mut self, frames: &[Arc<RgbdFrame>]) -> Option<Command> {
+        let (Some(robot), Some(estimate)) = (self.robot.clone(), self.estimate.clone()) else {
+            return self.plan_next();
+        };
+        let settings = self.stack.config.claw_look;
+        let perception = &self.stack.perception;
+        let camera = perception.camera();
+        let base = robot.base_odom.isometry();
+        let parts = self.stack.claw.parts_in_base(&robot.arm);
+        let axis = estimate.axis.into_inner();
+        let keep_out = 0.5 * estimate.diameter_m + settings.search_m;
+        let mut offsets = Vec::new();
+        let mut rungs: Vec<Point3<f64>> = Vec::new();
+        let mut failure = None;
+        for frame in frames {
+            let to_camera = frame.camera_odom.inverse() * base;
+            let expected: Vec<ClawPart> =
+                parts.iter().map(|p| ClawPart { pose: to_camera * p.pose, shape: p.shape }).collect();
+            let rung_centre = frame.camera_odom.inverse_transform_point(&estimate.centre);
+            let rung_axis = frame.camera_odom.inverse_transform_vector(&axis);
+            let on_rung = |p: &Point3<f64>| {
+                let d = p - rung_centre;
+                (d - rung_axis * rung_axis.dot(&d)).norm() < keep_out
+            };
+            let times = &mut self.record.times;
+            let seen = Self::timed(
+                |t| &mut t.detect_ms,
+                times,
+                || register_claw(&frame.depth, camera, &expected, on_rung, &settings),
+            );
+            match seen {
+                Ok(s) => offsets.push(frame.camera_odom.rotation * s.offset),
+                Err(e) => failure = Some(e),
+            }
+            if let Ok((_, Some(s))) =
+                Self::timed(|t| &mut t.detect_ms, times, || perception.sight(frame, Some(&estimate.centre)))
+            {
+                rungs.push(s.centre_odom);
+            }
+        }
+        let mut look = ClawLook {
+            claw_offset: None,
+            claw_frames: offsets.len(),
+            rung_frames: rungs.len(),
+            correction_m: 0.0,
+            failure: if offsets.is_empty() { failure } else { None },
+        };
+        let mut corrected = estimate.clone();
+        if !offsets.is_empty() {
+            let offset = offsets.iter().sum::<Vector3<f64>>() / offsets.len() as f64;
+            // The rung where it is seen beside the claw (else where it was known), moved by
+            // the claw's offset: the hook then aims the arm's model where the claw truly goes.
+            let seen = if rungs.is_empty() {
+                estimate.centre
+            } else {
+                let mean = rungs.iter().map(|p| p.coords).sum::<Vector3<f64>>() / rungs.len() as f64;
+                let d = Point3::from(mean) - estimate.centre;
+                estimate.centre + (d - axis * axis.dot(&d))
+            };
+            let moved = (seen - offset) - estimate.centre;
+            let across = moved - axis * axis.dot(&moved);
+            corrected.centre = estimate.centre + across;
+            look.claw_offset = Some(offset);
+            look.correction_m = across.norm();
+            tracing::info!(
+                "mission: claw seen {:.1} mm off the arm's model in {} of {} frames, the rung in {}; the rung moved {:.1} mm",
+                offset.norm() * 1e3,
+                offsets.len(),
+                frames.len(),
+                rungs.len(),
+                look.correction_m * 1e3
+            );
+        } else {
+            tracing::warn!(
+                "mission: the claw was not registered ({}); hooking from the estimate as it was",
+                look.failure.as_deref().unwrap_or("no frame")
+            );
+        }
+        self.record.claw_look = Some(look);
+        self.record.hook_estimate = Some(corrected.clone());
+        self.estimate = Some(corrected.clone());
+        let request = PlanRequest {
+            estimate: corrected,
+            base: robot.base_odom,
+            arm: robot.arm,
+            obstacles: self.obstacles.clone(),
+        };
+        let planned =
+            Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan_in_place(&request));
+        Some(match planned {
+            Ok(plan) => {
+                let plan = Arc::new(plan);
+                self.record.plan = Some(plan.clone());
+                self.stage = Stage::Arm { plan: plan.clone(), phase: Phase::ToPreInsert };
+                Command::Arm { plan, phase: Phase::ToPreInsert }
+            }
+            Err(e) => self.finish(Ending::Refused(Refusal::PlanRefused(e))),
+        })
     }
 
     fn on_motion_done(&mut self) -> Option<Command> {
@@ -691,9 +863,11 @@ impl<'a> Mission<'a> {
                 self.next = Motion::Hook;
                 self.plan_next()
             }
-            Stage::Driving { plan, motion: Motion::Hook, .. } => {
-                self.stage = Stage::Arm { plan: plan.clone(), phase: Phase::ToPreInsert };
-                Some(Command::Arm { plan, phase: Phase::ToPreInsert })
+            Stage::Driving { plan, motion: Motion::Hook, .. } => Some(self.start_arm(plan)),
+            Stage::ToView => {
+                let frames = self.stack.config.claw_look.frames;
+                self.stage = Stage::Measuring { look: Look::Claw, wanted: frames, frames: Vec::new() };
+                Some(Command::Measure { frames, look: Look::Claw })
             }
             Stage::Arm { plan, phase } => match phase.next_arm() {
                 Some(next) => {

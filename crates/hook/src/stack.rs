@@ -12,7 +12,7 @@ use rung_plan::{HookPlanner, PlannerConfig};
 use rung_rgbd::CameraModel;
 use rung_robot::{DiffDriveGeometry, Obstacle, Pose2, RobotConfig, RobotModel};
 
-use crate::{occupancy, HookConfig, HookError, Perception, RgbdFrame};
+use crate::{occupancy, ClawModel, HookConfig, HookError, Perception, RgbdFrame};
 
 /// Where the stack's settings come from. A file given is read; a file not given is
 /// `config_dir/<name>.toml` when that exists, else the built-in defaults (the repository's
@@ -157,6 +157,8 @@ pub struct RobotStack {
     pub camera_in_base: Isometry3<f64>,
     /// The wheels as the URDF gives them: what odometry's travel is measured with.
     pub wheels: DiffDriveGeometry,
+    /// The claw's shape, for the last look before the hook.
+    pub claw: ClawModel,
 }
 
 impl RobotStack {
@@ -174,7 +176,8 @@ impl RobotStack {
         let zero = config.robot_model.link_poses(&vec![0.0; config.robot_model.dof()])?;
         let camera_in_base = zero[config.robot_model.link_index(&config.robot.frames.camera_link)?];
         let wheels = DiffDriveGeometry::from_model(&config.robot_model)?;
-        Ok(RobotStack { perception, planner, config: config.hook, camera_in_base, wheels })
+        let claw = ClawModel::new(&config.robot_model, &config.robot, config.hook.claw_look.model_radius_m)?;
+        Ok(RobotStack { perception, planner, config: config.hook, camera_in_base, wheels, claw })
     }
 
     /// The camera's optical frame in odom for the base at `base` (odom).

@@ -38,6 +38,9 @@ struct FakeRobot<'a> {
     frames: usize,
     /// Whether the camera sees the pipe at all.
     visible: bool,
+    /// Where the claw truly is against where the arm's model puts it (odom, m): a joint zero's
+    /// error, say.
+    claw_offset: Vector3<f64>,
     commands: Vec<String>,
 }
 
@@ -53,6 +56,7 @@ impl<'a> FakeRobot<'a> {
             jitter_mm: vec![0.0],
             frames: 0,
             visible: true,
+            claw_offset: Vector3::zeros(),
             commands: Vec::new(),
         }
     }
@@ -71,6 +75,30 @@ impl<'a> FakeRobot<'a> {
             let centre = camera_odom.inverse_transform_point(&(self.rung + Vector3::z() * dz));
             let axis = camera_odom.inverse_transform_vector(&Vector3::y());
             rung_detect::paint_pipe(camera, &mut depth, &centre, &axis, self.diameter_m, 0.4);
+        }
+        // The claw's boxes where the arm truly holds them, ray-cast, read from the Xtion's 0.5 m
+        // minimum range (the claw stowed for travel is nearer).
+        let to_camera = camera_odom.inverse() * nalgebra::Translation3::from(self.claw_offset) * self.base.isometry();
+        let boxes: Vec<(nalgebra::Isometry3<f64>, Vector3<f64>)> = self
+            .stack
+            .claw
+            .parts_in_base(&self.arm)
+            .iter()
+            .filter_map(|p| match p.shape {
+                rung_robot::Shape::Box { half_extents } => Some((to_camera * p.pose, half_extents)),
+                _ => None,
+            })
+            .collect();
+        for v in 0..camera.height {
+            for u in 0..camera.width {
+                let ray = camera.ray(u as f64, v as f64);
+                let nearest = boxes.iter().filter_map(|(pose, h)| slab(pose, h, &ray)).fold(f64::INFINITY, f64::min);
+                let z = nearest * ray.z;
+                let held = depth.get(u, v) as f64;
+                if nearest.is_finite() && z >= 0.5 && (held <= 0.0 || z < held) {
+                    depth.set(u, v, z as f32);
+                }
+            }
         }
         self.frames += 1;
         Arc::new(RgbdFrame { depth, color: None, camera_odom, stamp_ns: self.frames as i64 * 33_333_333 })
@@ -129,10 +157,30 @@ impl<'a> FakeRobot<'a> {
     }
 }
 
+/// The distance along `ray` (from the camera's origin) to the box of half extents `h` at `pose`.
+fn slab(pose: &nalgebra::Isometry3<f64>, h: &Vector3<f64>, ray: &Vector3<f64>) -> Option<f64> {
+    let o = pose.inverse_transform_point(&Point3::origin());
+    let d = pose.inverse_transform_vector(ray);
+    let (mut t0, mut t1) = (0.0_f64, f64::INFINITY);
+    for i in 0..3 {
+        if d[i].abs() < 1e-12 {
+            if o[i].abs() > h[i] {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((-h[i] - o[i]) / d[i], (h[i] - o[i]) / d[i]);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    (t0 <= t1).then_some(t0)
+}
+
 fn describe(command: &Command) -> String {
     match command {
         Command::Measure { frames, look: Look::Start } => format!("measure {frames}"),
         Command::Measure { frames, look: Look::Again } => format!("look again {frames}"),
+        Command::Measure { frames, look: Look::Claw } => format!("look at the claw {frames}"),
         Command::Confirm { motion, .. } => format!("confirm {motion:?}"),
         Command::Drive { motion, .. } => format!("drive {motion:?}"),
         Command::Arm { phase, .. } => format!("arm {phase}"),
@@ -145,6 +193,8 @@ fn hook_commands(with_correction: bool) -> Vec<String> {
     if with_correction {
         out.push("drive Hook".into());
     }
+    // The claw raised above the rung and looked at, then the arm's three phases.
+    out.extend(["arm move to pre-insert".to_string(), "look at the claw 3".into()]);
     out.extend(Phase::ARM.iter().map(|p| format!("arm {p}")));
     out.push("finish".into());
     out
@@ -176,6 +226,45 @@ fn a_rung_in_front_is_measured_approached_re_planned_and_hooked() {
     // The last plan is the hook's, from where the approach ended.
     let plan: &HookPlan = r.plan.as_deref().unwrap();
     assert!(plan.start.x_m > 0.2, "{:?}", plan.start);
+    // The claw was seen where the arm's model puts it, in every frame of the look.
+    let look = r.claw_look.as_ref().unwrap();
+    assert_eq!(look.claw_frames, 3, "{look:?}");
+    assert!(look.claw_offset.unwrap().norm() < 1.5e-3, "{look:?}");
+}
+
+#[test]
+fn the_last_look_moves_the_rung_by_the_claw_s_offset_from_the_arm_s_model() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.05, 0.6], 0.032);
+    // The claw truly 6 mm lower and 4 mm nearer than the arm's model says.
+    robot.claw_offset = Vector3::new(-0.004, 0.0, -0.006);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    robot.play(&mut mission, TargetChoice::Detected);
+    assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
+    let r = mission.record();
+    let look = r.claw_look.as_ref().unwrap();
+    let offset = look.claw_offset.unwrap();
+    assert!((offset - robot.claw_offset).norm() < 1.5e-3, "{look:?}");
+    // The hook aims the arm's model at the rung moved the other way: where the true claw
+    // then goes is the rung.
+    let e = r.hook_estimate.as_ref().unwrap();
+    let d = e.centre - robot.rung;
+    let across = d - Vector3::y() * d.y;
+    assert!((across + robot.claw_offset).norm() < 3e-3, "{across:?}");
+}
+
+#[test]
+fn without_the_claw_in_view_the_hook_goes_on_from_the_estimate() {
+    let stack = stack_with(|_| {});
+    let mut robot = FakeRobot::new(&stack, [1.0, 0.05, 0.6], 0.032);
+    // A claw 10 cm off is not registered (nothing lies where the arm's model puts it).
+    robot.claw_offset = Vector3::new(0.0, 0.0, 0.1);
+    let mut mission = Mission::new(&stack, MissionMode::Auto);
+    robot.play(&mut mission, TargetChoice::Detected);
+    assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
+    let look = mission.record().claw_look.clone().unwrap();
+    assert_eq!(look.claw_frames, 0);
+    assert!(look.failure.is_some() && look.correction_m == 0.0, "{look:?}");
 }
 
 #[test]

@@ -171,7 +171,7 @@ impl PlannerConfig {
     /// ```
     /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/planner.toml");
     /// let config = rung_plan::PlannerConfig::from_file(path).unwrap();
-    /// assert_eq!(config.hook.lift_m, 0.010);
+    /// assert_eq!(config.hook.lift_m, 0.015);
     /// ```
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();

@@ -496,6 +496,33 @@ impl HookPlanner {
     /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.010).abs() < 1e-12);
     /// ```
     pub fn plan(&self, request: &PlanRequest) -> Result<HookPlan> {
+        self.plan_from(request, false)
+    }
+
+    /// The hook from where the base stands, with no base motion: the arm from its current
+    /// joints to pre-insert, insertion and lift, for the rung where `request.estimate` puts it
+    /// (after a last look at the claw beside the rung, say). The approach pitches are tried in
+    /// order as in [`HookPlanner::plan`]; the base's clearance is not required again, since the
+    /// base does not move.
+    ///
+    /// ```
+    /// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    /// # let model = rung_robot::RobotModel::from_urdf_file(format!("{root}/urdf/rung_robot.urdf")).unwrap();
+    /// # let robot = rung_robot::RobotConfig::from_file(format!("{root}/config/robot.toml")).unwrap();
+    /// # let planner = rung_plan::HookPlanner::new(&model, &robot, rung_plan::PlannerConfig::default()).unwrap();
+    /// use rung_plan::{PlanRequest, RungEstimate};
+    /// let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002);
+    /// let arm = vec![0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
+    /// let at = rung_robot::Pose2::new(0.45, 0.01, 0.02);
+    /// let plan = planner.plan_in_place(&PlanRequest { estimate, base: at, arm, obstacles: vec![] }).unwrap();
+    /// assert_eq!(plan.base_path.len(), 1);
+    /// assert!((plan.base_goal.x_m - 0.45).abs() < 1e-9 && (plan.base_goal.theta_rad - 0.02).abs() < 1e-9);
+    /// ```
+    pub fn plan_in_place(&self, request: &PlanRequest) -> Result<HookPlan> {
+        self.plan_from(request, true)
+    }
+
+    fn plan_from(&self, request: &PlanRequest, in_place: bool) -> Result<HookPlan> {
         let started = Instant::now();
         self.check_request(request)?;
         let e = &request.estimate;
@@ -503,47 +530,59 @@ impl HookPlanner {
         let c = &self.config;
         let settings = self.check_settings();
         let scene = Scene::new(e, &request.obstacles, &settings.target_rules(), false);
-        let axes = hook_axes(e, &request.base);
+        let mut axes = hook_axes(e, &request.base);
+        // Standoff x lateral offset of the rung from the goal: the candidates, or where the
+        // base stands (its heading kept).
+        let goals: Vec<(f64, f64)> = if in_place {
+            axes.heading_rad = request.base.theta;
+            let at = request.base.isometry().inverse_transform_point(&e.centre);
+            vec![(at.x, at.y)]
+        } else {
+            c.goal
+                .standoff_candidates_m
+                .iter()
+                .flat_map(|&s| c.goal.lateral_candidates_m.iter().map(move |&l| (s, l)))
+                .collect()
+        };
         let checker = self.checker();
         let mut first_error = None;
         let mut plan_error = None;
         let mut blocked: Option<(f64, String)> = None;
         // Base clearance per (standoff, lateral): it does not depend on the pitch.
-        let mut clearance: Vec<Option<(f64, String)>> =
-            vec![None; c.goal.standoff_candidates_m.len() * c.goal.lateral_candidates_m.len()];
+        let mut clearance: Vec<Option<(f64, String)>> = vec![None; goals.len()];
         for &pitch in &c.hook.approach_pitch_candidates_rad {
             let pitched = axes.pitched(pitch);
             let mut candidates: Vec<Candidate> = Vec::new();
-            for (i, &s) in c.goal.standoff_candidates_m.iter().enumerate() {
-                for (k, &l) in c.goal.lateral_candidates_m.iter().enumerate() {
-                    let (goal, poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
-                    let cand = match evaluate(
-                        &self.ik,
-                        &self.chain,
-                        &request.arm,
-                        goal,
-                        poses,
-                        c.goal.min_limit_margin_fraction,
-                    ) {
-                        Ok(cand) => cand,
-                        Err(err) => {
-                            first_error.get_or_insert(err);
-                            continue;
-                        }
-                    };
-                    let slot = &mut clearance[i * c.goal.lateral_candidates_m.len() + k];
-                    if slot.is_none() {
-                        *slot =
-                            Some(checker.min_distance(&cand.q[0], &goal.isometry(), &scene, &self.base_links, true)?);
+            for (slot, &(s, l)) in clearance.iter_mut().zip(&goals) {
+                let (goal, poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
+                let cand = match evaluate(
+                    &self.ik,
+                    &self.chain,
+                    &request.arm,
+                    goal,
+                    poses,
+                    c.goal.min_limit_margin_fraction,
+                ) {
+                    Ok(cand) => cand,
+                    Err(err) => {
+                        first_error.get_or_insert(err);
+                        continue;
                     }
-                    let (d, name) = slot.clone().unwrap_or((f64::INFINITY, String::new()));
-                    if d < c.goal.base_clearance_m {
-                        if blocked.as_ref().is_none_or(|b| d > b.0) {
-                            blocked = Some((d, name));
-                        }
-                    } else {
-                        candidates.push(cand);
+                };
+                if in_place {
+                    candidates.push(cand);
+                    continue;
+                }
+                if slot.is_none() {
+                    *slot = Some(checker.min_distance(&cand.q[0], &goal.isometry(), &scene, &self.base_links, true)?);
+                }
+                let (d, name) = slot.clone().unwrap_or((f64::INFINITY, String::new()));
+                if d < c.goal.base_clearance_m {
+                    if blocked.as_ref().is_none_or(|b| d > b.0) {
+                        blocked = Some((d, name));
                     }
+                } else {
+                    candidates.push(cand);
                 }
             }
             candidates.sort_by(|a, b| {

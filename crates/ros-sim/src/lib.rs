@@ -12,9 +12,10 @@
 //! node started with `use_sim_time:=true` follows it. Its base stops when `/cmd_vel` goes quiet
 //! for `sim.cmd_vel_timeout_s` (the base driver's watchdog).
 //!
-//! The judge needs to know which phase of a hook each arm motion is: the sim labels the
-//! trajectories it receives in the order of [`Phase::ARM`] (pre-insert, insertion, then lift
-//! for the third and any later one), and base motion [`Phase::BasePath`]. When the lift has
+//! The judge needs to know which phase of a hook each arm motion is: the sim labels each
+//! trajectory it receives by where it leaves the claw (an insertion ends with a rung in the
+//! throat; the trajectories after it lift; any before it, the moves to view the claw and to
+//! pre-insert, are [`Phase::ToPreInsert`]), and base motion [`Phase::BasePath`]. When the lift has
 //! settled it judges the whole motion against the true world and publishes the verdict as JSON
 //! on `topics.verdict` (`std_msgs/String`), again every second.
 
@@ -69,7 +70,8 @@ struct Robot {
     twist: (f64, f64),
     twist_at_s: f64,
     arm: Option<ArmMotion>,
-    trajectories: usize,
+    /// The phase of the last trajectory received.
+    last_phase: Option<Phase>,
     lifted: bool,
 }
 
@@ -104,7 +106,13 @@ impl Robot {
     /// Starts a received trajectory (replacing one under way); the robot starts from where
     /// its encoders are when the first point lies in the future. Refused, with the reason, when
     /// it lacks a joint or is malformed.
-    fn accept(&mut self, msg: &JointTrajectory, names: &[String]) -> Result<(), String> {
+    fn accept(
+        &mut self,
+        msg: &JointTrajectory,
+        names: &[String],
+        sim: &Simulator,
+        world: &TrialWorld,
+    ) -> Result<(), String> {
         let mut trajectory = convert::trajectory_from_msg(msg, names).map_err(|e| e.to_string())?;
         if trajectory.points[0].time_from_start_s > 0.0 {
             let here = rung_plan::TrajectoryPoint {
@@ -115,8 +123,18 @@ impl Robot {
             };
             trajectory.points.insert(0, here);
         }
-        let phase = Phase::ARM[self.trajectories.min(Phase::ARM.len() - 1)];
-        self.trajectories += 1;
+        let end: Vec<f64> = trajectory
+            .positions_at(trajectory.duration_s())
+            .iter()
+            .zip(&self.body.joint_offsets)
+            .map(|(q, offset)| q + offset)
+            .collect();
+        let phase = match self.last_phase {
+            Some(Phase::Insertion | Phase::Lift) => Phase::Lift,
+            _ if sim.judge.holds_a_rung(&self.body.base_true, &end, world) => Phase::Insertion,
+            _ => Phase::ToPreInsert,
+        };
+        self.last_phase = Some(phase);
         tracing::info!(
             "sim: executing a {}-point trajectory as {phase} ({:.2} s)",
             trajectory.points.len(),
@@ -170,32 +188,33 @@ struct Rendered {
     frame: Frame,
 }
 
-/// Renders the camera at the true base pose in `pose`, as fast as `rate_hz` allows; a trace is
-/// kept while the base stands still, so frames at rest only add sensor noise.
+/// Renders the camera at the true base pose and arm joints in `pose`, as fast as `rate_hz`
+/// allows; a trace is kept while the robot stands still, so frames at rest only add sensor
+/// noise.
 fn render_loop(
     world: &TrialWorld,
     sim: &Simulator,
     seed: u64,
     rate_hz: f64,
-    pose: &Mutex<Pose2>,
+    pose: &Mutex<(Pose2, Vec<f64>)>,
     clock: SimClock,
     stop: &AtomicBool,
     out: mpsc::SyncSender<Rendered>,
 ) {
-    let mut cached: Option<(Pose2, Trace)> = None;
+    let mut cached: Option<((Pose2, Vec<f64>), Trace)> = None;
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let mut index = 0u64;
     while !stop.load(Ordering::Relaxed) {
         let started = Instant::now();
-        let base = *pose.lock().unwrap_or_else(|e| e.into_inner());
+        let state = pose.lock().unwrap_or_else(|e| e.into_inner()).clone();
         // Stamped as a camera driver does: as late after the instant it shows as the camera's
         // delay.
         let delay_ns = (sim.nominal_image_delay_s * 1e9).round() as i64;
         let stamp = convert::time_of_ns(convert::time_ns(&clock.now()) + delay_ns);
-        let fresh = cached.as_ref().is_none_or(|(p, _)| p != &base);
+        let fresh = cached.as_ref().is_none_or(|(p, _)| p != &state);
         if fresh {
-            match sim.trace_from(world, &base) {
-                Ok(t) => cached = Some((base, t)),
+            match sim.trace_from(world, &state.0, &state.1) {
+                Ok(t) => cached = Some((state, t)),
                 Err(e) => {
                     tracing::warn!("sim: rendering failed: {e}");
                     thread::sleep(period);
@@ -247,12 +266,12 @@ pub fn run(
         twist: (0.0, 0.0),
         twist_at_s: f64::NEG_INFINITY,
         arm: None,
-        trajectories: 0,
+        last_phase: None,
         lifted: false,
     };
     let camera = sim.camera();
     let frames = &config.frames;
-    let pose = Arc::new(Mutex::new(world.start));
+    let pose = Arc::new(Mutex::new((world.start, robot.body.arm_true())));
     let render_stop = Arc::new(AtomicBool::new(false));
     let (tx, rx) = mpsc::sync_channel::<Rendered>(1);
     let dt = sim.config.motion.control_period_s;
@@ -281,7 +300,7 @@ pub fn run(
             for event in arm_server.poll(clock.now()) {
                 match event {
                     ServerEvent::Goal(g) => {
-                        if let Err(why) = robot.accept(&g.goal.trajectory, &names) {
+                        if let Err(why) = robot.accept(&g.goal.trajectory, &names, sim, &world) {
                             tracing::warn!("sim: aborted a FollowJointTrajectory goal: {why}");
                             let result = FollowJointTrajectoryResult {
                                 error_code: FollowJointTrajectoryResult::INVALID_JOINTS,
@@ -304,7 +323,7 @@ pub fn run(
             if moving && robot.arm.is_none() && arm_server.current().is_some() {
                 arm_server.finish(GoalStatusEnum::Succeeded, FollowJointTrajectoryResult::default());
             }
-            *pose.lock().unwrap_or_else(|e| e.into_inner()) = robot.body.base_true;
+            *pose.lock().unwrap_or_else(|e| e.into_inner()) = (robot.body.base_true, robot.body.arm_true());
             if now_s >= next_state_s {
                 next_state_s = now_s + state_period;
                 let stamp = clock.now();

@@ -20,7 +20,7 @@
 
 use nalgebra::{Isometry3, Point3};
 use rung_plan::{ClawConfig, ClawGeometry, ClawPart, Phase};
-use rung_robot::{Chain, CollisionModel, Obstacle, RobotConfig, RobotModel};
+use rung_robot::{Chain, CollisionModel, Obstacle, Pose2, RobotConfig, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::{MotionSample, RungGeometry, SimError, TrialWorld};
@@ -238,13 +238,31 @@ impl Judge {
 
     /// Every link's true pose (world) for a logged sample.
     pub fn link_poses(&self, sample: &MotionSample) -> Vec<Isometry3<f64>> {
+        self.link_poses_at(&sample.base_true, &sample.arm_true)
+    }
+
+    /// Every link's pose (world) with the base at `base` and the arm's joints at `arm`.
+    pub fn link_poses_at(&self, base: &Pose2, arm: &[f64]) -> Vec<Isometry3<f64>> {
         let mut q = vec![0.0; self.model.dof()];
-        for (&s, &v) in self.arm_slots.iter().zip(&sample.arm_true) {
+        for (&s, &v) in self.arm_slots.iter().zip(arm) {
             q[s] = v;
         }
-        let base = sample.base_true.isometry();
+        let base = base.isometry();
         let poses = self.model.link_poses(&q).unwrap_or_default();
         poses.iter().map(|p| base * p).collect()
+    }
+
+    /// Whether a rung of `world` lies in the claw's throat, inside the tine tips, with the base
+    /// at `base` and the arm's joints at `arm` (true): an insertion's end, which a controller
+    /// that receives bare trajectories tells from the moves before it by where the claw ends.
+    pub fn holds_a_rung(&self, base: &Pose2, arm: &[f64], world: &TrialWorld) -> bool {
+        let Some(tcp) = self.link_poses_at(base, arm).get(self.tcp_link).copied() else { return false };
+        world.rungs.iter().any(|r| self.figures(&tcp, r).is_some_and(|f| f.axis_past_tips_m > 0.0))
+    }
+
+    /// The links that move with the arm's joints.
+    pub fn arm_links(&self) -> &[usize] {
+        &self.arm_links
     }
 
     /// Judges an executed hook (the log of every motion of the trial, in order) in `world`.

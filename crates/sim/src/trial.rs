@@ -25,7 +25,8 @@ use serde::{Deserialize, Serialize};
 use crate::judge::{Failure, FailureReason, HookFigures, Judge, JudgeCriteria};
 use crate::robot::{MotionConfig, MotionSample, SimRobot};
 use crate::{
-    trace, FaultConfig, Frame, LadderProtocol, SensorConfig, SimError, Trace, TrialFaults, TrialWorld, TrueCamera,
+    trace, FaultConfig, Frame, LadderProtocol, RobotBody, Scene, SensorConfig, SimError, Trace, TrialFaults,
+    TrialWorld, TrueCamera,
 };
 
 /// What only the simulator has (`config/trials.toml`): where trials start, how the robot's
@@ -292,10 +293,14 @@ pub struct Simulator {
     /// How long after the instant they show the camera's images are stamped when no fault is
     /// drawn (s): what the robot is configured with, so that no fault means none.
     pub nominal_image_delay_s: f64,
+    /// The arm as the camera sees it.
+    pub body: RobotBody,
 }
 
 /// The first frame number of the frames measured at rest after a refusal.
 const REST_FRAME_BASE: u64 = 1_000_000;
+/// The first frame number of the frames of the last look, at the claw.
+const CLAW_FRAME_BASE: u64 = 2_000_000;
 
 impl Simulator {
     /// The simulator of the true robot `model` with `robot`'s frames and its claw's boxes named
@@ -315,7 +320,8 @@ impl Simulator {
         let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link)?;
         let joint_names = chain.joints().iter().map(|j| j.name.clone()).collect();
         let nominal_image_delay_s = 0.0;
-        Ok(Simulator { config, sensor, judge, wheels, camera_in_base, joint_names, nominal_image_delay_s })
+        let body = RobotBody::new(model, judge.arm_links());
+        Ok(Simulator { config, sensor, judge, wheels, camera_in_base, joint_names, nominal_image_delay_s, body })
     }
 
     /// The camera as its driver reports it (the `camera_info` the robot is given).
@@ -370,16 +376,23 @@ impl Simulator {
         TrueCamera::new(&self.sensor, &self.camera_in_base, faults)
     }
 
-    /// The world traced from the camera of a robot whose base truly stands at `robot.base_true`.
+    /// The world traced from the camera of `robot` as it truly stands (its base and its arm).
     pub fn trace(&self, world: &TrialWorld, robot: &SimRobot) -> Result<Trace, SimError> {
-        self.trace_from(world, &robot.base_true)
+        self.trace_from(world, &robot.base_true, &robot.arm_true())
     }
 
-    /// The world traced from the camera of a base truly standing at `base`.
-    pub fn trace_from(&self, world: &TrialWorld, base: &rung_robot::Pose2) -> Result<Trace, SimError> {
-        let mut scene = world.ladder.scene.clone();
+    /// The world traced from the camera of a base truly standing at `base` with the arm's
+    /// joints truly at `arm`.
+    pub fn trace_from(&self, world: &TrialWorld, base: &rung_robot::Pose2, arm: &[f64]) -> Result<Trace, SimError> {
+        let mut scene = self.scene_with_arm(world, base, arm);
         scene.camera_pose = base.isometry() * self.camera_in_base;
         trace(&scene, &self.sensor)
+    }
+
+    /// The world's scene with the robot's arm drawn in: the base at `base`, the arm's joints at
+    /// `arm` (true).
+    pub fn scene_with_arm(&self, world: &TrialWorld, base: &rung_robot::Pose2, arm: &[f64]) -> Scene {
+        self.body.drawn_into(&world.ladder.scene, &self.judge.link_poses_at(base, arm))
     }
 }
 
@@ -483,6 +496,13 @@ impl TrialRunner {
     }
 }
 
+/// The world as the camera of `robot` sees it: the scene with the robot's arm in it, traced
+/// from where the base truly stood at the instant the image shows.
+fn seen(sim: &Simulator, world: &TrialWorld, camera: &TrueCamera, robot: &SimRobot) -> Result<Trace, SimError> {
+    let base = shown(camera, robot);
+    camera.trace(&sim.scene_with_arm(world, &base, &robot.arm_true()), &base)
+}
+
 /// Where the base truly stood at the instant the camera's newest image shows: its stamp (the
 /// robot's clock now) less the camera's true delay.
 fn shown(camera: &TrueCamera, robot: &SimRobot) -> rung_robot::Pose2 {
@@ -547,10 +567,8 @@ impl Trial<'_> {
             self.check_target(mission)?;
             command = match command {
                 Some(Command::Measure { frames, look }) => {
-                    let traced = self.timed(
-                        |t| &mut t.render_ms,
-                        |s| s.camera.trace(&s.world.ladder.scene, &shown(&s.camera, &s.robot)),
-                    );
+                    let traced =
+                        self.timed(|t| &mut t.render_ms, |s| seen(&s.runner.sim, &s.world, &s.camera, &s.robot));
                     let traced = traced.map_err(render_error)?;
                     let first = match look {
                         Look::Start => {
@@ -563,6 +581,7 @@ impl Trial<'_> {
                             self.second_looks += 1;
                             f
                         }
+                        Look::Claw => CLAW_FRAME_BASE,
                     };
                     let mut next = None;
                     for k in 0..frames as u64 {
@@ -591,6 +610,7 @@ impl Trial<'_> {
                     let mut render_failed = None;
                     let mut robot = self.robot.clone();
                     let (camera, world, stack, seed) = (&self.camera, &self.world, &self.runner.stack, self.seed);
+                    let sim = &self.runner.sim;
                     let first = self.rest_frames + self.approach_frames;
                     let mut taken = 0u64;
                     let (budget, trial_started) = (self.runner.sim.config.budget.trial_s, self.started);
@@ -601,8 +621,7 @@ impl Trial<'_> {
                             return;
                         }
                         let t = Instant::now();
-                        let frame = camera
-                            .trace(&world.ladder.scene, &shown(camera, at))
+                        let frame = seen(sim, world, camera, at)
                             .map(|traced| delivered(camera, &traced, stack, at, seed, first + taken));
                         render_ms += t.elapsed().as_secs_f64() * 1e3;
                         taken += 1;

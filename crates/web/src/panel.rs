@@ -221,6 +221,7 @@ impl<'a> AssistPanel<'a> {
             status.phase = match look {
                 Look::Start => "measuring",
                 Look::Again => "measuring again",
+                Look::Claw => "looking at the claw",
             }
             .into();
             status.progress = frames.len() as f64 / wanted.max(1) as f64;

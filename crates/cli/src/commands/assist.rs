@@ -59,19 +59,19 @@ struct SimWorld<'a> {
     stepper: MotionStepper,
     seed: u64,
     frames: u64,
-    trace: Option<(Pose2, Trace)>,
+    trace: Option<(Pose2, Vec<f64>, Trace)>,
 }
 
 impl SimWorld<'_> {
     /// The camera's frame from where the robot truly stands, stamped, with the camera's pose
     /// in odom as the robot believes it. The scene is traced again only when the base moved.
     fn frame(&mut self) -> anyhow::Result<Arc<RgbdFrame>> {
-        let base = self.body.base_true;
-        if self.trace.as_ref().is_none_or(|(at, _)| *at != base) {
-            let traced = self.runner.sim.trace_from(&self.world, &base).context("rendering the camera")?;
-            self.trace = Some((base, traced));
+        let (base, arm) = (self.body.base_true, self.body.arm_true());
+        if self.trace.as_ref().is_none_or(|(at, held, _)| *at != base || *held != arm) {
+            let traced = self.runner.sim.trace_from(&self.world, &base, &arm).context("rendering the camera")?;
+            self.trace = Some((base, arm, traced));
         }
-        let (_, traced) = self.trace.as_ref().expect("traced above");
+        let (_, _, traced) = self.trace.as_ref().expect("traced above");
         let sensed = traced.sense(self.seed, self.frames);
         self.frames += 1;
         Ok(Arc::new(RgbdFrame {

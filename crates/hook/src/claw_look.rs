@@ -1,0 +1,353 @@
+//! The last look before the hook: the claw held above the rung, where the camera sees the claw
+//! and the rung in one image. The claw's known shape (the URDF's boxes and cylinders near the
+//! TCP) is registered in the depth image, and the rung is moved by the claw's offset from where
+//! the arm's model puts it: what lies between the camera and the claw (the camera's place on its
+//! mast, the intrinsics, the arm's joint zeros) cancels, since the rung and the claw are seen
+//! through the same camera at nearly the same range.
+//!
+//! Held straight above its pre-insert pose, the claw's offset transfers to the hook in the
+//! direction that matters: a joint zero error that turns the arm about a horizontal joint axis
+//! moves the claw's vertical position alike at both heights (the rise changes only the
+//! horizontal part of its effect), and a camera angle error turns the vertical claw-to-rung
+//! lever into a horizontal error along the insertion, which the throat's depth absorbs.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use rung_rgbd::{CameraModel, DepthImage};
+use rung_robot::{RobotConfig, RobotModel, Shape};
+use serde::{Deserialize, Serialize};
+
+use crate::HookError;
+
+/// How the robot looks at its claw before the hook (`[claw_look]` in config/hook.toml).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClawLookSettings {
+    /// Look at the claw before the hook (false: hook from the approach's estimate).
+    pub enabled: bool,
+    /// The claw is held this far (m) straight above its pre-insert pose for the look: the first
+    /// of these the arm reaches.
+    pub rise_candidates_m: [f64; 3],
+    /// Frames taken at the look.
+    pub frames: usize,
+    /// The claw's model is every collision primitive of the arm within this distance (m) of the
+    /// claw link's origin.
+    pub model_radius_m: f64,
+    /// Depth readings this close (m) to the claw's predicted surface are searched first ...
+    pub search_m: f64,
+    /// ... and those within this distance (m) of the registered surface fit at the end: the
+    /// depth noise at the claw's range, a few millimetres.
+    pub inlier_m: f64,
+    /// Fewer fitted readings than this and the look is not trusted.
+    pub min_points: usize,
+    /// A registered offset larger than this (m) is not trusted: more than the errors between
+    /// the camera and the claw can make.
+    pub max_offset_m: f64,
+}
+
+impl ClawLookSettings {
+    /// Checks every value; the error names the field.
+    pub(crate) fn range_error(&self) -> Result<(), String> {
+        for (name, v, max) in [
+            ("claw_look.rise_candidates_m", self.rise_candidates_m.iter().copied().fold(f64::NAN, f64::min), 0.5),
+            ("claw_look.model_radius_m", self.model_radius_m, 1.0),
+            ("claw_look.search_m", self.search_m, 0.2),
+            ("claw_look.inlier_m", self.inlier_m, 0.05),
+            ("claw_look.max_offset_m", self.max_offset_m, 0.2),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(format!("`{name}` = {v}: give a value in (0, {max}]"));
+            }
+        }
+        if !(1..=30).contains(&self.frames) {
+            return Err(format!("`claw_look.frames` = {}: give 1 to 30", self.frames));
+        }
+        if self.min_points < 10 {
+            return Err(format!("`claw_look.min_points` = {}: give at least 10", self.min_points));
+        }
+        Ok(())
+    }
+}
+
+/// A solid of the claw's model, placed in some frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClawPart {
+    /// The primitive's frame (URDF conventions: cylinders along its z).
+    pub pose: Isometry3<f64>,
+    /// The primitive.
+    pub shape: Shape,
+}
+
+impl ClawPart {
+    /// The nearest point of the part's surface to `p`, and the surface's outward normal there.
+    ///
+    /// ```
+    /// use nalgebra::{Isometry3, Point3, Vector3};
+    /// let part = rung_hook::ClawPart { pose: Isometry3::identity(), shape: rung_robot::Shape::Box { half_extents: Vector3::new(0.1, 0.2, 0.3) } };
+    /// let (on, normal) = part.closest(&Point3::new(0.0, 0.0, 0.5));
+    /// assert!((on.z - 0.3).abs() < 1e-12 && (normal.z - 1.0).abs() < 1e-12);
+    /// // From inside, the nearest face.
+    /// let (on, normal) = part.closest(&Point3::new(0.09, 0.0, 0.0));
+    /// assert!((on.x - 0.1).abs() < 1e-12 && (normal.x - 1.0).abs() < 1e-12);
+    /// ```
+    pub fn closest(&self, p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>) {
+        let local = self.pose.inverse_transform_point(p);
+        let (on, normal) = match self.shape {
+            Shape::Box { half_extents: h } => closest_on_box(&local, &h),
+            Shape::Cylinder { radius, half_length } => closest_on_cylinder(&local, radius, half_length),
+            Shape::Capsule { radius, half_length } => {
+                let axis = Point3::new(0.0, 0.0, local.z.clamp(-half_length, half_length));
+                closest_on_sphere(&local, &axis, radius)
+            }
+            Shape::Sphere { radius } => closest_on_sphere(&local, &Point3::origin(), radius),
+        };
+        (self.pose * on, self.pose * normal)
+    }
+}
+
+fn closest_on_sphere(p: &Point3<f64>, centre: &Point3<f64>, radius: f64) -> (Point3<f64>, Vector3<f64>) {
+    let d = p - centre;
+    let n = if d.norm() > 1e-12 { d.normalize() } else { Vector3::z() };
+    (centre + n * radius, n)
+}
+
+fn closest_on_box(p: &Point3<f64>, h: &Vector3<f64>) -> (Point3<f64>, Vector3<f64>) {
+    let clamped = Point3::from(p.coords.zip_map(h, |x, e| x.clamp(-e, e)));
+    let outside = p - clamped;
+    if outside.norm() > 1e-12 {
+        return (clamped, outside.normalize());
+    }
+    // Inside: the nearest face.
+    let (axis, _) =
+        (0..3).map(|i| (i, h[i] - p[i].abs())).fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    let mut on = *p;
+    let sign = if p[axis] < 0.0 { -1.0 } else { 1.0 };
+    on[axis] = sign * h[axis];
+    let mut n = Vector3::zeros();
+    n[axis] = sign;
+    (on, n)
+}
+
+fn closest_on_cylinder(p: &Point3<f64>, radius: f64, half_length: f64) -> (Point3<f64>, Vector3<f64>) {
+    let rho = p.x.hypot(p.y);
+    let radial = if rho > 1e-12 { Vector3::new(p.x / rho, p.y / rho, 0.0) } else { Vector3::x() };
+    let z = p.z.clamp(-half_length, half_length);
+    let r = rho.min(radius);
+    let side = Point3::new(radial.x * radius, radial.y * radius, z);
+    let cap = Point3::new(radial.x * r, radial.y * r, half_length.copysign(p.z));
+    let inside = rho <= radius && p.z.abs() <= half_length;
+    let cap_normal = Vector3::new(0.0, 0.0, 1f64.copysign(p.z));
+    if inside {
+        return if radius - rho < half_length - p.z.abs() { (side, radial) } else { (cap, cap_normal) };
+    }
+    if p.z.abs() <= half_length {
+        (side, radial)
+    } else if rho <= radius {
+        (cap, cap_normal)
+    } else {
+        let edge = Point3::new(radial.x * radius, radial.y * radius, half_length.copysign(p.z));
+        let d = p - edge;
+        (edge, d.normalize())
+    }
+}
+
+/// The arm's primitives near its claw, for registering the claw in depth images.
+#[derive(Debug, Clone)]
+pub struct ClawModel {
+    model: RobotModel,
+    arm_slots: Vec<usize>,
+    /// (link, primitive frame in the link, primitive).
+    parts: Vec<(usize, Isometry3<f64>, Shape)>,
+}
+
+impl ClawModel {
+    /// The primitives of `model`'s arm links that lie within `radius_m` of the claw link's
+    /// origin (the TCP link's parent with collisions, per `robot`'s frames) at the arm's zero.
+    pub fn new(model: &RobotModel, robot: &RobotConfig, radius_m: f64) -> Result<Self, HookError> {
+        let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link)?;
+        let arm_slots: Vec<usize> = chain.model_joints().iter().filter_map(|&j| model.slot_of(j)).collect();
+        let poses = model.link_poses(&vec![0.0; model.dof()])?;
+        // The claw: the TCP link or the nearest ancestor with collision primitives.
+        let mut claw = model.link_index(&robot.frames.tcp_link)?;
+        while model.links()[claw].collisions.is_empty() {
+            match model.links()[claw].parent_joint {
+                Some(j) => claw = model.joints()[j].parent,
+                None => break,
+            }
+        }
+        let origin = poses[claw].translation.vector;
+        let mut parts = Vec::new();
+        for (l, link) in model.links().iter().enumerate() {
+            let moves = {
+                let mut at = l;
+                let mut found = false;
+                while let Some(j) = model.links()[at].parent_joint {
+                    if chain.model_joints().contains(&j) {
+                        found = true;
+                        break;
+                    }
+                    at = model.joints()[j].parent;
+                }
+                found
+            };
+            for c in link.collisions.iter().filter(|_| moves) {
+                let centre = (poses[l] * c.origin).translation.vector;
+                if (centre - origin).norm() <= radius_m {
+                    parts.push((l, c.origin, c.shape));
+                }
+            }
+        }
+        if parts.is_empty() {
+            return Err(HookError::Config {
+                path: model.source().to_path_buf(),
+                message: format!("no collision primitive of the arm within {radius_m} m of the claw to register"),
+            });
+        }
+        Ok(ClawModel { model: model.clone(), arm_slots, parts })
+    }
+
+    /// The claw's parts in base_link with the arm's joints at `arm` (chain order).
+    pub fn parts_in_base(&self, arm: &[f64]) -> Vec<ClawPart> {
+        let mut q = vec![0.0; self.model.dof()];
+        for (&s, &v) in self.arm_slots.iter().zip(arm) {
+            q[s] = v;
+        }
+        let Ok(poses) = self.model.link_poses(&q) else { return Vec::new() };
+        self.parts.iter().map(|(l, origin, shape)| ClawPart { pose: poses[*l] * origin, shape: *shape }).collect()
+    }
+}
+
+/// Where the claw was found in a depth image, against where it was expected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClawSighting {
+    /// The claw's offset (camera frame, m): where it is seen less where it was expected.
+    pub offset: Vector3<f64>,
+    /// Depth readings on the registered claw.
+    pub points: usize,
+    /// Their RMS distance to its surface (m).
+    pub rms_m: f64,
+}
+
+/// The nearest part's surface point and normal to `p`, and the distance.
+fn nearest(parts: &[ClawPart], p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>, f64) {
+    parts
+        .iter()
+        .map(|part| {
+            let (on, n) = part.closest(p);
+            let d = (p - on).norm();
+            // A reading inside a part is no nearer than one on its surface.
+            (on, n, d)
+        })
+        .fold((Point3::origin(), Vector3::z(), f64::INFINITY), |a, b| if b.2 < a.2 { b } else { a })
+}
+
+/// Registers the claw whose parts (camera frame) are `expected` in `depth`: the translation that
+/// brings the readings near the parts onto their surfaces (point-to-plane, the search shrinking
+/// from `search_m` to `inlier_m`). Readings `excluded` (the rung's) are left out. Refused with a
+/// reason when too few readings fit or the offset is beyond `max_offset_m`.
+///
+/// ```
+/// use nalgebra::{Isometry3, Translation3, Vector3};
+/// use rung_hook::{register_claw, ClawPart, HookConfig};
+/// use rung_rgbd::{CameraModel, DepthImage};
+/// let camera = CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5);
+/// // A 10 cm box 0.5 m ahead, seen 6 mm right of where it was expected.
+/// let truth = Isometry3::from_parts(Translation3::new(0.006, 0.0, 0.5), Default::default());
+/// let shape = rung_robot::Shape::Box { half_extents: Vector3::new(0.05, 0.05, 0.02) };
+/// let mut depth = DepthImage::new(640, 480);
+/// for v in 0..480 { for u in 0..640 {
+///     let (x, y) = camera.normalized(u as f64, v as f64);
+///     if (x * 0.48 - 0.006).abs() < 0.05 && (y * 0.48).abs() < 0.05 { depth.set(u, v, 0.48); }
+/// } }
+/// let expected = [ClawPart { pose: Isometry3::translation(0.0, 0.0, 0.5), shape }];
+/// let settings = HookConfig::default().claw_look;
+/// let seen = register_claw(&depth, &camera, &expected, |_| false, &settings).unwrap();
+/// assert!((seen.offset.x - 0.006).abs() < 0.001, "{:?}", seen.offset);
+/// ```
+pub fn register_claw(
+    depth: &DepthImage,
+    camera: &CameraModel,
+    expected: &[ClawPart],
+    excluded: impl Fn(&Point3<f64>) -> bool,
+    settings: &ClawLookSettings,
+) -> Result<ClawSighting, String> {
+    // The readings within the search distance of the expected claw, from the pixels its
+    // bounding spheres cover.
+    let (mut u0, mut v0, mut u1, mut v1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for part in expected {
+        let c = part.pose * Point3::origin();
+        let r = match part.shape {
+            Shape::Box { half_extents } => half_extents.norm(),
+            s => s.bounding_radius(),
+        } + settings.search_m
+            + settings.max_offset_m;
+        if c.z <= r {
+            return Err("the claw is expected too near the camera".into());
+        }
+        let Some((u, v)) = camera.project(&c) else { continue };
+        let px = camera.fx.max(camera.fy) * r / (c.z - r);
+        (u0, v0, u1, v1) = (u0.min(u - px), v0.min(v - px), u1.max(u + px), v1.max(v + px));
+    }
+    let (w, h) = (depth.width as f64, depth.height as f64);
+    let (u0, v0, u1, v1) = (u0.max(0.0), v0.max(0.0), u1.min(w - 1.0), v1.min(h - 1.0));
+    if !(u0 <= u1 && v0 <= v1) {
+        return Err("the claw is expected outside the image".into());
+    }
+    let reach = settings.search_m + settings.max_offset_m;
+    let mut points = Vec::new();
+    for v in (v0 as u32)..=(v1 as u32) {
+        for u in (u0 as u32)..=(u1 as u32) {
+            let z = depth.get(u, v) as f64;
+            if !(z.is_finite() && z > 0.0) {
+                continue;
+            }
+            let p = camera.back_project(u as f64, v as f64, z);
+            if !excluded(&p) && nearest(expected, &p).2 <= reach {
+                points.push(p);
+            }
+        }
+    }
+    let mut offset = Vector3::zeros();
+    let rounds = 12;
+    let mut fitted = (0, f64::INFINITY);
+    for round in 0..rounds {
+        let gate = settings.search_m + (settings.inlier_m - settings.search_m) * round as f64 / (rounds - 1) as f64;
+        let gate = gate.max(settings.inlier_m);
+        // Point to plane: sum n n^T t = sum n n^T (p - c), with a small pull to the last offset
+        // in the directions no face constrains.
+        let mut a = Matrix3::zeros();
+        let mut b = Vector3::zeros();
+        let (mut n_in, mut sq) = (0usize, 0.0);
+        for p in &points {
+            let moved = p - offset;
+            let (on, n, d) = nearest(expected, &moved);
+            if d > gate {
+                continue;
+            }
+            let nn = n * n.transpose();
+            a += nn;
+            b += nn * (p - on);
+            n_in += 1;
+            sq += d * d;
+        }
+        if n_in < settings.min_points {
+            return Err(format!(
+                "{n_in} depth readings on the claw within {:.0} mm, fewer than claw_look.min_points {}",
+                gate * 1e3,
+                settings.min_points
+            ));
+        }
+        let lambda = 1e-3 * n_in as f64;
+        let solved = (a + Matrix3::identity() * lambda).lu().solve(&(b + offset * lambda));
+        let Some(next) = solved else { return Err("the claw's fit is singular".into()) };
+        offset = next;
+        fitted = (n_in, (sq / n_in as f64).sqrt());
+    }
+    if offset.norm() > settings.max_offset_m {
+        return Err(format!(
+            "the claw seen {:.1} mm from where the arm puts it, beyond claw_look.max_offset_m {:.0} mm",
+            offset.norm() * 1e3,
+            settings.max_offset_m * 1e3
+        ));
+    }
+    Ok(ClawSighting { offset, points: fitted.0, rms_m: fitted.1 })
+}
