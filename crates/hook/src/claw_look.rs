@@ -68,13 +68,16 @@ impl ClawLookSettings {
     }
 }
 
-/// A solid of the claw's model, placed in some frame.
+/// A solid of the arm's model, placed in some frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClawPart {
     /// The primitive's frame (URDF conventions: cylinders along its z).
     pub pose: Isometry3<f64>,
     /// The primitive.
     pub shape: Shape,
+    /// Whether it is the claw's, whose readings the registration fits; the rest of the arm's
+    /// readings are only explained away (the wrist's links move with other joints).
+    pub fitted: bool,
 }
 
 impl ClawPart {
@@ -82,7 +85,8 @@ impl ClawPart {
     ///
     /// ```
     /// use nalgebra::{Isometry3, Point3, Vector3};
-    /// let part = rung_hook::ClawPart { pose: Isometry3::identity(), shape: rung_robot::Shape::Box { half_extents: Vector3::new(0.1, 0.2, 0.3) } };
+    /// let shape = rung_robot::Shape::Box { half_extents: Vector3::new(0.1, 0.2, 0.3) };
+    /// let part = rung_hook::ClawPart { pose: Isometry3::identity(), shape, fitted: true };
     /// let (on, normal) = part.closest(&Point3::new(0.0, 0.0, 0.5));
     /// assert!((on.z - 0.3).abs() < 1e-12 && (normal.z - 1.0).abs() < 1e-12);
     /// // From inside, the nearest face.
@@ -155,13 +159,14 @@ fn closest_on_cylinder(p: &Point3<f64>, radius: f64, half_length: f64) -> (Point
 pub struct ClawModel {
     model: RobotModel,
     arm_slots: Vec<usize>,
-    /// (link, primitive frame in the link, primitive).
-    parts: Vec<(usize, Isometry3<f64>, Shape)>,
+    /// (link, primitive frame in the link, primitive, whether it is the claw's).
+    parts: Vec<(usize, Isometry3<f64>, Shape, bool)>,
 }
 
 impl ClawModel {
-    /// The primitives of `model`'s arm links that lie within `radius_m` of the claw link's
-    /// origin (the TCP link's parent with collisions, per `robot`'s frames) at the arm's zero.
+    /// The primitives of `model`'s arm links; those within `radius_m` of the claw link's origin
+    /// (the TCP link's parent with collisions, per `robot`'s frames) at the arm's zero are the
+    /// claw's.
     pub fn new(model: &RobotModel, robot: &RobotConfig, radius_m: f64) -> Result<Self, HookError> {
         let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link)?;
         let arm_slots: Vec<usize> = chain.model_joints().iter().filter_map(|&j| model.slot_of(j)).collect();
@@ -191,12 +196,10 @@ impl ClawModel {
             };
             for c in link.collisions.iter().filter(|_| moves) {
                 let centre = (poses[l] * c.origin).translation.vector;
-                if (centre - origin).norm() <= radius_m {
-                    parts.push((l, c.origin, c.shape));
-                }
+                parts.push((l, c.origin, c.shape, (centre - origin).norm() <= radius_m));
             }
         }
-        if parts.is_empty() {
+        if !parts.iter().any(|p| p.3) {
             return Err(HookError::Config {
                 path: model.source().to_path_buf(),
                 message: format!("no collision primitive of the arm within {radius_m} m of the claw to register"),
@@ -212,9 +215,17 @@ impl ClawModel {
             q[s] = v;
         }
         let Ok(poses) = self.model.link_poses(&q) else { return Vec::new() };
-        self.parts.iter().map(|(l, origin, shape)| ClawPart { pose: poses[*l] * origin, shape: *shape }).collect()
+        self.parts
+            .iter()
+            .map(|(l, origin, shape, fitted)| ClawPart { pose: poses[*l] * origin, shape: *shape, fitted: *fitted })
+            .collect()
     }
 }
+
+/// A direction of the offset is fitted when the readings' normals along it add up to at least
+/// this share of the readings: the tines' edges constrain a claw seen on its top face by about
+/// 5 %; a direction nothing constrains keeps the arm's model.
+const MIN_CONSTRAINT_SHARE: f64 = 0.01;
 
 /// Where the claw was found in a depth image, against where it was expected.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -227,17 +238,16 @@ pub struct ClawSighting {
     pub rms_m: f64,
 }
 
-/// The nearest part's surface point and normal to `p`, and the distance.
-fn nearest(parts: &[ClawPart], p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>, f64) {
+/// The nearest part's surface point and normal to `p`, the distance, and whether that part is
+/// fitted.
+fn nearest(parts: &[ClawPart], p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>, f64, bool) {
     parts
         .iter()
         .map(|part| {
             let (on, n) = part.closest(p);
-            let d = (p - on).norm();
-            // A reading inside a part is no nearer than one on its surface.
-            (on, n, d)
+            (on, n, (p - on).norm(), part.fitted)
         })
-        .fold((Point3::origin(), Vector3::z(), f64::INFINITY), |a, b| if b.2 < a.2 { b } else { a })
+        .fold((Point3::origin(), Vector3::z(), f64::INFINITY, false), |a, b| if b.2 < a.2 { b } else { a })
 }
 
 /// Registers the claw whose parts (camera frame) are `expected` in `depth`: the translation that
@@ -258,7 +268,7 @@ fn nearest(parts: &[ClawPart], p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>, f
 ///     let (x, y) = camera.normalized(u as f64, v as f64);
 ///     if (x * 0.48 - 0.006).abs() < 0.05 && (y * 0.48).abs() < 0.05 { depth.set(u, v, 0.48); }
 /// } }
-/// let expected = [ClawPart { pose: Isometry3::translation(0.0, 0.0, 0.5), shape }];
+/// let expected = [ClawPart { pose: Isometry3::translation(0.0, 0.0, 0.5), shape, fitted: true }];
 /// let settings = HookConfig::default().claw_look;
 /// let seen = register_claw(&depth, &camera, &expected, |_| false, &settings).unwrap();
 /// assert!((seen.offset.x - 0.006).abs() < 0.001, "{:?}", seen.offset);
@@ -273,7 +283,7 @@ pub fn register_claw(
     // The readings within the search distance of the expected claw, from the pixels its
     // bounding spheres cover.
     let (mut u0, mut v0, mut u1, mut v1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for part in expected {
+    for part in expected.iter().filter(|p| p.fitted) {
         let c = part.pose * Point3::origin();
         let r = match part.shape {
             Shape::Box { half_extents } => half_extents.norm(),
@@ -301,7 +311,8 @@ pub fn register_claw(
                 continue;
             }
             let p = camera.back_project(u as f64, v as f64, z);
-            if !excluded(&p) && nearest(expected, &p).2 <= reach {
+            let (_, _, d, fitted) = nearest(expected, &p);
+            if fitted && d <= reach && !excluded(&p) {
                 points.push(p);
             }
         }
@@ -312,15 +323,14 @@ pub fn register_claw(
     for round in 0..rounds {
         let gate = settings.search_m + (settings.inlier_m - settings.search_m) * round as f64 / (rounds - 1) as f64;
         let gate = gate.max(settings.inlier_m);
-        // Point to plane: sum n n^T t = sum n n^T (p - c), with a small pull to the last offset
-        // in the directions no face constrains.
+        // Point to plane: sum n n^T t = sum n n^T (p - c).
         let mut a = Matrix3::zeros();
         let mut b = Vector3::zeros();
         let (mut n_in, mut sq) = (0usize, 0.0);
         for p in &points {
             let moved = p - offset;
-            let (on, n, d) = nearest(expected, &moved);
-            if d > gate {
+            let (on, n, d, fitted) = nearest(expected, &moved);
+            if d > gate || !fitted {
                 continue;
             }
             let nn = n * n.transpose();
@@ -336,10 +346,16 @@ pub fn register_claw(
                 settings.min_points
             ));
         }
-        let lambda = 1e-3 * n_in as f64;
-        let solved = (a + Matrix3::identity() * lambda).lu().solve(&(b + offset * lambda));
-        let Some(next) = solved else { return Err("the claw's fit is singular".into()) };
-        offset = next;
+        // Only the directions that enough of the readings' normals constrain are fitted; the
+        // others keep the arm's model (a claw seen on one face slides along it otherwise).
+        let eigen = a.symmetric_eigen();
+        offset = Vector3::zeros();
+        for (i, value) in eigen.eigenvalues.iter().enumerate() {
+            if *value >= MIN_CONSTRAINT_SHARE * n_in as f64 {
+                let e = eigen.eigenvectors.column(i);
+                offset += e * (e.dot(&b) / value);
+            }
+        }
         fitted = (n_in, (sq / n_in as f64).sqrt());
     }
     if offset.norm() > settings.max_offset_m {

@@ -772,8 +772,7 @@ impl<'a> Mission<'a> {
         let mut failure = None;
         for frame in frames {
             let to_camera = frame.camera_odom.inverse() * base;
-            let expected: Vec<ClawPart> =
-                parts.iter().map(|p| ClawPart { pose: to_camera * p.pose, shape: p.shape }).collect();
+            let expected: Vec<ClawPart> = parts.iter().map(|p| ClawPart { pose: to_camera * p.pose, ..*p }).collect();
             let rung_centre = frame.camera_odom.inverse_transform_point(&estimate.centre);
             let rung_axis = frame.camera_odom.inverse_transform_vector(&axis);
             let on_rung = |p: &Point3<f64>| {
@@ -787,7 +786,17 @@ impl<'a> Mission<'a> {
                 || register_claw(&frame.depth, camera, &expected, on_rung, &settings),
             );
             match seen {
-                Ok(s) => offsets.push(frame.camera_odom.rotation * s.offset),
+                Ok(s) => {
+                    tracing::debug!(
+                        "mission: claw registered {:.1} {:.1} {:.1} mm off (camera) on {} readings, rms {:.1} mm",
+                        s.offset.x * 1e3,
+                        s.offset.y * 1e3,
+                        s.offset.z * 1e3,
+                        s.points,
+                        s.rms_m * 1e3
+                    );
+                    offsets.push(frame.camera_odom.rotation * s.offset)
+                }
                 Err(e) => failure = Some(e),
             }
             if let Ok((_, Some(s))) =
