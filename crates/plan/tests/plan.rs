@@ -61,6 +61,8 @@ fn fixed_goal_config() -> PlannerConfig {
     let mut c = PlannerConfig::default();
     c.goal.standoff_candidates_m = vec![0.55];
     c.goal.lateral_candidates_m = vec![0.0];
+    // The hand-checked poses below are for a 10 mm lift.
+    c.hook.lift_m = 0.010;
     c
 }
 
@@ -331,7 +333,7 @@ fn the_default_config_is_the_repository_file() {
     assert_eq!(file, PlannerConfig::default());
     let bad = std::fs::read_to_string(format!("{ROOT}/config/planner.toml"))
         .unwrap()
-        .replace("lift_m = 0.010", "lift_m = -1.0");
+        .replace("lift_m = 0.015", "lift_m = -1.0");
     assert!(PlannerConfig::from_toml(&bad).unwrap_err().to_string().contains("hook.lift_m"));
 }
 
@@ -379,9 +381,10 @@ fn a_high_rung_is_hooked_with_the_claw_pitched_up() {
         planner.config().hook.approach_pitch_candidates_rad.iter().any(|&p| p > 0.0 && (p - pitch).abs() < 1e-9),
         "pitch {pitch}"
     );
-    // Still across the rung, and the lift goes 10 mm along the claw's opening axis.
+    // Still across the rung, and the lift goes its configured 15 mm along the claw's opening
+    // axis.
     assert!((rot * Vector3::y()).y > 1.0 - 1e-12);
     let lift = Vector3::from(plan.lift_tcp.position_m) - Vector3::from(plan.insert_tcp.position_m);
-    assert!((lift - rot * Vector3::z() * 0.010).norm() < 1e-12);
+    assert!((lift - rot * Vector3::z() * planner.config().hook.lift_m).norm() < 1e-12);
     check_plan(&plan, &request.obstacles, &model).unwrap();
 }
