@@ -313,7 +313,7 @@ fn the_lift_carries_the_rung_on_the_lower_tine() {
     assert!(verdict.failure.is_none(), "{:?}", verdict.failure);
     let f = verdict.figures.unwrap();
     // Seated 5 mm above the lower tine, lifted 10 mm: the tine raised the rung by 5 mm.
-    assert!((f.lift_m - 0.010).abs() < 2e-4, "{f:?}");
+    assert!((f.lift_m - PlannerConfig::default().hook.lift_m).abs() < 2e-4, "{f:?}");
     assert!((f.rung_raised_m - 0.005).abs() < 2e-4, "{f:?}");
 }
 
