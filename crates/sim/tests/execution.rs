@@ -23,7 +23,10 @@ struct Setup {
 fn setup() -> Setup {
     let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
     let robot = RobotConfig::from_file(format!("{ROOT}/config/robot.toml")).unwrap();
-    let config = PlannerConfig::default();
+    let mut config = PlannerConfig::default();
+    // The hooks below are worked out by hand for a 10 mm lift, the criterion's own (the
+    // repository's planner lifts 15 mm, a margin for backlash).
+    config.hook.lift_m = 0.010;
     Setup {
         planner: HookPlanner::new(&model, &robot, config.clone()).unwrap(),
         judge: Judge::new(&model, &robot, &config.claw, JudgeCriteria::FACTS).unwrap(),
@@ -313,7 +316,7 @@ fn the_lift_carries_the_rung_on_the_lower_tine() {
     assert!(verdict.failure.is_none(), "{:?}", verdict.failure);
     let f = verdict.figures.unwrap();
     // Seated 5 mm above the lower tine, lifted 10 mm: the tine raised the rung by 5 mm.
-    assert!((f.lift_m - PlannerConfig::default().hook.lift_m).abs() < 2e-4, "{f:?}");
+    assert!((f.lift_m - 0.010).abs() < 2e-4, "{f:?}");
     assert!((f.rung_raised_m - 0.005).abs() < 2e-4, "{f:?}");
 }
 
