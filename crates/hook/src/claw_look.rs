@@ -164,37 +164,17 @@ pub struct ClawModel {
 }
 
 impl ClawModel {
-    /// The primitives of `model`'s arm links; those within `radius_m` of the claw link's origin
-    /// (the TCP link's parent with collisions, per `robot`'s frames) at the arm's zero are the
-    /// claw's.
-    pub fn new(model: &RobotModel, robot: &RobotConfig, radius_m: f64) -> Result<Self, HookError> {
+    /// The primitives of `model`'s arm links (the chain of `robot`'s frames); those within
+    /// `radius_m` of the origin of link `claw_link` (the planner's claw) at the arm's zero are
+    /// the claw's.
+    pub fn new(model: &RobotModel, robot: &RobotConfig, claw_link: usize, radius_m: f64) -> Result<Self, HookError> {
         let chain = model.chain(&robot.frames.arm_root_link, &robot.frames.tcp_link)?;
         let arm_slots: Vec<usize> = chain.model_joints().iter().filter_map(|&j| model.slot_of(j)).collect();
         let poses = model.link_poses(&vec![0.0; model.dof()])?;
-        // The claw: the TCP link or the nearest ancestor with collision primitives.
-        let mut claw = model.link_index(&robot.frames.tcp_link)?;
-        while model.links()[claw].collisions.is_empty() {
-            match model.links()[claw].parent_joint {
-                Some(j) => claw = model.joints()[j].parent,
-                None => break,
-            }
-        }
-        let origin = poses[claw].translation.vector;
+        let origin = poses[claw_link].translation.vector;
         let mut parts = Vec::new();
-        for (l, link) in model.links().iter().enumerate() {
-            let moves = {
-                let mut at = l;
-                let mut found = false;
-                while let Some(j) = model.links()[at].parent_joint {
-                    if chain.model_joints().contains(&j) {
-                        found = true;
-                        break;
-                    }
-                    at = model.joints()[j].parent;
-                }
-                found
-            };
-            for c in link.collisions.iter().filter(|_| moves) {
+        for (l, link) in model.links().iter().enumerate().filter(|(l, _)| chain.moves(model, *l)) {
+            for c in &link.collisions {
                 let centre = (poses[l] * c.origin).translation.vector;
                 parts.push((l, c.origin, c.shape, (centre - origin).norm() <= radius_m));
             }
@@ -285,11 +265,7 @@ pub fn register_claw(
     let (mut u0, mut v0, mut u1, mut v1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     for part in expected.iter().filter(|p| p.fitted) {
         let c = part.pose * Point3::origin();
-        let r = match part.shape {
-            Shape::Box { half_extents } => half_extents.norm(),
-            s => s.bounding_radius(),
-        } + settings.search_m
-            + settings.max_offset_m;
+        let r = part.shape.bounding_radius() + settings.search_m + settings.max_offset_m;
         if c.z <= r {
             return Err("the claw is expected too near the camera".into());
         }

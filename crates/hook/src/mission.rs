@@ -240,7 +240,7 @@ pub struct MissionRecord {
 pub struct ClawLook {
     /// The claw's mean offset from where the arm's model puts it (odom, m), when registered.
     pub claw_offset: Option<Vector3<f64>>,
-    /// Frames in which the claw was registered, and in which the rung was seen.
+    /// Frames in which the claw was registered.
     pub claw_frames: usize,
     /// Frames in which the rung was seen beside it.
     pub rung_frames: usize,
@@ -721,18 +721,7 @@ impl<'a> Mission<'a> {
                 for rise in settings.rise_candidates_m {
                     let mut raised = estimate.clone();
                     raised.centre.z += rise;
-                    let request = PlanRequest {
-                        estimate: raised,
-                        base: robot.base_odom,
-                        arm: robot.arm.clone(),
-                        obstacles: self.obstacles.clone(),
-                    };
-                    let planned = Self::timed(
-                        |t| &mut t.plan_ms,
-                        &mut self.record.times,
-                        || self.stack.planner.plan_in_place(&request),
-                    );
-                    match planned {
+                    match self.plan_in_place(&robot, raised) {
                         Ok(view) => {
                             tracing::info!(
                                 "mission: raising the claw {:.0} mm above the rung to look at both",
@@ -820,9 +809,7 @@ impl<'a> Mission<'a> {
             let seen = if rungs.is_empty() {
                 estimate.centre
             } else {
-                let mean = rungs.iter().map(|p| p.coords).sum::<Vector3<f64>>() / rungs.len() as f64;
-                let d = Point3::from(mean) - estimate.centre;
-                estimate.centre + (d - axis * axis.dot(&d))
+                Point3::from(rungs.iter().map(|p| p.coords).sum::<Vector3<f64>>() / rungs.len() as f64)
             };
             let moved = (seen - offset) - estimate.centre;
             let across = moved - axis * axis.dot(&moved);
@@ -846,15 +833,7 @@ impl<'a> Mission<'a> {
         self.record.claw_look = Some(look);
         self.record.hook_estimate = Some(corrected.clone());
         self.estimate = Some(corrected.clone());
-        let request = PlanRequest {
-            estimate: corrected,
-            base: robot.base_odom,
-            arm: robot.arm,
-            obstacles: self.obstacles.clone(),
-        };
-        let planned =
-            Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan_in_place(&request));
-        Some(match planned {
+        Some(match self.plan_in_place(&robot, corrected) {
             Ok(plan) => {
                 let plan = Arc::new(plan);
                 self.record.plan = Some(plan.clone());
@@ -863,6 +842,13 @@ impl<'a> Mission<'a> {
             }
             Err(e) => self.finish(Ending::Refused(Refusal::PlanRefused(e))),
         })
+    }
+
+    /// The hook of `estimate` planned from where `robot` stands, the base kept still.
+    fn plan_in_place(&mut self, robot: &RobotSnapshot, estimate: RungEstimate) -> Result<HookPlan, PlanError> {
+        let request =
+            PlanRequest { estimate, base: robot.base_odom, arm: robot.arm.clone(), obstacles: self.obstacles.clone() };
+        Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan_in_place(&request))
     }
 
     fn on_motion_done(&mut self) -> Option<Command> {

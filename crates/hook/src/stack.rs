@@ -176,7 +176,8 @@ impl RobotStack {
         let zero = config.robot_model.link_poses(&vec![0.0; config.robot_model.dof()])?;
         let camera_in_base = zero[config.robot_model.link_index(&config.robot.frames.camera_link)?];
         let wheels = DiffDriveGeometry::from_model(&config.robot_model)?;
-        let claw = ClawModel::new(&config.robot_model, &config.robot, config.hook.claw_look.model_radius_m)?;
+        let claw_link = planner.claw().claw_link;
+        let claw = ClawModel::new(&config.robot_model, &config.robot, claw_link, config.hook.claw_look.model_radius_m)?;
         Ok(RobotStack { perception, planner, config: config.hook, camera_in_base, wheels, claw })
     }
 

@@ -300,18 +300,7 @@ pub(crate) fn arm_slots(model: &RobotModel, chain: &Chain) -> Result<Vec<usize>>
 
 /// Links whose pose does not depend on the arm's joints (the base, wheels, mast, camera).
 pub(crate) fn base_links(model: &RobotModel, chain: &Chain) -> Vec<usize> {
-    (0..model.links().len())
-        .filter(|&l| {
-            let mut link = l;
-            while let Some(j) = model.links()[link].parent_joint {
-                if chain.model_joints().contains(&j) {
-                    return false;
-                }
-                link = model.joints()[j].parent;
-            }
-            !model.links()[l].collisions.is_empty()
-        })
-        .collect()
+    (0..model.links().len()).filter(|&l| !chain.moves(model, l) && !model.links()[l].collisions.is_empty()).collect()
 }
 
 impl HookPlanner {

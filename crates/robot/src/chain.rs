@@ -65,6 +65,27 @@ impl Chain {
         &self.model_joints
     }
 
+    /// Whether the pose of `model`'s link `link` depends on the chain's joints: one of them lies
+    /// between the model's root and the link.
+    ///
+    /// ```
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/rung_robot.urdf");
+    /// let robot = rung_robot::RobotModel::from_urdf_file(path).unwrap();
+    /// let arm = robot.chain("base_link", "claw_tcp").unwrap();
+    /// assert!(arm.moves(&robot, robot.link_index("claw_link").unwrap()));
+    /// assert!(!arm.moves(&robot, robot.link_index("camera_link").unwrap()));
+    /// ```
+    pub fn moves(&self, model: &RobotModel, link: usize) -> bool {
+        let mut at = link;
+        while let Some(j) = model.links()[at].parent_joint {
+            if self.model_joints.contains(&j) {
+                return true;
+            }
+            at = model.joints()[j].parent;
+        }
+        false
+    }
+
     /// The fixed transform from the last movable joint's frame to the tip.
     pub fn tail(&self) -> &Isometry3<f64> {
         &self.tail

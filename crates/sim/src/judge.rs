@@ -204,18 +204,7 @@ impl Judge {
                 model.slot_of(j).ok_or_else(|| SimError::InvalidScene { message: "an arm joint has no slot".into() })
             })
             .collect::<Result<_, _>>()?;
-        let arm_links = (0..model.links().len())
-            .filter(|&l| {
-                let mut link = l;
-                while let Some(j) = model.links()[link].parent_joint {
-                    if chain.model_joints().contains(&j) {
-                        return true;
-                    }
-                    link = model.joints()[j].parent;
-                }
-                false
-            })
-            .collect();
+        let arm_links = (0..model.links().len()).filter(|&l| chain.moves(model, l)).collect();
         let claw = ClawGeometry::from_model(model, claw, &robot.frames.tcp_link)?;
         Ok(Judge {
             claw_link: claw.claw_link,
