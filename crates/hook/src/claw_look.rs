@@ -204,7 +204,7 @@ impl ClawModel {
 
 /// A direction of the offset is fitted when the readings' normals along it add up to at least
 /// this share of the readings: the tines' edges constrain a claw seen on its top face by about
-/// 5 %; a direction nothing constrains keeps the arm's model.
+/// 5 %; a direction nothing constrains keeps the offset it had.
 const MIN_CONSTRAINT_SHARE: f64 = 0.01;
 
 /// Where the claw was found in a depth image, against where it was expected.
@@ -323,15 +323,16 @@ pub fn register_claw(
             ));
         }
         // Only the directions that enough of the readings' normals constrain are fitted; the
-        // others keep the arm's model (a claw seen on one face slides along it otherwise).
+        // others keep the offset they had (the arm's model at first): a claw seen on one face
+        // slides along it otherwise, and an edge that fitted a direction is no longer an edge
+        // once fitted.
         let eigen = a.symmetric_eigen();
-        offset = Vector3::zeros();
+        let mut next = Vector3::zeros();
         for (i, value) in eigen.eigenvalues.iter().enumerate() {
-            if *value >= MIN_CONSTRAINT_SHARE * n_in as f64 {
-                let e = eigen.eigenvectors.column(i);
-                offset += e * (e.dot(&b) / value);
-            }
+            let e = eigen.eigenvectors.column(i);
+            next += e * if *value >= MIN_CONSTRAINT_SHARE * n_in as f64 { e.dot(&b) / value } else { e.dot(&offset) };
         }
+        offset = next;
         fitted = (n_in, (sq / n_in as f64).sqrt());
     }
     if offset.norm() > settings.max_offset_m {
