@@ -481,8 +481,8 @@ impl HookPlanner {
     ///     obstacles: vec![],
     /// };
     /// let plan = planner.plan(&request).unwrap();
-    /// // the lift rises 10 mm above the end of insertion
-    /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.010).abs() < 1e-12);
+    /// // the lift rises 15 mm above the end of insertion (config/planner.toml `hook.lift_m`)
+    /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.015).abs() < 1e-12);
     /// ```
     pub fn plan(&self, request: &PlanRequest) -> Result<HookPlan> {
         self.plan_from(request, false)
