@@ -126,39 +126,65 @@ pub(crate) fn limit_margin(chain: &Chain, q: &[f64]) -> (f64, usize) {
         .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
 }
 
-/// IK of the three key poses (each seeded by the previous; the first by `seed`) and their score;
-/// refuses a pose without a solution keeping `min_margin` of every joint's range.
-pub(crate) fn evaluate(
+/// IK of the three key poses and their score: one candidate per IK branch of pre-insert (nearest
+/// `seed` first, at most `max_branches`), insert seeded by it and lift by insert. Refuses a pose
+/// without a solution keeping `min_margin` of every joint's range. More than one branch matters
+/// for an arm that starts away from stowed (at a view pose, say): the nearest branch may be a
+/// wrist flip whose insertion crosses a singularity.
+pub(crate) fn evaluate_branches(
     ik: &ClosedFormIk,
     chain: &Chain,
     seed: &[f64],
     goal: Pose2,
     poses: KeyPoses,
     min_margin: f64,
-) -> Result<Candidate> {
-    let mut q: Vec<Vec<f64>> = Vec::with_capacity(3);
-    let mut margin = f64::INFINITY;
-    for (name, pose) in [("pre-insert", &poses.pre_insert), ("insert", &poses.insert), ("lift", &poses.lift)] {
-        let p = pose.translation.vector;
-        let unreachable = |reason: String| PlanError::Unreachable { pose: name.into(), x: p.x, y: p.y, z: p.z, reason };
-        let from = q.last().map_or(seed, |v| v.as_slice());
-        let sols = ik.solve(pose, from).map_err(|e| unreachable(e.to_string()))?;
-        // The nearest solution that keeps the margin.
-        let best = sols.iter().find(|s| limit_margin(chain, &s.positions).0 >= min_margin).ok_or_else(|| {
+    max_branches: usize,
+) -> Result<Vec<Candidate>> {
+    let names = ["pre-insert", "insert", "lift"];
+    let targets = [&poses.pre_insert, &poses.insert, &poses.lift];
+    let solve = |k: usize, from: &[f64]| -> Result<Vec<Vec<f64>>> {
+        let p = targets[k].translation.vector;
+        let unreachable =
+            |reason: String| PlanError::Unreachable { pose: names[k].into(), x: p.x, y: p.y, z: p.z, reason };
+        let sols = ik.solve(targets[k], from).map_err(|e| unreachable(e.to_string()))?;
+        let kept: Vec<Vec<f64>> = sols
+            .iter()
+            .filter(|s| limit_margin(chain, &s.positions).0 >= min_margin)
+            .map(|s| s.positions.clone())
+            .collect();
+        if kept.is_empty() {
             let (m, j) = limit_margin(chain, &sols[0].positions);
-            unreachable(format!(
+            return Err(unreachable(format!(
                 "joint `{}` within {:.1} % of its range from a limit, less than goal.min_limit_margin_fraction {:.1} %",
                 chain.joints()[j].name,
                 100.0 * m,
                 100.0 * min_margin
-            ))
-        })?;
-        margin = margin.min(limit_margin(chain, &best.positions).0);
-        q.push(best.positions.clone());
+            )));
+        }
+        Ok(kept)
+    };
+    let mut out = Vec::new();
+    let mut first_error = None;
+    for pre in solve(0, seed)?.into_iter().take(max_branches.max(1)) {
+        let branch = solve(1, &pre).and_then(|insert| {
+            let insert = insert[0].clone();
+            let lift = solve(2, &insert)?[0].clone();
+            Ok((insert, lift))
+        });
+        let (insert, lift) = match branch {
+            Ok(b) => b,
+            Err(err) => {
+                first_error.get_or_insert(err);
+                continue;
+            }
+        };
+        let margin = [&pre, &insert, &lift].iter().map(|q| limit_margin(chain, q).0).fold(f64::INFINITY, f64::min);
+        let j = chain.jacobian(&insert)?;
+        let manipulability = (j.clone() * j.transpose()).determinant().max(0.0).sqrt();
+        out.push(Candidate { goal, poses, q: [pre, insert, lift], limit_margin: margin, manipulability });
     }
-    let j = chain.jacobian(&q[1])?;
-    let manipulability = (j.clone() * j.transpose()).determinant().max(0.0).sqrt();
-    let [pre, insert, lift]: [Vec<f64>; 3] =
-        q.try_into().map_err(|_| PlanError::InvalidRequest { reason: "internal: three key poses".into() })?;
-    Ok(Candidate { goal, poses, q: [pre, insert, lift], limit_margin: margin, manipulability })
+    match (out.is_empty(), first_error) {
+        (true, Some(err)) => Err(err),
+        _ => Ok(out),
+    }
 }

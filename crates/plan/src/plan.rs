@@ -20,9 +20,12 @@ use crate::collision_check::{Checker, Scene, TargetRules};
 use crate::config::{ClawConfig, PlannerConfig};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
-use crate::goal::{evaluate, hook_axes, key_poses, Candidate};
+use crate::goal::{evaluate_branches, hook_axes, key_poses, Candidate};
 use crate::phase::Phase;
 use crate::trajectory::{time_path, JointTrajectory};
+
+/// IK branches of pre-insert tried when planning in place: every one a 6-DoF closed form gives.
+const IN_PLACE_BRANCHES: usize = 8;
 
 /// A planar pose in odom (m, rad).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -544,24 +547,22 @@ impl HookPlanner {
             let mut candidates: Vec<Candidate> = Vec::new();
             for (slot, &(s, l)) in clearance.iter_mut().zip(&goals) {
                 let (goal, poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
-                let cand = match evaluate(
-                    &self.ik,
-                    &self.chain,
-                    &request.arm,
-                    goal,
-                    poses,
-                    c.goal.min_limit_margin_fraction,
-                ) {
-                    Ok(cand) => cand,
+                // In place, every branch of pre-insert: the arm starts wherever it looked from.
+                let branches = if in_place { IN_PLACE_BRANCHES } else { 1 };
+                let margin = c.goal.min_limit_margin_fraction;
+                let mut cands = match evaluate_branches(&self.ik, &self.chain, &request.arm, goal, poses, margin, branches)
+                {
+                    Ok(cands) => cands,
                     Err(err) => {
                         first_error.get_or_insert(err);
                         continue;
                     }
                 };
                 if in_place {
-                    candidates.push(cand);
+                    candidates.append(&mut cands);
                     continue;
                 }
+                let cand = cands.swap_remove(0);
                 if slot.is_none() {
                     *slot = Some(checker.min_distance(&cand.q[0], &goal.isometry(), &scene, &self.base_links, true)?);
                 }
@@ -574,9 +575,12 @@ impl HookPlanner {
                     candidates.push(cand);
                 }
             }
-            candidates.sort_by(|a, b| {
-                b.limit_margin.total_cmp(&a.limit_margin).then(b.manipulability.total_cmp(&a.manipulability))
-            });
+            // In place the branches stay nearest the arm first; base goals, the safest first.
+            if !in_place {
+                candidates.sort_by(|a, b| {
+                    b.limit_margin.total_cmp(&a.limit_margin).then(b.manipulability.total_cmp(&a.manipulability))
+                });
+            }
             for cand in &candidates {
                 match self.plan_candidate(request, cand, &scene, &settings, started) {
                     Ok(plan) => return Ok(plan),
