@@ -19,14 +19,18 @@ use serde::{Deserialize, Serialize};
 use crate::HookError;
 
 /// How the robot looks at its claw before the hook (`[claw_look]` in config/hook.toml).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ClawLookSettings {
     /// Look at the claw before the hook (false: hook from the approach's estimate).
     pub enabled: bool,
-    /// The claw is held this far (m) straight above its pre-insert pose for the look: the first
-    /// of these the arm reaches.
-    pub rise_candidates_m: [f64; 3],
+    /// The heights (m) straight above its pre-insert pose the claw may be held at for the look,
+    /// lowest first: the lowest the arm reaches with the claw in the camera's image is taken,
+    /// and the next one up when the claw is not registered there.
+    pub rise_candidates_m: Vec<f64>,
+    /// A view is taken when at least this share of the claw's outline (its parts' centres and
+    /// corners) is predicted inside the camera's image.
+    pub min_share_in_view: f64,
     /// Frames taken at the look.
     pub frames: usize,
     /// The claw's model is every collision primitive of the arm within this distance (m) of the
@@ -47,8 +51,14 @@ pub struct ClawLookSettings {
 impl ClawLookSettings {
     /// Checks every value; the error names the field.
     pub(crate) fn range_error(&self) -> Result<(), String> {
+        let rises = &self.rise_candidates_m;
+        if rises.is_empty() || rises.iter().any(|r| !r.is_finite()) || rises.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(format!("`claw_look.rise_candidates_m` = {rises:?}: give one or more heights, lowest first"));
+        }
         for (name, v, max) in [
-            ("claw_look.rise_candidates_m", self.rise_candidates_m.iter().copied().fold(f64::NAN, f64::min), 0.5),
+            ("claw_look.rise_candidates_m", rises.iter().copied().fold(f64::NAN, f64::min), 0.5),
+            ("claw_look.rise_candidates_m", rises.iter().copied().fold(f64::NAN, f64::max), 0.5),
+            ("claw_look.min_share_in_view", self.min_share_in_view, 1.0),
             ("claw_look.model_radius_m", self.model_radius_m, 1.0),
             ("claw_look.search_m", self.search_m, 0.2),
             ("claw_look.inlier_m", self.inlier_m, 0.05),
@@ -199,6 +209,56 @@ impl ClawModel {
             .iter()
             .map(|(l, origin, shape, fitted)| ClawPart { pose: poses[*l] * origin, shape: *shape, fitted: *fitted })
             .collect()
+    }
+
+    /// The share of the claw's outline inside `camera`'s image, with the arm's joints at `arm`:
+    /// the centres and box corners of its parts, those in front of the camera and projecting
+    /// into the image against all of them. `base_to_camera` takes base_link coordinates to the
+    /// camera's optical frame.
+    ///
+    /// ```
+    /// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    /// # let model = rung_robot::RobotModel::from_urdf_file(format!("{root}/urdf/rung_robot.urdf")).unwrap();
+    /// # let robot = rung_robot::RobotConfig::from_file(format!("{root}/config/robot.toml")).unwrap();
+    /// let claw_link = model.link_index("claw_link").unwrap();
+    /// let claw = rung_hook::ClawModel::new(&model, &robot, claw_link, 0.15).unwrap();
+    /// let camera = rung_rgbd::CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5);
+    /// let optical = model.link_index("camera_color_optical_frame").unwrap();
+    /// let camera_in_base = model.link_poses(&vec![0.0; model.dof()]).unwrap()[optical];
+    /// // Stowed for travel, the claw is below the mast camera's image.
+    /// let stowed = [0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
+    /// let share = claw.share_in_view(&stowed, &camera_in_base.inverse(), &camera);
+    /// assert!(share < 0.4, "{share}");
+    /// // Reaching forward and up, the claw is in front of the camera.
+    /// let reaching = [0.0, 0.4, -0.6, 0.0, 0.2, 0.0];
+    /// let share = claw.share_in_view(&reaching, &camera_in_base.inverse(), &camera);
+    /// assert!(share > 0.9, "{share}");
+    /// ```
+    pub fn share_in_view(&self, arm: &[f64], base_to_camera: &Isometry3<f64>, camera: &CameraModel) -> f64 {
+        let (w, h) = (camera.width as f64, camera.height as f64);
+        let mut points = Vec::new();
+        for part in self.parts_in_base(arm).iter().filter(|p| p.fitted) {
+            points.push(part.pose * Point3::origin());
+            if let Shape::Box { half_extents: e } = part.shape {
+                for k in 0..8 {
+                    let s = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+                    points.push(part.pose * Point3::new(s(1) * e.x, s(2) * e.y, s(4) * e.z));
+                }
+            }
+        }
+        let inside = points
+            .iter()
+            .filter(|p| {
+                camera
+                    .project(&(base_to_camera * *p))
+                    .is_some_and(|(u, v)| (0.0..w).contains(&u) && (0.0..h).contains(&v))
+            })
+            .count();
+        if points.is_empty() {
+            0.0
+        } else {
+            inside as f64 / points.len() as f64
+        }
     }
 }
 

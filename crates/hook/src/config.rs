@@ -15,7 +15,7 @@ use crate::{ClawLookSettings, HookError, MountingSettings};
 /// let err = rung_hook::HookConfig::from_toml("[perception]\nframes_at_start = 0").unwrap_err();
 /// assert!(err.to_string().contains("perception.frames_at_start"), "{err}");
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HookConfig {
     /// How sightings of the rung become an estimate.
@@ -217,7 +217,10 @@ mod tests {
             ("[occupancy]\npixel_step = 0", "occupancy.pixel_step"),
             ("[mission]\nobservation_gate_m = -0.1", "mission.observation_gate_m"),
             ("[perception]\ntarget_height_m = nan", "perception.target_height_m"),
-            ("[claw_look]\nrise_candidates_m = [0.15, 0.0, 0.1]", "claw_look.rise_candidates_m"),
+            ("[claw_look]\nrise_candidates_m = [0.0, 0.1]", "claw_look.rise_candidates_m"),
+            ("[claw_look]\nrise_candidates_m = [0.15, 0.1]", "claw_look.rise_candidates_m"),
+            ("[claw_look]\nrise_candidates_m = []", "claw_look.rise_candidates_m"),
+            ("[claw_look]\nmin_share_in_view = 1.5", "claw_look.min_share_in_view"),
             ("[claw_look]\nframes = 0", "claw_look.frames"),
             ("[claw_look]\nmin_points = 3", "claw_look.min_points"),
         ] {

@@ -25,8 +25,8 @@ pub use config::{HookConfig, MissionConfig, OccupancySettings, PerceptionConfig}
 pub use error::HookError;
 pub use frame::{RgbdFrame, RobotSnapshot};
 pub use mission::{
-    ClawLook, Command, Ending, Event, Look, Mission, MissionMode, MissionRecord, MissionTimes, Motion, Refusal,
-    TargetChoice,
+    ClawLook, ClawView, Command, Ending, Event, Look, Mission, MissionMode, MissionRecord, MissionTimes, Motion,
+    Refusal, TargetChoice,
 };
 pub use mounting::{estimate_mounting, mounting_from_scene, MountingEstimate, MountingSettings};
 pub use occupancy::{candidate_obstacles, occupancy_obstacles, planner_obstacles};

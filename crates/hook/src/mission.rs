@@ -235,19 +235,46 @@ pub struct MissionRecord {
     pub times: MissionTimes,
 }
 
-/// What the last look at the claw beside the rung found.
+/// One view of the claw held above the rung, in the last look.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ClawLook {
+pub struct ClawView {
+    /// How high above its pre-insert pose the claw was held (m).
+    pub rise_m: f64,
     /// The claw's mean offset from where the arm's model puts it (odom, m), when registered.
-    pub claw_offset: Option<Vector3<f64>>,
+    pub offset: Option<Vector3<f64>>,
     /// Frames in which the claw was registered.
     pub claw_frames: usize,
     /// Frames in which the rung was seen beside it.
     pub rung_frames: usize,
+}
+
+/// What the last look at the claw beside the rung found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClawLook {
+    /// The views taken, lowest first: the claw is raised to the next height up when it is not
+    /// registered.
+    pub views: Vec<ClawView>,
+    /// The claw's offset from where the arm's model puts it (odom, m), from the view that
+    /// registered it; `None` when none did.
+    pub claw_offset: Option<Vector3<f64>>,
+    /// Frames in which the claw was registered, over every view.
+    pub claw_frames: usize,
+    /// Frames in which the rung was seen beside it, over every view.
+    pub rung_frames: usize,
     /// How far the look moved the rung across its axis (m).
     pub correction_m: f64,
-    /// Why the claw was not registered, when it was not (the last frame's reason).
+    /// Why the claw was not registered, when no view registered it (the last frame's reason).
     pub failure: Option<String>,
+}
+
+/// The last look while it is being taken: the views so far and the rung seen in them.
+#[derive(Debug, Clone, Default)]
+struct ClawLookProgress {
+    /// The height of the view being moved to or measured (m).
+    rise_m: f64,
+    views: Vec<ClawView>,
+    rungs: Vec<Point3<f64>>,
+    failure: Option<String>,
 }
 
 /// The mission's stage.
@@ -265,7 +292,7 @@ enum Stage {
     Driving { plan: Arc<HookPlan>, motion: Motion, taken: Vec<bool> },
     /// Running an arm phase.
     Arm { plan: Arc<HookPlan>, phase: Phase },
-    /// Raising the claw above the rung for the last look.
+    /// Raising the claw above the rung for a view of the last look.
     ToView,
     /// Over.
     Finished(Ending),
@@ -295,6 +322,7 @@ pub struct Mission<'a> {
     approach: Vec<ApproachSighting>,
     /// The camera's mounting as the robot knows it: applied to every frame's camera pose.
     mount: MountingEstimate,
+    claw_look: ClawLookProgress,
     record: MissionRecord,
 }
 
@@ -320,6 +348,7 @@ impl<'a> Mission<'a> {
             looked_again: [false; 2],
             approach: Vec::new(),
             mount: MountingEstimate::NONE,
+            claw_look: ClawLookProgress::default(),
             record: MissionRecord::default(),
         }
     }
@@ -710,55 +739,76 @@ impl<'a> Mission<'a> {
     }
 
     /// The arm's part of the hook from where the base stands: first the claw raised above the
-    /// rung for the last look (once, when `[claw_look]` is enabled and a view pose is
-    /// planned), else straight to pre-insert.
+    /// rung for the last look (once, when `[claw_look]` is enabled and a view is reachable),
+    /// else straight to pre-insert.
     fn start_arm(&mut self, plan: Arc<HookPlan>) -> Command {
-        let settings = self.stack.config.claw_look;
-        if settings.enabled && self.record.claw_look.is_none() {
-            if let (Some(robot), Some(estimate)) = (self.robot.clone(), self.estimate.clone()) {
-                // The view: the hook of a rung that much higher, from where the base stands.
-                let mut refused = None;
-                for rise in settings.rise_candidates_m {
-                    let mut raised = estimate.clone();
-                    raised.centre.z += rise;
-                    match self.plan_in_place(&robot, raised) {
-                        Ok(view) => {
-                            tracing::info!(
-                                "mission: raising the claw {:.0} mm above the rung to look at both",
-                                rise * 1e3
-                            );
-                            self.stage = Stage::ToView;
-                            return Command::Arm { plan: Arc::new(view), phase: Phase::ToPreInsert };
-                        }
-                        Err(e) => refused = Some(e),
-                    }
-                }
-                if let Some(e) = refused {
-                    tracing::warn!("mission: no view pose above the rung ({e}); hooking without the last look");
-                }
+        if self.stack.config.claw_look.enabled && self.record.claw_look.is_none() {
+            self.claw_look = ClawLookProgress::default();
+            if let Some(command) = self.to_claw_view(|_| true) {
+                return command;
             }
         }
         self.stage = Stage::Arm { plan: plan.clone(), phase: Phase::ToPreInsert };
         Command::Arm { plan, phase: Phase::ToPreInsert }
     }
 
-    /// The last look: the claw registered in each frame (its offset from where the arm's model
-    /// puts it), the rung sighted beside it; the rung moved across its axis by the claw's
-    /// offset, then the hook planned again from where the arm holds the claw.
+    /// The arm to the lowest view height that `allowed` lets through, the arm reaches from
+    /// where it is, and that puts every part of the claw inside the camera's image (the hook of
+    /// a rung that much higher, from where the base stands). `None` when there is none.
+    fn to_claw_view(&mut self, allowed: impl Fn(f64) -> bool) -> Option<Command> {
+        let stack = self.stack;
+        let (robot, estimate) = (self.robot.clone()?, self.estimate.clone()?);
+        let base_to_camera = stack.camera_in_base.inverse();
+        let mut refused = None;
+        for &rise in stack.config.claw_look.rise_candidates_m.iter().filter(|&&r| allowed(r)) {
+            let mut raised = estimate.clone();
+            raised.centre.z += rise;
+            let view = match self.plan_in_place(&robot, raised) {
+                Ok(view) => view,
+                Err(e) => {
+                    refused = Some(e.to_string());
+                    continue;
+                }
+            };
+            let held = view.arm.positions_at(view.phase(Phase::ToPreInsert).map_or(0.0, |p| p.end_s));
+            let share = stack.claw.share_in_view(&held, &base_to_camera, stack.perception.camera());
+            if share < stack.config.claw_look.min_share_in_view {
+                refused = Some(format!(
+                    "{:.0} % of the claw {:.0} mm up is inside the camera's image, less than claw_look.min_share_in_view {:.0} %",
+                    share * 1e2,
+                    rise * 1e3,
+                    stack.config.claw_look.min_share_in_view * 1e2
+                ));
+                continue;
+            }
+            tracing::info!("mission: raising the claw {:.0} mm above the rung to look at both", rise * 1e3);
+            self.claw_look.rise_m = rise;
+            self.stage = Stage::ToView;
+            return Some(Command::Arm { plan: Arc::new(view), phase: Phase::ToPreInsert });
+        }
+        if let (Some(e), true) = (refused, self.claw_look.views.is_empty()) {
+            tracing::warn!("mission: no view of the claw above the rung ({e}); hooking without the last look");
+        }
+        None
+    }
+
+    /// A view of the last look: the claw registered in each frame (its offset from where the
+    /// arm's model puts it), the rung sighted beside it. Then the hook, or the next height up
+    /// when the claw was not registered.
     fn measure_claw(&mut self, frames: &[Arc<RgbdFrame>]) -> Option<Command> {
         let (Some(robot), Some(estimate)) = (self.robot.clone(), self.estimate.clone()) else {
             return self.plan_next();
         };
-        let settings = self.stack.config.claw_look;
-        let perception = &self.stack.perception;
+        let stack = self.stack;
+        let settings = &stack.config.claw_look;
+        let perception = &stack.perception;
         let camera = perception.camera();
         let base = robot.base_odom.isometry();
-        let parts = self.stack.claw.parts_in_base(&robot.arm);
+        let parts = stack.claw.parts_in_base(&robot.arm);
         let axis = estimate.axis.into_inner();
         let keep_out = 0.5 * estimate.diameter_m + settings.search_m;
         let mut offsets = Vec::new();
-        let mut rungs: Vec<Point3<f64>> = Vec::new();
-        let mut failure = None;
+        let mut rung_frames = 0;
         for frame in frames {
             let to_camera = frame.camera_odom.inverse() * base;
             let expected: Vec<ClawPart> = parts.iter().map(|p| ClawPart { pose: to_camera * p.pose, ..*p }).collect();
@@ -772,7 +822,7 @@ impl<'a> Mission<'a> {
             let seen = Self::timed(
                 |t| &mut t.detect_ms,
                 times,
-                || register_claw(&frame.depth, camera, &expected, on_rung, &settings),
+                || register_claw(&frame.depth, camera, &expected, on_rung, settings),
             );
             match seen {
                 Ok(s) => {
@@ -786,26 +836,45 @@ impl<'a> Mission<'a> {
                     );
                     offsets.push(frame.camera_odom.rotation * s.offset)
                 }
-                Err(e) => failure = Some(e),
+                Err(e) => self.claw_look.failure = Some(e),
             }
             if let Ok((_, Some(s))) =
                 Self::timed(|t| &mut t.detect_ms, times, || perception.sight(frame, Some(&estimate.centre)))
             {
-                rungs.push(s.centre_odom);
+                self.claw_look.rungs.push(s.centre_odom);
+                rung_frames += 1;
             }
         }
+        let rise = self.claw_look.rise_m;
+        let offset = (!offsets.is_empty()).then(|| offsets.iter().sum::<Vector3<f64>>() / offsets.len() as f64);
+        self.claw_look.views.push(ClawView { rise_m: rise, offset, claw_frames: offsets.len(), rung_frames });
+        if offset.is_none() {
+            // Not registered here (the claw cut off by the image's edge, say): the next height up.
+            if let Some(command) = self.to_claw_view(|r| r > rise) {
+                return Some(command);
+            }
+        }
+        Some(self.hook_after_claw_look(robot, estimate))
+    }
+
+    /// The end of the last look: the rung where it was seen beside the claw (else where it was
+    /// known), moved across its axis by the claw's offset, and the hook planned again from
+    /// where the arm holds the claw.
+    fn hook_after_claw_look(&mut self, robot: RobotSnapshot, estimate: RungEstimate) -> Command {
+        let progress = std::mem::take(&mut self.claw_look);
+        let offset = progress.views.iter().find_map(|v| v.offset);
+        let axis = estimate.axis.into_inner();
         let mut look = ClawLook {
-            claw_offset: None,
-            claw_frames: offsets.len(),
-            rung_frames: rungs.len(),
+            claw_frames: progress.views.iter().map(|v| v.claw_frames).sum(),
+            rung_frames: progress.rungs.len(),
+            views: progress.views,
+            claw_offset: offset,
             correction_m: 0.0,
-            failure: if offsets.is_empty() { failure } else { None },
+            failure: if offset.is_none() { progress.failure } else { None },
         };
         let mut corrected = estimate.clone();
-        if !offsets.is_empty() {
-            let offset = offsets.iter().sum::<Vector3<f64>>() / offsets.len() as f64;
-            // The rung where it is seen beside the claw (else where it was known), moved by
-            // the claw's offset: the hook then aims the arm's model where the claw truly goes.
+        if let Some(offset) = offset {
+            let rungs = &progress.rungs;
             let seen = if rungs.is_empty() {
                 estimate.centre
             } else {
@@ -814,14 +883,13 @@ impl<'a> Mission<'a> {
             let moved = (seen - offset) - estimate.centre;
             let across = moved - axis * axis.dot(&moved);
             corrected.centre = estimate.centre + across;
-            look.claw_offset = Some(offset);
             look.correction_m = across.norm();
             tracing::info!(
-                "mission: claw seen {:.1} mm off the arm's model in {} of {} frames, the rung in {}; the rung moved {:.1} mm",
+                "mission: claw seen {:.1} mm off the arm's model in {} frames of {} views, the rung in {} frames; the rung moved {:.1} mm",
                 offset.norm() * 1e3,
-                offsets.len(),
-                frames.len(),
-                rungs.len(),
+                look.claw_frames,
+                look.views.len(),
+                look.rung_frames,
                 look.correction_m * 1e3
             );
         } else {
@@ -833,7 +901,7 @@ impl<'a> Mission<'a> {
         self.record.claw_look = Some(look);
         self.record.hook_estimate = Some(corrected.clone());
         self.estimate = Some(corrected.clone());
-        Some(match self.plan_in_place(&robot, corrected) {
+        match self.plan_in_place(&robot, corrected) {
             Ok(plan) => {
                 let plan = Arc::new(plan);
                 self.record.plan = Some(plan.clone());
@@ -841,7 +909,7 @@ impl<'a> Mission<'a> {
                 Command::Arm { plan, phase: Phase::ToPreInsert }
             }
             Err(e) => self.finish(Ending::Refused(Refusal::PlanRefused(e))),
-        })
+        }
     }
 
     /// The hook of `estimate` planned from where `robot` stands, the base kept still.

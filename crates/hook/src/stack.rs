@@ -178,7 +178,7 @@ impl RobotStack {
         let wheels = DiffDriveGeometry::from_model(&config.robot_model)?;
         let claw_link = planner.claw().claw_link;
         let claw = ClawModel::new(&config.robot_model, &config.robot, claw_link, config.hook.claw_look.model_radius_m)?;
-        Ok(RobotStack { perception, planner, config: config.hook, camera_in_base, wheels, claw })
+        Ok(RobotStack { perception, planner, config: config.hook.clone(), camera_in_base, wheels, claw })
     }
 
     /// The camera's optical frame in odom for the base at `base` (odom).

@@ -229,6 +229,8 @@ fn a_rung_in_front_is_measured_approached_re_planned_and_hooked() {
     // The claw was seen where the arm's model puts it, in every frame of the look.
     let look = r.claw_look.as_ref().unwrap();
     assert_eq!(look.claw_frames, 3, "{look:?}");
+    // One view, at the lowest height that puts the claw in the image.
+    assert_eq!(look.views.len(), 1, "{look:?}");
     assert!(look.claw_offset.unwrap().norm() < 1.5e-3, "{look:?}");
 }
 
@@ -265,6 +267,9 @@ fn without_the_claw_in_view_the_hook_goes_on_from_the_estimate() {
     let look = mission.record().claw_look.clone().unwrap();
     assert_eq!(look.claw_frames, 0);
     assert!(look.failure.is_some() && look.correction_m == 0.0, "{look:?}");
+    // Not registered at the lowest height in view, the claw was raised to each next one.
+    assert!(look.views.len() >= 2, "{look:?}");
+    assert!(look.views.windows(2).all(|w| w[0].rise_m < w[1].rise_m), "{look:?}");
 }
 
 #[test]

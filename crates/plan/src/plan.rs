@@ -550,14 +550,14 @@ impl HookPlanner {
                 // In place, every branch of pre-insert: the arm starts wherever it looked from.
                 let branches = if in_place { IN_PLACE_BRANCHES } else { 1 };
                 let margin = c.goal.min_limit_margin_fraction;
-                let mut cands = match evaluate_branches(&self.ik, &self.chain, &request.arm, goal, poses, margin, branches)
-                {
-                    Ok(cands) => cands,
-                    Err(err) => {
-                        first_error.get_or_insert(err);
-                        continue;
-                    }
-                };
+                let mut cands =
+                    match evaluate_branches(&self.ik, &self.chain, &request.arm, goal, poses, margin, branches) {
+                        Ok(cands) => cands,
+                        Err(err) => {
+                            first_error.get_or_insert(err);
+                            continue;
+                        }
+                    };
                 if in_place {
                     candidates.append(&mut cands);
                     continue;

@@ -186,6 +186,50 @@ pub struct TargetTruth {
     pub start_range_m: f64,
 }
 
+/// One view of the claw in the robot's last look (its own figures, not the truth).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClawViewOutcome {
+    /// The claw's height above its pre-insert pose (mm).
+    pub rise_mm: f64,
+    /// The claw's offset from the arm's model (odom, mm), when registered.
+    pub offset_mm: Option<[f64; 3]>,
+    /// Frames in which the claw was registered.
+    pub claw_frames: usize,
+    /// Frames in which the rung was seen beside it.
+    pub rung_frames: usize,
+}
+
+/// The robot's last look at its claw beside the rung, as it reported it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClawLookOutcome {
+    /// The views, in order.
+    pub views: Vec<ClawViewOutcome>,
+    /// The offset the robot applied at the hook's height (odom, mm), when the claw was registered.
+    pub offset_mm: Option<[f64; 3]>,
+    /// How far the look moved the rung across its axis (mm).
+    pub correction_mm: f64,
+}
+
+impl From<&rung_hook::ClawLook> for ClawLookOutcome {
+    fn from(look: &rung_hook::ClawLook) -> Self {
+        let mm = |v: nalgebra::Vector3<f64>| [v.x * 1e3, v.y * 1e3, v.z * 1e3];
+        ClawLookOutcome {
+            views: look
+                .views
+                .iter()
+                .map(|v| ClawViewOutcome {
+                    rise_mm: v.rise_m * 1e3,
+                    offset_mm: v.offset.map(mm),
+                    claw_frames: v.claw_frames,
+                    rung_frames: v.rung_frames,
+                })
+                .collect(),
+            offset_mm: look.claw_offset.map(mm),
+            correction_mm: look.correction_m * 1e3,
+        }
+    }
+}
+
 /// What a trial gave.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrialOutcome {
@@ -219,6 +263,9 @@ pub struct TrialOutcome {
     pub sightings_on_approach: usize,
     /// Times the planner found the estimate too uncertain and the robot measured again at rest.
     pub remeasured_at_rest: usize,
+    /// The robot's last look at its claw, when it took one.
+    #[serde(default)]
+    pub claw_look: Option<ClawLookOutcome>,
     /// Where the rung sat in the claw at the end of insertion.
     pub figures: Option<HookFigures>,
     /// Odometry's error at the end (m): believed minus true position.
@@ -252,6 +299,7 @@ impl TrialOutcome {
             sightings_at_start: 0,
             sightings_on_approach: 0,
             remeasured_at_rest: 0,
+            claw_look: None,
             figures: None,
             odometry_error_m: 0.0,
             base_true: Vec::new(),
@@ -299,7 +347,8 @@ pub struct Simulator {
 
 /// The first frame number of the frames measured at rest after a refusal.
 const REST_FRAME_BASE: u64 = 1_000_000;
-/// The first frame number of the frames of the last look, at the claw.
+/// The first frame number of the frames of the last look, at the claw (each view after the
+/// previous one's).
 const CLAW_FRAME_BASE: u64 = 2_000_000;
 
 impl Simulator {
@@ -414,9 +463,11 @@ struct Trial<'a> {
     seed: u64,
     outcome: TrialOutcome,
     color: Option<ColorImage>,
-    /// Frames at rest so far, second looks so far, approach frames so far.
+    /// Frames at rest so far, second looks so far, views of the claw so far, approach frames so
+    /// far.
     rest_frames: u64,
     second_looks: u64,
+    claw_views: u64,
     approach_frames: u64,
     /// When the trial started, for its time budget.
     started: Instant,
@@ -450,6 +501,7 @@ impl TrialRunner {
             color: None,
             rest_frames: 0,
             second_looks: 0,
+            claw_views: 0,
             approach_frames: 0,
             started: Instant::now(),
         };
@@ -463,6 +515,7 @@ impl TrialRunner {
         outcome.sightings_at_start = record.sightings_at_start;
         outcome.sightings_on_approach = record.sightings_on_approach;
         outcome.remeasured_at_rest = record.second_looks;
+        outcome.claw_look = record.claw_look.as_ref().map(ClawLookOutcome::from);
         outcome.faults = Some(faults);
         outcome.mounting_correction_deg = record.mounting.map(|m| m.angle_deg());
         if let Some(m) = record.mounting {
@@ -581,7 +634,11 @@ impl Trial<'_> {
                             self.second_looks += 1;
                             f
                         }
-                        Look::Claw => CLAW_FRAME_BASE,
+                        Look::Claw => {
+                            let f = CLAW_FRAME_BASE + self.claw_views * frames as u64;
+                            self.claw_views += 1;
+                            f
+                        }
                     };
                     let mut next = None;
                     for k in 0..frames as u64 {

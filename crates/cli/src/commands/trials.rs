@@ -34,7 +34,7 @@ pub struct TrialsArgs {
     #[arg(long)]
     pub over_dds: bool,
     /// Switch the robot's answers to the world's errors off: no mounting estimate from the
-    /// scene, no image-delay compensation (to measure what they buy).
+    /// scene, no image-delay compensation, no last look at the claw (to measure what they buy).
     #[arg(long)]
     pub no_answers: bool,
     /// A sensitivity sweep: success against the size of one fault group (mounting, position,
@@ -79,6 +79,7 @@ pub fn runner(args: &TrialsArgs) -> anyhow::Result<TrialRunner> {
 pub fn without_answers(stack: &mut rung_hook::StackConfig) {
     stack.hook.perception.image_delay_s = 0.0;
     stack.hook.mounting.estimate = false;
+    stack.hook.claw_look.enabled = false;
 }
 
 /// Runs trials `seed..seed + count` in parallel, with a progress bar.
