@@ -753,8 +753,9 @@ impl<'a> Mission<'a> {
     }
 
     /// The arm to the lowest view height that `allowed` lets through, the arm reaches from
-    /// where it is, and that puts every part of the claw inside the camera's image (the hook of
-    /// a rung that much higher, from where the base stands). `None` when there is none.
+    /// where it is (the hook of a rung that much higher, from where the base stands), and that
+    /// puts at least `claw_look.min_share_in_view` of the claw's outline inside the camera's
+    /// image. `None` when there is none.
     fn to_claw_view(&mut self, allowed: impl Fn(f64) -> bool) -> Option<Command> {
         let stack = self.stack;
         let (robot, estimate) = (self.robot.clone()?, self.estimate.clone()?);
