@@ -64,9 +64,7 @@ impl ClawLookSettings {
             ("claw_look.inlier_m", self.inlier_m, 0.05),
             ("claw_look.max_offset_m", self.max_offset_m, 0.2),
         ] {
-            if !(v.is_finite() && v > 0.0 && v <= max) {
-                return Err(format!("`{name}` = {v}: give a value in (0, {max}]"));
-            }
+            crate::config::positive_up_to(name, v, max)?;
         }
         if !(1..=30).contains(&self.frames) {
             return Err(format!("`claw_look.frames` = {}: give 1 to 30", self.frames));

@@ -105,6 +105,15 @@ fn one_line(e: impl std::fmt::Display) -> String {
     e.to_string().split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// Refuses `value` of setting `name` unless it is finite and in (0, `max`].
+pub(crate) fn positive_up_to(name: &str, value: f64, max: f64) -> Result<(), String> {
+    if value.is_finite() && value > 0.0 && value <= max {
+        Ok(())
+    } else {
+        Err(format!("`{name}` = {value}: give a value in (0, {max}]"))
+    }
+}
+
 /// `over`'s values laid over `base`, table by table.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (key, value) in over {
@@ -188,9 +197,7 @@ impl HookConfig {
             ("mounting.plane_normal_std_deg", m.plane_normal_std_deg, 10.0),
             ("mounting.rung_axis_std_deg", m.rung_axis_std_deg, 10.0),
         ] {
-            if !(v.is_finite() && v > 0.0 && v <= max) {
-                return Err(format!("`{name}` = {v}: give a value in (0, {max}]"));
-            }
+            positive_up_to(name, v, max)?;
         }
         if !(1..=64).contains(&m.pixel_step) {
             return Err(format!("`mounting.pixel_step` = {}: give 1 to 64", m.pixel_step));
