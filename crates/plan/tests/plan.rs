@@ -388,3 +388,26 @@ fn a_high_rung_is_hooked_with_the_claw_pitched_up() {
     assert!((lift - rot * Vector3::z() * planner.config().hook.lift_m).norm() < 1e-12);
     check_plan(&plan, &request.obstacles, &model).unwrap();
 }
+
+#[test]
+fn a_low_rung_is_hooked_from_a_goal_whose_camera_sees_it() {
+    // The last look at the claw beside the rung is taken from the goal: a 0.52 m rung must be
+    // inside the mast camera's image there, which takes a standoff of about 0.65 m.
+    let rung = nalgebra::Point3::new(1.2, 0.0, 0.52);
+    let mut request = known_request();
+    request.base = Pose2::new(0.0, 0.0, 0.0);
+    request.estimate.centre = rung;
+    request.obstacles = ladder(rung.x, &[0.22, 0.52, 0.82, 1.12], 0.032, 0.25);
+    let (planner, model, robot) = planner(PlannerConfig::default());
+    let plan = planner.plan(&request).unwrap();
+    let links = model.link_poses(&vec![0.0; model.dof()]).unwrap();
+    let camera_in_base = links[model.link_index(&robot.frames.camera_link).unwrap()];
+    let goal = Pose2::new(plan.base_goal.x_m, plan.base_goal.y_m, plan.base_goal.theta_rad);
+    let seen = (goal.isometry() * camera_in_base).inverse_transform_point(&rung);
+    // The optical frame: z forward, y down; the Xtion's 45 deg vertical field of view.
+    let below_axis = seen.y.atan2(seen.z);
+    let half_fov = 0.5 * planner.config().approach.camera_vertical_fov_rad;
+    // Inside by 0.03 rad: the rung's section at 0.8 m and one of the detector's 32 grid rows.
+    assert!(below_axis > 0.0 && below_axis < half_fov - 0.03, "{below_axis} rad below the axis, half fov {half_fov}");
+    assert!(1.2 - plan.base_goal.x_m > 0.63, "standoff {:.3} m", 1.2 - plan.base_goal.x_m);
+}
