@@ -40,7 +40,8 @@ pub enum FailureReason {
     NoRungDetected,
     /// The rung was lost during the approach (too few re-measurements).
     RungLost,
-    /// The target chosen is not a true rung (a distractor).
+    /// The target chosen is not a true rung: its start estimate lies nearer a distractor, a rail
+    /// or the wall than any rung.
     WrongTarget,
     /// The planner refused (its reason in the detail).
     PlanRefused,

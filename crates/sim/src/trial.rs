@@ -743,7 +743,14 @@ impl Trial<'_> {
         if self.outcome.target.is_none() {
             if let Some(start) = &record.start {
                 let e = &start.estimate;
-                let (rung, miss) = self.world.nearest_rung(&e.centre).expect("a ladder has rungs");
+                // The target is the object the estimate lies nearest: a rung however far off the
+                // start estimate is (the harsh faults put it 40 mm off), else not a rung at all.
+                let (object, gap) = self.world.nearest_object(&e.centre).expect("a ladder has obstacles");
+                let named = self.world.rungs.iter().find(|r| object.name == format!("rung {}", r.index));
+                let (rung, miss) = match named {
+                    Some(r) => (r, r.distance_to_axis(&e.centre)),
+                    None => self.world.nearest_rung(&e.centre).expect("a ladder has rungs"),
+                };
                 let camera = self.world.start.isometry() * self.runner.sim.camera_in_base;
                 self.outcome.target = Some(TargetTruth {
                     index: rung.index,
@@ -751,15 +758,17 @@ impl Trial<'_> {
                     height_m: rung.centre.z,
                     start_range_m: camera.inverse_transform_point(&rung.centre).coords.norm(),
                 });
-                self.outcome.start_centre_error_mm = Some(rung.distance_to_axis(&e.centre) * 1e3);
-                if miss > 0.03 {
+                self.outcome.start_centre_error_mm = Some(miss * 1e3);
+                if named.is_none() {
                     return Err(failure(
                         FailureReason::WrongTarget,
                         format!(
-                            "the target at {:.3} {:.3} {:.3} m lies {:.0} mm from the nearest rung: a distractor",
+                            "the target at {:.3} {:.3} {:.3} m lies nearest the {} ({:.0} mm from it; the nearest rung's axis {:.0} mm): not a rung",
                             e.centre.x,
                             e.centre.y,
                             e.centre.z,
+                            object.name,
+                            gap * 1e3,
                             miss * 1e3
                         ),
                     ));

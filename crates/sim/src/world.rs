@@ -8,6 +8,7 @@
 //! protocol's lateral offset and heading.
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use rung_robot::parry_bridge::{distance, ParryShape};
 use rung_robot::{Obstacle, Pose2};
 
 use crate::{LadderProtocol, LadderScene, Shape, SimError};
@@ -161,6 +162,17 @@ impl TrialWorld {
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
+    /// The object nearest `p`, and its distance (m; 0 inside it): a rung (`rung K`), a rail,
+    /// the wall or a distractor, the floor left out.
+    pub fn nearest_object(&self, p: &Point3<f64>) -> Option<(&Obstacle, f64)> {
+        let point = ParryShape::new(&rung_robot::Shape::Sphere { radius: 1e-9 });
+        let at = Isometry3::translation(p.x, p.y, p.z);
+        self.obstacles
+            .iter()
+            .map(|o| (o, distance(&point, &at, &ParryShape::new(&o.shape), &o.pose)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
     /// The obstacle standing for rung `index`.
     pub fn rung_obstacle(&self, index: usize) -> Option<&Obstacle> {
         let name = format!("rung {index}");
@@ -198,6 +210,23 @@ mod tests {
         let (point, normal) = plane.unwrap();
         let front = wall.pose * Point3::new(0.5 * WALL_THICKNESS_M, 0.0, 0.0);
         assert!(normal.dot(&(front - point)).abs() < 1e-12);
+        // A rung's centre is inside it; 40 mm above its axis, still nearest it; inside a
+        // distractor, that one.
+        for r in &world.rungs {
+            let (inside, d) = world.nearest_object(&r.centre).unwrap();
+            assert_eq!((inside.name.as_str(), d), (format!("rung {}", r.index).as_str(), 0.0));
+            let above = r.centre + Vector3::new(0.0, 0.0, 0.04);
+            let (near, d) = world.nearest_object(&above).unwrap();
+            assert_eq!(near.name, format!("rung {}", r.index));
+            assert!((d - (0.04 - 0.5 * r.diameter_m)).abs() < 1e-6, "{d}");
+        }
+        let others: Vec<&Obstacle> =
+            world.obstacles.iter().filter(|o| !o.name.starts_with("rung ") && o.name != "wall").collect();
+        assert!(!others.is_empty());
+        for o in others {
+            let (near, d) = world.nearest_object(&Point3::from(o.pose.translation.vector)).unwrap();
+            assert_eq!((near.name.as_str(), d), (o.name.as_str(), 0.0));
+        }
         // The camera is where the robot carries it.
         let expected = world.start.isometry() * camera;
         assert!((world.ladder.scene.camera_pose.translation.vector - expected.translation.vector).norm() < 1e-12);
