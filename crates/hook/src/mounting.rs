@@ -106,13 +106,11 @@ impl Samples {
     }
 }
 
-/// A plane through points: its unit normal, its offset (`normal . p` on it) and how many
-/// points it holds.
+/// A plane through points: its unit normal and its offset (`normal . p` on it).
 #[derive(Debug, Clone, Copy)]
 struct Plane {
     normal: Vector3<f64>,
     offset: f64,
-    inliers: usize,
 }
 
 const RANSAC_ITERATIONS: usize = 200;
@@ -162,10 +160,8 @@ fn planes(points: &mut Vec<Point3<f64>>, settings: &MountingSettings, min: usize
             normal = eigen.eigenvectors.column(eigen.eigenvalues.imin()).into_owned().normalize();
             centre = Point3::from(mean);
         }
-        let (inliers, rest): (Vec<Point3<f64>>, Vec<Point3<f64>>) =
-            points.iter().partition(|p| inlier(settings, p, &centre, &normal, 1.0));
-        found.push(Plane { normal, offset: normal.dot(&centre.coords), inliers: inliers.len() });
-        *points = rest;
+        points.retain(|p| !inlier(settings, p, &centre, &normal, 1.0));
+        found.push(Plane { normal, offset: normal.dot(&centre.coords) });
     }
     found
 }
