@@ -120,6 +120,34 @@ impl RobotModel {
         self.movable.iter().zip(q).try_for_each(|(&j, &v)| self.joints[j].check(v))
     }
 
+    /// This model with each joint `joints[k]` (a URDF-order index) moved `errors[k]` (m) farther
+    /// from its parent along the line between them: the links as built, longer or shorter than
+    /// the URDF says. A joint at its parent's origin has no length to err and stays.
+    ///
+    /// ```
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/rung_robot.urdf");
+    /// let robot = rung_robot::RobotModel::from_urdf_file(path).unwrap();
+    /// let joint1 = robot.joints().iter().position(|j| j.name == "joint1").unwrap();
+    /// let built = robot.with_link_length_errors(&[joint1], &[0.001]);
+    /// let tcp = |m: &rung_robot::RobotModel| {
+    ///     m.link_poses(&vec![0.0; m.dof()]).unwrap()[m.link_index("claw_tcp").unwrap()].translation.vector
+    /// };
+    /// // joint1 stands 0.126 m straight above its parent: the claw 1 mm higher.
+    /// assert!((tcp(&built) - tcp(&robot) - nalgebra::Vector3::new(0.0, 0.0, 0.001)).norm() < 1e-12);
+    /// ```
+    pub fn with_link_length_errors(&self, joints: &[usize], errors: &[f64]) -> RobotModel {
+        let mut built = self.clone();
+        for (&j, &e) in joints.iter().zip(errors) {
+            if let Some(joint) = built.joints.get_mut(j) {
+                let along = joint.origin.translation.vector;
+                if along.norm() > 0.0 {
+                    joint.origin.translation.vector += along.normalize() * e;
+                }
+            }
+        }
+        built
+    }
+
     /// FK of every link: each link's frame in the root frame, indexed like [`RobotModel::links`].
     ///
     /// ```

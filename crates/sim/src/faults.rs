@@ -1,7 +1,7 @@
 //! Errors of the world that the robot is not told, drawn per trial (`[faults]` in
 //! config/trials.toml): the camera's mounting and intrinsics, the depth's scale, offset and
-//! failed frames, the images' stamps, the arm's joint zeros and backlash, the wheels' slip and
-//! radius. The robot is given the nominal values (the URDF, the nominal `camera_info`, its
+//! failed frames, the images' stamps, the arm's joint zeros, link lengths and backlash, the
+//! wheels' slip and radius, the floor's slope. The robot is given the nominal values (the URDF, the nominal `camera_info`, its
 //! odometry); the simulator renders and moves with the drawn ones.
 //!
 //! Each size is the half-width of a uniform draw (`stamp_delay_s` an interval); `realistic` is
@@ -80,9 +80,9 @@ pub enum FaultGroup {
     Depth,
     /// The images' stamps after the instant they show.
     Latency,
-    /// Joint zeros and backlash.
+    /// Joint zeros, link lengths and backlash.
     Arm,
-    /// Wheel slip and radius.
+    /// Wheel slip and radius, the floor's slope.
     Base,
 }
 
@@ -154,12 +154,16 @@ pub struct FaultSizes {
     pub stamp_delay_s: [f64; 2],
     /// Each arm joint's zero is off by up to +- this (deg).
     pub joint_zero_deg: f64,
+    /// Each arm link is longer or shorter than the URDF says by up to +- this (m).
+    pub link_length_m: f64,
     /// Each arm joint's backlash, the dead band between motor and link (deg).
     pub backlash_deg: f64,
     /// Each wheel's ground travel is (1 + s) times its rolled distance, s within +- this.
     pub wheel_slip_fraction: f64,
     /// Both wheels' true radius is (1 + r) times the nominal, r within +- this.
     pub wheel_radius_fraction: f64,
+    /// The floor's slope against gravity about each horizontal axis, within +- this (deg).
+    pub floor_tilt_deg: f64,
 }
 
 impl FaultSizes {
@@ -175,9 +179,11 @@ impl FaultSizes {
         failed_depth_frame_probability: 0.0,
         stamp_delay_s: [0.0, 0.0],
         joint_zero_deg: 0.0,
+        link_length_m: 0.0,
         backlash_deg: 0.0,
         wheel_slip_fraction: 0.0,
         wheel_radius_fraction: 0.0,
+        floor_tilt_deg: 0.0,
     };
 
     /// Every size times `k` (a probability capped at 1).
@@ -207,11 +213,13 @@ impl FaultSizes {
             FaultGroup::Latency => self.stamp_delay_s = from.stamp_delay_s.map(|t| t * k),
             FaultGroup::Arm => {
                 self.joint_zero_deg = from.joint_zero_deg * k;
+                self.link_length_m = from.link_length_m * k;
                 self.backlash_deg = from.backlash_deg * k;
             }
             FaultGroup::Base => {
                 self.wheel_slip_fraction = from.wheel_slip_fraction * k;
                 self.wheel_radius_fraction = from.wheel_radius_fraction * k;
+                self.floor_tilt_deg = from.floor_tilt_deg * k;
             }
         }
         self
@@ -242,11 +250,17 @@ impl FaultSizes {
             FaultGroup::Latency => {
                 format!("stamped {:.0}-{:.0} ms late", self.stamp_delay_s[0] * 1e3, self.stamp_delay_s[1] * 1e3)
             }
-            FaultGroup::Arm => format!("zeros +-{:.2} deg, backlash {:.2} deg", self.joint_zero_deg, self.backlash_deg),
+            FaultGroup::Arm => format!(
+                "zeros +-{:.2} deg, links +-{:.1} mm, backlash {:.2} deg",
+                self.joint_zero_deg,
+                self.link_length_m * 1e3,
+                self.backlash_deg
+            ),
             FaultGroup::Base => format!(
-                "slip +-{:.1} %, radius +-{:.1} %",
+                "slip +-{:.1} %, radius +-{:.1} %, floor +-{:.1} deg",
                 self.wheel_slip_fraction * 100.0,
-                self.wheel_radius_fraction * 100.0
+                self.wheel_radius_fraction * 100.0,
+                self.floor_tilt_deg
             ),
         }
     }
@@ -264,9 +278,11 @@ impl FaultSizes {
             ("depth_offset_m", self.depth_offset_m, 0.1),
             ("failed_depth_frame_probability", self.failed_depth_frame_probability, 1.0),
             ("joint_zero_deg", self.joint_zero_deg, 10.0),
+            ("link_length_m", self.link_length_m, 0.05),
             ("backlash_deg", self.backlash_deg, 10.0),
             ("wheel_slip_fraction", self.wheel_slip_fraction, 0.5),
             ("wheel_radius_fraction", self.wheel_radius_fraction, 0.5),
+            ("floor_tilt_deg", self.floor_tilt_deg, 10.0),
         ] {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
                 return bad(format!("`{section}.{name}` = {v}: give 0 to {max}"));
@@ -326,10 +342,15 @@ pub struct TrialFaults {
     pub joint_zero_rad: Vec<f64>,
     /// Each joint's backlash (rad).
     pub backlash_rad: f64,
+    /// Each arm joint stands this much (m) farther from its parent than the URDF says: the
+    /// links as built.
+    pub link_length_m: Vec<f64>,
     /// Each wheel's slip (fraction), left and right.
     pub wheel_slip: (f64, f64),
     /// The wheels' true radius over the nominal, minus 1.
     pub wheel_radius_error: f64,
+    /// The floor's slope against gravity about the start's x and y axes (rad).
+    pub floor_tilt_rad: [f64; 2],
 }
 
 impl TrialFaults {
@@ -370,6 +391,11 @@ impl TrialFaults {
         let wheel_radius_error = within(sizes.wheel_radius_fraction);
         let [lo, hi] = sizes.stamp_delay_s;
         let stamp_delay_s = if hi > lo { rng.random_range(lo..=hi) } else { lo };
+        // Drawn last, so that the draws above are those of a config without it.
+        let l = sizes.link_length_m;
+        let link_length_m = (0..joints).map(|_| if l > 0.0 { rng.random_range(-l..=l) } else { 0.0 }).collect();
+        let t = sizes.floor_tilt_deg.to_radians();
+        let floor_tilt_rad = [0, 1].map(|_| if t > 0.0 { rng.random_range(-t..=t) } else { 0.0 });
         TrialFaults {
             mounting_rad: [pitch, yaw, roll],
             mounting_offset_m,
@@ -382,9 +408,19 @@ impl TrialFaults {
             stamp_delay_s,
             joint_zero_rad,
             backlash_rad: sizes.backlash_deg.to_radians(),
+            link_length_m,
             wheel_slip,
             wheel_radius_error,
+            floor_tilt_rad,
         }
+    }
+
+    /// How the world built to gravity stands on the robot's floor: turned about the start's x
+    /// and y axes by the floor's slope, reversed.
+    pub fn floor_tilt(&self) -> UnitQuaternion<f64> {
+        let [x, y] = self.floor_tilt_rad;
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -x)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -y)
     }
 
     /// The camera's true optical frame in its nominal one.

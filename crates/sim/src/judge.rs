@@ -221,6 +221,13 @@ impl Judge {
         })
     }
 
+    /// The judge of this arm as built: each arm joint `link_length_m[k]` (m) farther from its
+    /// parent than the model says (the k-th joint of the arm's chain).
+    pub fn as_built(&self, link_length_m: &[f64]) -> Judge {
+        let model = self.model.with_link_length_errors(self.chain.model_joints(), link_length_m);
+        Judge { model, ..self.clone() }
+    }
+
     /// The claw's geometry the judge uses.
     pub fn claw(&self) -> &ClawGeometry {
         &self.claw

@@ -8,6 +8,7 @@
 //! Trial `k` of `rung trials --seed S` is trial 0 of `--seed S+k`: every failure reproduces
 //! alone with `rung trials --seed S+k --count 1`.
 
+use std::borrow::Cow;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -420,6 +421,15 @@ impl Simulator {
         faults
     }
 
+    /// The simulator of the robot with `faults` as it truly is built: its arm's links as long
+    /// as the faults say (the same simulator when they are as the URDF says).
+    pub fn as_built(&self, faults: &TrialFaults) -> Cow<'_, Simulator> {
+        if faults.link_length_m.iter().all(|&e| e == 0.0) {
+            return Cow::Borrowed(self);
+        }
+        Cow::Owned(Simulator { judge: self.judge.as_built(&faults.link_length_m), ..self.clone() })
+    }
+
     /// The camera of a robot with `faults`, as it truly is.
     pub fn true_camera(&self, faults: TrialFaults) -> TrueCamera {
         TrueCamera::new(&self.sensor, &self.camera_in_base, faults)
@@ -457,6 +467,8 @@ pub struct TrialRunner {
 /// A trial under way: the clock of its stages and what the report keeps.
 struct Trial<'a> {
     runner: &'a TrialRunner,
+    /// The world's side with the arm as this trial's faults build it.
+    sim: Cow<'a, Simulator>,
     world: TrialWorld,
     robot: SimRobot,
     camera: TrueCamera,
@@ -487,12 +499,13 @@ impl TrialRunner {
 
     /// Runs the trial of `seed`; `keep_evidence` keeps the start frame and plan of a failure.
     pub fn run(&self, seed: u64, keep_evidence: bool) -> Result<TrialOutcome, SimError> {
-        let world = self.sim.world(seed)?;
         let faults = self.sim.faults(seed);
+        let world = self.sim.world(seed)?.on_floor_tilted(faults.floor_tilt());
         let robot = self.sim.robot(&world, seed).with_faults(&faults);
         let camera = self.sim.true_camera(faults.clone());
         let mut trial = Trial {
             runner: self,
+            sim: self.sim.as_built(&faults),
             world,
             robot,
             camera,
@@ -586,7 +599,7 @@ fn failure(reason: FailureReason, detail: impl Into<String>) -> Failure {
 impl Trial<'_> {
     /// Fails the trial once it has run longer than its budget.
     fn check_budget(&self) -> Result<(), Failure> {
-        let budget = self.runner.sim.config.budget.trial_s;
+        let budget = self.sim.config.budget.trial_s;
         let took = self.started.elapsed().as_secs_f64();
         if took > budget {
             return Err(failure(
@@ -620,8 +633,7 @@ impl Trial<'_> {
             self.check_target(mission)?;
             command = match command {
                 Some(Command::Measure { frames, look }) => {
-                    let traced =
-                        self.timed(|t| &mut t.render_ms, |s| seen(&s.runner.sim, &s.world, &s.camera, &s.robot));
+                    let traced = self.timed(|t| &mut t.render_ms, |s| seen(&s.sim, &s.world, &s.camera, &s.robot));
                     let traced = traced.map_err(render_error)?;
                     let first = match look {
                         Look::Start => {
@@ -667,10 +679,10 @@ impl Trial<'_> {
                     let mut render_failed = None;
                     let mut robot = self.robot.clone();
                     let (camera, world, stack, seed) = (&self.camera, &self.world, &self.runner.stack, self.seed);
-                    let sim = &self.runner.sim;
+                    let sim = &self.sim;
                     let first = self.rest_frames + self.approach_frames;
                     let mut taken = 0u64;
-                    let (budget, trial_started) = (self.runner.sim.config.budget.trial_s, self.started);
+                    let (budget, trial_started) = (self.sim.config.budget.trial_s, self.started);
                     robot.drive(&plan.base_path, &observe, |at| {
                         if trial_started.elapsed().as_secs_f64() > budget {
                             // Over budget: the frames are no longer rendered; the check after
@@ -720,7 +732,7 @@ impl Trial<'_> {
         }
         match mission.ending() {
             Some(Ending::Hooked) => {
-                let verdict = self.timed(|t| &mut t.judge_ms, |s| s.runner.sim.judge.judge(&s.robot.log, &s.world));
+                let verdict = self.timed(|t| &mut t.judge_ms, |s| s.sim.judge.judge(&s.robot.log, &s.world));
                 self.outcome.figures = verdict.figures;
                 verdict.failure.map_or(Ok(()), Err)
             }
@@ -751,7 +763,7 @@ impl Trial<'_> {
                     Some(r) => (r, r.distance_to_axis(&e.centre)),
                     None => self.world.nearest_rung(&e.centre).expect("a ladder has rungs"),
                 };
-                let camera = self.world.start.isometry() * self.runner.sim.camera_in_base;
+                let camera = self.world.start.isometry() * self.sim.camera_in_base;
                 self.outcome.target = Some(TargetTruth {
                     index: rung.index,
                     diameter_mm: rung.diameter_m * 1e3,

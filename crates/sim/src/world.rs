@@ -150,6 +150,44 @@ impl TrialWorld {
         Ok(TrialWorld { ladder, rungs, obstacles, start })
     }
 
+    /// This world on a floor that is not level: everything built to gravity (the ladder, the
+    /// wall, the distractors) turned by `tilt` about the robot's start, the floor kept as the
+    /// frame's z = 0: the robot stands on it, and its odometry and its URDF are the floor's.
+    ///
+    /// ```
+    /// use nalgebra::{UnitQuaternion, Vector3};
+    /// let camera = rung_sim::mast_camera_pose(nalgebra::Point3::new(0.1, 0.0, 1.0), 0.0, 0.2, 0.0);
+    /// let level = rung_sim::TrialWorld::generate(&Default::default(), &camera, 3, 0).unwrap();
+    /// let tilt = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 1f64.to_radians());
+    /// let tilted = level.clone().on_floor_tilted(tilt);
+    /// let (a, b) = (&level.rungs[2], &tilted.rungs[2]);
+    /// assert!((tilt * a.centre - b.centre).norm() < 1e-12 && (tilt * a.axis.into_inner() - b.axis.into_inner()).norm() < 1e-12);
+    /// // The floor stays where the robot's wheels are.
+    /// let floor = |w: &rung_sim::TrialWorld| w.ladder.scene.primitives.iter().filter(|p| matches!(p.shape, rung_sim::Shape::Plane { normal, .. } if normal.z > 0.9)).count();
+    /// assert_eq!(floor(&tilted), 1);
+    /// assert!(tilted.ladder.scene.primitives.iter().zip(&level.ladder.scene.primitives).any(|(t, l)| t == l));
+    /// ```
+    pub fn on_floor_tilted(mut self, tilt: UnitQuaternion<f64>) -> TrialWorld {
+        if tilt.angle() == 0.0 {
+            return self;
+        }
+        let turn = Isometry3::from_parts(Translation3::identity(), tilt);
+        for p in &mut self.ladder.scene.primitives {
+            let floor = matches!(p.shape, Shape::Plane { normal, .. } if normal.z > 0.9);
+            if !floor {
+                p.shape = p.shape.transformed(&turn);
+            }
+        }
+        for o in &mut self.obstacles {
+            o.pose = turn * o.pose;
+        }
+        for r in &mut self.rungs {
+            r.centre = tilt * r.centre;
+            r.axis = tilt * r.axis;
+        }
+        self
+    }
+
     /// The rung whose axis passes nearest `p`, and that distance (m).
     pub fn nearest_rung(&self, p: &Point3<f64>) -> Option<(&RungGeometry, f64)> {
         self.rungs

@@ -3,7 +3,8 @@
 //! perceives by the range times tan(1 deg) before the mounting estimate and by a fraction of
 //! that after; a depth scale error moves it along the view by the scale times the range; a
 //! stamp delay moves the camera pose looked up for a moving base; a failed depth frame has
-//! no readings; lens distortion moves an image corner and leaves the centre.
+//! no readings; lens distortion moves an image corner and leaves the centre; a link 1 mm
+//! longer moves the true claw by 1 mm along it, and not the claw the robot believes.
 
 use std::sync::Arc;
 
@@ -45,7 +46,12 @@ fn faults(s: &Setup, mounting_rad: [f64; 3]) -> TrialFaults {
 
 /// Five frames at rest from the start, as the robot's driver delivers them (the URDF's pose).
 fn frames(s: &Setup, camera: &TrueCamera) -> Vec<Arc<RgbdFrame>> {
-    let traced = camera.trace(&s.world.ladder.scene, &s.world.start).unwrap();
+    frames_in(s, &s.world, camera)
+}
+
+/// Five frames at rest in `world` from its start.
+fn frames_in(s: &Setup, world: &TrialWorld, camera: &TrueCamera) -> Vec<Arc<RgbdFrame>> {
+    let traced = camera.trace(&world.ladder.scene, &world.start).unwrap();
     (0..5)
         .map(|k| {
             let f = camera.sense(&traced, SEED, k);
@@ -182,7 +188,77 @@ fn presets_and_sweeps_scale_the_realistic_sizes() {
         assert!(f.mounting_rad.iter().all(|x| x.abs() <= a));
         assert!(f.mounting_offset_m.iter().all(|x| x.abs() <= realistic.mounting_position_m));
         assert!(f.joint_zero_rad.iter().all(|x| x.abs() <= realistic.joint_zero_deg.to_radians() + 1e-12));
+        assert!(f.link_length_m.iter().all(|x| x.abs() <= realistic.link_length_m));
+        assert_eq!(f.link_length_m.len(), 6);
         assert!(f.depth_scale_error.abs() <= realistic.depth_scale_fraction);
         assert!((0.03..=0.06).contains(&f.stamp_delay_s));
     }
+}
+
+#[test]
+fn a_1_mm_longer_link_moves_the_true_claw_by_1_mm_along_it_and_the_robot_is_not_told() {
+    let s = setup();
+    let chain =
+        s.config.robot_model.chain(&s.config.robot.frames.arm_root_link, &s.config.robot.frames.tcp_link).unwrap();
+    let joints = chain.model_joints().to_vec();
+    let model = &s.config.robot_model;
+    // joint1 stands straight above the base; joint3 on the upper arm, ahead and above joint2.
+    let k3 = joints.iter().position(|&j| model.joints()[j].name == "joint3").unwrap();
+    let mut lengths = vec![0.0; joints.len()];
+    lengths[0] = 0.001;
+    lengths[k3] = -0.001;
+    let faults = TrialFaults { link_length_m: lengths, ..TrialFaults::none(joints.len()) };
+    let built = s.sim.as_built(&faults);
+    let (base, arm) = (s.world.start, s.sim.config.start.arm_rad.clone());
+    let claw = model.link_index("claw_tcp").unwrap();
+    let truth = built.judge.link_poses_at(&base, &arm)[claw].translation.vector;
+    let nominal = s.sim.judge.link_poses_at(&base, &arm)[claw].translation.vector;
+    // Each moved joint shifts everything after it along its own offset, as its parent link lies.
+    let nominal_links = s.sim.judge.link_poses_at(&base, &arm);
+    let along = |k: usize| {
+        let joint = &model.joints()[joints[k]];
+        nominal_links[joint.parent].rotation * joint.origin.translation.vector.normalize()
+    };
+    let expected = along(0) * 0.001 - along(k3) * 0.001;
+    assert!((along(0) - nalgebra::Vector3::z()).norm() < 1e-12);
+    assert!((truth - nominal - expected).norm() < 1e-9, "{:?} against {expected:?}", truth - nominal);
+    // The claw the camera sees moves with it; no error, the same simulator.
+    let drawn = |sim: &Simulator| match sim.scene_with_arm(&s.world, &base, &arm).primitives.last().unwrap().shape {
+        rung_sim::Shape::Cuboid { pose, .. } => pose.translation.vector,
+        ref other => panic!("the claw's last box drawn as {other:?}"),
+    };
+    assert!((drawn(&built) - drawn(&s.sim) - expected).norm() < 1e-9);
+    assert!(matches!(s.sim.as_built(&TrialFaults::none(joints.len())), std::borrow::Cow::Borrowed(_)));
+    // The robot's own model is the URDF's.
+    let believed = s.stack.planner.chain().fk(&arm).unwrap().translation.vector;
+    let root = base.isometry();
+    assert!(((root * nalgebra::Point3::from(believed)).coords - nominal).norm() < 1e-9);
+}
+
+#[test]
+fn on_a_floor_tilted_1_deg_the_robot_sees_the_rung_where_it_stands_from_the_floor() {
+    let s = setup();
+    let camera = s.sim.true_camera(faults(&s, [0.0; 3]));
+    let level = perceived(&s, &frames(&s, &camera));
+    let tilt = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::y_axis(), 1f64.to_radians());
+    let tilted_world = s.world.clone().on_floor_tilted(tilt);
+    let tilted = frames_in(&s, &tilted_world, &camera);
+    let seen = perceived(&s, &tilted);
+    // The rung truly moves about the robot's start by 1 deg: some 20 mm at 1.2 m, mostly down.
+    let moved = tilt * level - level;
+    assert!(moved.norm() > 0.015 && moved.z < -0.015, "{moved:?}");
+    let off = (seen - level) - moved;
+    assert!(off.norm() < 0.2 * moved.norm(), "seen moved {:?}, truly {moved:?}", seen - level);
+    // The mounting estimate reads the wall as vertical: with the floor below the image, it takes
+    // the wall's 1 deg lean against the floor for the mount's (the rungs, along the turn's
+    // axis, stay level). The last look, which sees the claw beside the rung, takes it back.
+    let detection = s
+        .stack
+        .perception
+        .detector
+        .detect(&tilted[0].depth, &rung_detect::MountingConfig::from_camera_pose(&tilted[0].camera_odom))
+        .ok();
+    let m = estimate_mounting(&tilted[0], s.stack.perception.camera(), detection.as_ref(), &s.config.hook.mounting)
+        .unwrap();
+    assert!((m.angle_deg() - 1.0).abs() < 0.5, "estimated {:.2} deg", m.angle_deg());
 }
