@@ -199,6 +199,9 @@ impl HookConfig {
         ] {
             positive_up_to(name, v, max)?;
         }
+        if !(m.floor_slope_deg.is_finite() && (0.0..=10.0).contains(&m.floor_slope_deg)) {
+            return Err(format!("`mounting.floor_slope_deg` = {}: give 0 to 10 deg", m.floor_slope_deg));
+        }
         if !(1..=64).contains(&m.pixel_step) {
             return Err(format!("`mounting.pixel_step` = {}: give 1 to 64", m.pixel_step));
         }

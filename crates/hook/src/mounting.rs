@@ -7,10 +7,16 @@
 //! error; the correction is a rotation of the camera in its mount (its yaw about gravity
 //! stays unknown: nothing level in the scene tells it).
 //!
+//! The robot's frame is its floor's, and a floor may slope against gravity: the floor the robot
+//! stands on (the horizontal plane at the camera's height below it) tells the mount alone, while
+//! walls, box sides, table tops and rungs, built to gravity, tell the mount plus the floor's
+//! slope. The slope is a second unknown under its own prior (`floor_slope_deg`), common to all of
+//! them: with the floor out of view, their reading is shared between the two by the priors.
+//!
 //! The planes are found by RANSAC on a grid of the depth image's pixels, refined by the
 //! principal axes of their inliers.
 
-use nalgebra::{Isometry3, Matrix2, Matrix3, Point3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Isometry3, Matrix2, Matrix3, Matrix4, Point3, UnitQuaternion, Vector2, Vector3, Vector4};
 use rung_detect::Detection;
 use rung_rgbd::CameraModel;
 use serde::{Deserialize, Serialize};
@@ -25,6 +31,9 @@ pub struct MountingSettings {
     pub estimate: bool,
     /// The mount's angle error the robot expects before it looks (deg, one std per axis).
     pub prior_deg: f64,
+    /// The floor's slope against gravity the robot expects (deg, one std per axis): what is
+    /// built to gravity tells the mount only to within it (0: the floor is level).
+    pub floor_slope_deg: f64,
     /// The depth image is read every this many pixels and rows for the planes...
     pub pixel_step: usize,
     /// ... within this range (m), where the sensor's noise leaves a plane's normal sharp.
@@ -218,18 +227,30 @@ pub fn estimate_mounting(
     for c in detection.map(|d| d.candidates.as_slice()).unwrap_or_default() {
         observations.push(Observation::level(&c.principal_axis, &believed, &e1, &e2, rung_std, Kind::Rung));
     }
+    // The unknowns: the mount's correction (x1, x2; the floor's normal = believed + x1 e1 +
+    // x2 e2) and the floor's slope (s1, s2; gravity = the floor's normal + s1 e1 + s2 e2). The
+    // floor under the robot observes x, everything built to gravity x + s.
+    let believed_height = frame.camera_odom.translation.vector.z;
+    let is_floor = |o: &Observation| o.below_m.is_some_and(|d| (d - believed_height).abs() <= FLOOR_MATCH_M);
+    let lift = |o: &Observation, row: &Vector2<f64>| {
+        let s = if is_floor(o) { Vector2::zeros() } else { *row };
+        Vector4::new(row.x, row.y, s.x, s.y)
+    };
     // Taken in turn, each only when it agrees with what the others so far say within three
     // standard deviations (a leaning ladder's plane is not vertical, a table edge may not be
-    // level): the first against the prior alone.
+    // level): the first against the priors alone.
     let prior = settings.prior_deg.to_radians();
-    let mut information = Matrix2::identity() / (prior * prior);
-    let mut evidence = Vector2::zeros();
+    let slope = settings.floor_slope_deg.to_radians().max(MIN_SLOPE_RAD);
+    let mut information =
+        Matrix4::from_diagonal(&Vector4::new(prior.powi(-2), prior.powi(-2), slope.powi(-2), slope.powi(-2)));
+    let mut evidence = Vector4::zeros();
     let mut counts = [0usize; 3];
     let mut floor_distance_m: Option<f64> = None;
     for o in &observations {
         let covariance = information.try_inverse()?;
         let x = covariance * evidence;
         let agrees = o.rows.iter().all(|(row, target)| {
+            let row = lift(o, row);
             let spread = (o.std * o.std + (row.transpose() * covariance * row)[0]).sqrt();
             (row.dot(&x) - target).abs() <= 3.0 * spread
         });
@@ -238,6 +259,7 @@ pub fn estimate_mounting(
         }
         let w = 1.0 / (o.std * o.std);
         for (row, target) in &o.rows {
+            let row = lift(o, row);
             information += w * row * row.transpose();
             evidence += w * row * *target;
         }
@@ -251,9 +273,11 @@ pub fn estimate_mounting(
     }
     let covariance = information.try_inverse()?;
     let x = covariance * evidence;
-    let gravity = (believed + e1 * x.x + e2 * x.y).normalize();
-    let correction = UnitQuaternion::rotation_between(&gravity, &believed).unwrap_or_else(UnitQuaternion::identity);
-    let std_rad = covariance.symmetric_eigen().eigenvalues.max().max(0.0).sqrt();
+    let floor_normal = (believed + e1 * x.x + e2 * x.y).normalize();
+    let correction =
+        UnitQuaternion::rotation_between(&floor_normal, &believed).unwrap_or_else(UnitQuaternion::identity);
+    let mount: Matrix2<f64> = covariance.fixed_view::<2, 2>(0, 0).into_owned();
+    let std_rad = mount.symmetric_eigen().eigenvalues.max().max(0.0).sqrt();
     Some(MountingEstimate {
         correction,
         std_rad,
@@ -290,6 +314,15 @@ pub fn mounting_from_scene(
     }
     mounting
 }
+
+/// A horizontal plane this close (m) to the camera's believed height above the floor is the
+/// floor the robot stands on: the mount's position is known to a centimetre, and tables and
+/// shelves stand far higher.
+const FLOOR_MATCH_M: f64 = 0.1;
+
+/// The floor's slope prior is never tighter than this (rad): a level floor pins the slope
+/// without making the information matrix singular.
+const MIN_SLOPE_RAD: f64 = 1e-6;
 
 /// What an observation of gravity comes from.
 #[derive(Debug, Clone, Copy)]
@@ -334,10 +367,18 @@ mod tests {
     /// A depth image of a wall `d` m ahead of a camera truly pitched down by `pitch` (rad),
     /// and of the floor `h` m below it.
     fn wall_and_floor(camera: &CameraModel, pitch: f64, d: f64, h: f64) -> DepthImage {
+        sloped_wall_and_floor(camera, pitch, 0.0, d, h)
+    }
+
+    /// Like [`wall_and_floor`], the wall's top leaning `lean` (rad) toward the camera against
+    /// the floor (away when negative): a wall built to gravity on a floor sloping by `lean`.
+    fn sloped_wall_and_floor(camera: &CameraModel, pitch: f64, lean: f64, d: f64, h: f64) -> DepthImage {
         let mut depth = DepthImage::new(camera.width, camera.height);
-        // In the true optical frame: forward (world x) and down (world -z).
+        // In the true optical frame: down (the floor's -z) and the wall's normal, forward (the
+        // floor's x) turned by the lean.
         let down = Vector3::new(0.0, pitch.cos(), pitch.sin());
-        let forward = Vector3::new(0.0, -pitch.sin(), pitch.cos());
+        let level = Vector3::new(0.0, -pitch.sin(), pitch.cos());
+        let forward = level * lean.cos() + down * lean.sin();
         for v in 0..camera.height {
             for u in 0..camera.width {
                 let ray = camera.ray(u as f64, v as f64);
@@ -378,6 +419,43 @@ mod tests {
         let error = seen.angle(&truth).to_degrees();
         assert!(error < 0.05, "gravity off by {error} deg after the correction of {} deg", m.angle_deg());
         assert!((m.angle_deg() - 1.0).abs() < 0.05, "{}", m.angle_deg());
+    }
+
+    /// The believed camera of the tests: 1 m above the floor, pitched 0.2 rad down.
+    fn believed_frame(depth: DepthImage) -> RgbdFrame {
+        let optical = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.2)
+            * UnitQuaternion::from_matrix(&Matrix3::new(0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0));
+        RgbdFrame {
+            depth,
+            color: None,
+            camera_odom: Isometry3::from_parts(Vector3::new(0.0, 0.0, 1.0).into(), optical),
+            stamp_ns: 0,
+        }
+    }
+
+    #[test]
+    fn on_a_sloping_floor_the_floor_in_view_gives_the_mount_and_a_wall_alone_a_share_of_its_lean() {
+        let camera = CameraModel::pinhole(160, 120, 142.6, 142.6, 79.5, 59.5);
+        // The camera truly 1 deg more pitched than the URDF says against the floor; the wall,
+        // built to gravity, leans 1 deg away from the camera against the floor.
+        let (mount, lean) = (1f64.to_radians(), -1f64.to_radians());
+        let mut s = settings();
+        s.pixel_step = 2;
+        let both = believed_frame(sloped_wall_and_floor(&camera, 0.2 + mount, lean, 2.2, 1.0));
+        let m = estimate_mounting(&both, &camera, None, &s).unwrap();
+        assert_eq!((m.vertical_planes, m.horizontal_planes), (1, 1), "{m:?}");
+        assert!((m.angle_deg() - 1.0).abs() < 0.1, "{} deg with the floor in view", m.angle_deg());
+        // A level-floor model splits the two: the wall's 2 deg against the floor's 1.
+        let level = MountingSettings { floor_slope_deg: 0.0, ..s };
+        let l = estimate_mounting(&both, &camera, None, &level).unwrap();
+        assert!(l.angle_deg() > 1.2, "{} deg believing the floor level", l.angle_deg());
+        // The wall alone (the floor 100 m down, out of range) reads mount + lean, 2 deg, of
+        // which the priors give the mount 2^2 / (2^2 + 1^2).
+        let wall = believed_frame(sloped_wall_and_floor(&camera, 0.2 + mount, lean, 2.2, 100.0));
+        let w = estimate_mounting(&wall, &camera, None, &s).unwrap();
+        assert_eq!(w.horizontal_planes, 0);
+        let share = s.prior_deg.powi(2) / (s.prior_deg.powi(2) + s.floor_slope_deg.powi(2));
+        assert!((w.angle_deg() - 2.0 * share).abs() < 0.1, "{} deg from the wall alone", w.angle_deg());
     }
 
     #[test]

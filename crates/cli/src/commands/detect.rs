@@ -71,6 +71,8 @@ fn frame_mountings<'a>(
 ) -> impl Fn(&FrameRow, &DepthImage) -> MountingConfig + Sync + 'a {
     let mut settings = rung_hook::HookConfig::default().mounting;
     settings.prior_deg = prior_deg.max(1e-3);
+    // A folder of frames has no robot on a floor: its mounting is the camera's against gravity.
+    settings.floor_slope_deg = 0.0;
     settings.class_tolerance_deg = (1.5 * prior_deg).clamp(settings.class_tolerance_deg, 40.0);
     move |row, depth| {
         let given = MOUNTING_COLUMNS.iter().all(|c| dataset.column(row, c).is_some_and(|t| !t.trim().is_empty()));
