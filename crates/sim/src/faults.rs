@@ -6,7 +6,7 @@
 //!
 //! Each size is the half-width of a uniform draw (`stamp_delay_s` an interval); `realistic` is
 //! the sizes as written, `harsh` twice them, and a sensitivity sweep scales one group alone.
-//! Where each size comes from is written beside it in config/trials.toml and docs/robot.md.
+//! Where each size comes from is written beside it in config/trials.toml.
 
 use std::fmt;
 use std::str::FromStr;

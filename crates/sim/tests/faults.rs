@@ -82,6 +82,13 @@ fn perceived(s: &Setup, frames: &[Arc<RgbdFrame>]) -> Point3<f64> {
     p.estimate(&pairs).unwrap().estimate.centre
 }
 
+/// The robot's mounting estimate from `frame` and the rungs detected in it.
+fn mounting(s: &Setup, frame: &RgbdFrame) -> rung_hook::MountingEstimate {
+    let believed = rung_detect::MountingConfig::from_camera_pose(&frame.camera_odom);
+    let detection = s.stack.perception.detector.detect(&frame.depth, &believed).ok();
+    estimate_mounting(frame, s.stack.perception.camera(), detection.as_ref(), &s.config.hook.mounting).unwrap()
+}
+
 #[test]
 fn a_1_deg_pitch_moves_the_rung_by_its_range_times_tan_1_deg_and_the_mounting_estimate_takes_it_back() {
     let s = setup();
@@ -102,14 +109,7 @@ fn a_1_deg_pitch_moves_the_rung_by_its_range_times_tan_1_deg_and_the_mounting_es
     // than the URDF says, sees the rung lower than it is.
     assert!(before.z < truth.z - 0.7 * expected, "{before} against {truth}");
     // The robot's answer: its mounting from the wall and the rungs, applied to every pose.
-    let detection = s
-        .stack
-        .perception
-        .detector
-        .detect(&pitched[0].depth, &rung_detect::MountingConfig::from_camera_pose(&pitched[0].camera_odom))
-        .ok();
-    let m = estimate_mounting(&pitched[0], s.stack.perception.camera(), detection.as_ref(), &s.config.hook.mounting)
-        .unwrap();
+    let m = mounting(&s, &pitched[0]);
     assert!((m.angle_deg() - 1.0).abs() < 0.3, "estimated {:.2} deg of the 1 deg", m.angle_deg());
     let corrected: Vec<_> =
         pitched.iter().map(|f| Arc::new(RgbdFrame { camera_odom: m.apply(&f.camera_odom), ..(**f).clone() })).collect();
@@ -249,16 +249,11 @@ fn on_a_floor_tilted_1_deg_the_robot_sees_the_rung_where_it_stands_from_the_floo
     assert!(moved.norm() > 0.015 && moved.z < -0.015, "{moved:?}");
     let off = (seen - level) - moved;
     assert!(off.norm() < 0.2 * moved.norm(), "seen moved {:?}, truly {moved:?}", seen - level);
-    // The mounting estimate reads the wall as vertical: with the floor below the image, it takes
-    // the wall's 1 deg lean against the floor for the mount's (the rungs, along the turn's
-    // axis, stay level). The last look, which sees the claw beside the rung, takes it back.
-    let detection = s
-        .stack
-        .perception
-        .detector
-        .detect(&tilted[0].depth, &rung_detect::MountingConfig::from_camera_pose(&tilted[0].camera_odom))
-        .ok();
-    let m = estimate_mounting(&tilted[0], s.stack.perception.camera(), detection.as_ref(), &s.config.hook.mounting)
-        .unwrap();
-    assert!((m.angle_deg() - 1.0).abs() < 0.5, "estimated {:.2} deg", m.angle_deg());
+    // The mounting estimate reads the wall as vertical: with the floor below the image, the
+    // wall's 1 deg lean against the floor is shared between the mount and the floor's slope by
+    // their priors, most of it to the mount (the rungs, along the turn's axis, stay level).
+    let m = mounting(&s, &tilted[0]);
+    let (prior, slope) = (s.config.hook.mounting.prior_deg, s.config.hook.mounting.floor_slope_deg);
+    let share = prior.powi(2) / (prior.powi(2) + slope.powi(2));
+    assert!((m.angle_deg() - share).abs() < 0.35, "estimated {:.2} deg", m.angle_deg());
 }
