@@ -1,8 +1,9 @@
 //! Errors of the world that the robot is not told, drawn per trial (`[faults]` in
 //! config/trials.toml): the camera's mounting and intrinsics, the depth's scale, offset and
 //! failed frames, the images' stamps, the arm's joint zeros, link lengths and backlash, the
-//! wheels' slip and radius, the floor's slope. The robot is given the nominal values (the URDF, the nominal `camera_info`, its
-//! odometry); the simulator renders and moves with the drawn ones.
+//! wheels' slip and radius, the floor's slope. The robot is given the nominal values (the URDF,
+//! the nominal `camera_info`, its odometry, a level floor); the simulator renders and moves with
+//! the drawn ones.
 //!
 //! Each size is the half-width of a uniform draw (`stamp_delay_s` an interval); `realistic` is
 //! the sizes as written, `harsh` twice them, and a sensitivity sweep scales one group alone.
