@@ -254,17 +254,28 @@ pub struct ClawLook {
     /// The views taken, lowest first: the claw is raised to the next height up when it is not
     /// registered.
     pub views: Vec<ClawView>,
-    /// The claw's offset from where the arm's model puts it (odom, m), from the view that
-    /// registered it; `None` when none did.
-    pub claw_offset: Option<Vector3<f64>>,
-    /// Frames in which the claw was registered, over every view.
-    pub claw_frames: usize,
-    /// Frames in which the rung was seen beside it, over every view.
-    pub rung_frames: usize,
     /// How far the look moved the rung across its axis (m).
     pub correction_m: f64,
     /// Why the claw was not registered, when no view registered it (the last frame's reason).
     pub failure: Option<String>,
+}
+
+impl ClawLook {
+    /// The claw's offset from where the arm's model puts it (odom, m), from the view that
+    /// registered it; `None` when none did.
+    pub fn claw_offset(&self) -> Option<Vector3<f64>> {
+        self.views.iter().find_map(|v| v.offset)
+    }
+
+    /// Frames in which the claw was registered, over every view.
+    pub fn claw_frames(&self) -> usize {
+        self.views.iter().map(|v| v.claw_frames).sum()
+    }
+
+    /// Frames in which the rung was seen beside it, over every view.
+    pub fn rung_frames(&self) -> usize {
+        self.views.iter().map(|v| v.rung_frames).sum()
+    }
 }
 
 /// The last look while it is being taken: the views so far and the rung seen in them.
@@ -863,16 +874,12 @@ impl<'a> Mission<'a> {
     /// where the arm holds the claw.
     fn hook_after_claw_look(&mut self, robot: RobotSnapshot, estimate: RungEstimate) -> Command {
         let progress = std::mem::take(&mut self.claw_look);
-        let offset = progress.views.iter().find_map(|v| v.offset);
         let axis = estimate.axis.into_inner();
-        let mut look = ClawLook {
-            claw_frames: progress.views.iter().map(|v| v.claw_frames).sum(),
-            rung_frames: progress.rungs.len(),
-            views: progress.views,
-            claw_offset: offset,
-            correction_m: 0.0,
-            failure: if offset.is_none() { progress.failure } else { None },
-        };
+        let mut look = ClawLook { views: progress.views, correction_m: 0.0, failure: None };
+        let offset = look.claw_offset();
+        if offset.is_none() {
+            look.failure = progress.failure;
+        }
         let mut corrected = estimate.clone();
         if let Some(offset) = offset {
             let rungs = &progress.rungs;
@@ -888,9 +895,9 @@ impl<'a> Mission<'a> {
             tracing::info!(
                 "mission: claw seen {:.1} mm off the arm's model in {} frames of {} views, the rung in {} frames; the rung moved {:.1} mm",
                 offset.norm() * 1e3,
-                look.claw_frames,
+                look.claw_frames(),
                 look.views.len(),
-                look.rung_frames,
+                look.rung_frames(),
                 look.correction_m * 1e3
             );
         } else {

@@ -228,10 +228,10 @@ fn a_rung_in_front_is_measured_approached_re_planned_and_hooked() {
     assert!(plan.start.x_m > 0.2, "{:?}", plan.start);
     // The claw was seen where the arm's model puts it, in every frame of the look.
     let look = r.claw_look.as_ref().unwrap();
-    assert_eq!(look.claw_frames, 3, "{look:?}");
+    assert_eq!(look.claw_frames(), 3, "{look:?}");
     // One view, at the lowest height that puts the claw in the image.
     assert_eq!(look.views.len(), 1, "{look:?}");
-    assert!(look.claw_offset.unwrap().norm() < 1.5e-3, "{look:?}");
+    assert!(look.claw_offset().unwrap().norm() < 1.5e-3, "{look:?}");
 }
 
 #[test]
@@ -245,7 +245,7 @@ fn the_last_look_moves_the_rung_by_the_claw_s_offset_from_the_arm_s_model() {
     assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
     let r = mission.record();
     let look = r.claw_look.as_ref().unwrap();
-    let offset = look.claw_offset.unwrap();
+    let offset = look.claw_offset().unwrap();
     assert!((offset - robot.claw_offset).norm() < 1.5e-3, "{look:?}");
     // The hook aims the arm's model at the rung moved the other way: where the true claw
     // then goes is the rung.
@@ -265,7 +265,7 @@ fn without_the_claw_in_view_the_hook_goes_on_from_the_estimate() {
     robot.play(&mut mission, TargetChoice::Detected);
     assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
     let look = mission.record().claw_look.clone().unwrap();
-    assert_eq!(look.claw_frames, 0);
+    assert_eq!(look.claw_frames(), 0);
     assert!(look.failure.is_some() && look.correction_m == 0.0, "{look:?}");
     // Not registered at the lowest height in view, the claw was raised to each next one.
     assert!(look.views.len() >= 2, "{look:?}");

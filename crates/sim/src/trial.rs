@@ -225,7 +225,7 @@ impl From<&rung_hook::ClawLook> for ClawLookOutcome {
                     rung_frames: v.rung_frames,
                 })
                 .collect(),
-            offset_mm: look.claw_offset.map(mm),
+            offset_mm: look.claw_offset().map(mm),
             correction_mm: look.correction_m * 1e3,
         }
     }
