@@ -150,6 +150,9 @@ fn calibrate_across_the_baseline_prints_residuals_and_warns_what_is_missing() {
     assert!(!both.contains("no frames across the sensor's baseline"), "{both}");
     let saved = std::fs::read_to_string(dir.join("hv.toml")).unwrap();
     assert!(saved.contains("[shadow_border]") && saved.contains("correlation_window_px = 9.0"), "{saved}");
+    // Two frames per placement: the scatter between placements beyond their frames' spread.
+    assert!(both.contains("placement scatter beyond the frames' spread"), "{both}");
+    assert!(saved.contains("[placement_scatter]") && saved.contains("across_baseline_px"), "{saved}");
     // Horizontal frames only: no orientation term, and a warning that says what to record.
     let alone = ok(&["calibrate", s(&horizontal), "-o", s(&dir.join("h.toml")), "--plots", s(&dir)]);
     assert!(alone.contains("warning: no frames across the sensor's baseline"), "{alone}");

@@ -8,8 +8,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    fit_powers, group_by_gaps, mean_std, CylinderError, IntrinsicsModel, PointCountMeasurement, PolyFit,
-    ProjectorGeometry, SensorLosses,
+    fit_powers, group_by_gaps, mean_std, CylinderError, IntrinsicsModel, PlacementScatter, PointCountMeasurement,
+    PolyFit, ProjectorGeometry, SensorLosses,
 };
 
 /// One calibration frame: the true diameter and what the counter measured.
@@ -104,6 +104,12 @@ pub struct Calibration {
     /// paper's horizontal protocol): then the count is taken as the same for every orientation.
     #[serde(default)]
     pub shadow_border: Option<ShadowBorderTerms>,
+    /// How far the count's placements scatter beyond their frames' spread (measured by
+    /// `rung calibrate` from the calibration's placements; eq. 3 floors the count's std with
+    /// it). `None` in calibrations made before it was measured: then
+    /// `FusionConfig::point_std_floor_px` applies.
+    #[serde(default)]
+    pub placement_scatter: Option<PlacementScatter>,
     /// Per-distance lines of the frames along the baseline (Fig. 3).
     pub lines: Vec<DistanceLine>,
 }
@@ -274,6 +280,7 @@ impl Calibration {
                 zs.iter().cloned().fold(0.0, f64::max),
             ],
             shadow_border,
+            placement_scatter: None,
             lines,
         };
         let residuals_mm = samples
@@ -290,7 +297,7 @@ impl Calibration {
     /// let c = rung_cylinder::Calibration {
     ///     sphere_diameter_m: 0.16, focal_px2: 570.0 * 570.0, inclination_corrected: true,
     ///     slope_m_per_point: [0.0, 0.0, 2e-5], intercept_m: [0.0, 1e-3, 0.0],
-    ///     distance_range_m: [0.8, 1.6], shadow_border: None, lines: vec![],
+    ///     distance_range_m: [0.8, 1.6], shadow_border: None, placement_scatter: None, lines: vec![],
     /// };
     /// // w = 2e-5 * 1.0^2 * 1000 points + 1e-3 * 1.0 = 0.021 m, a diameter 1 % wider.
     /// let d = c.diameter_from(1000.0, 1.0);
@@ -337,8 +344,14 @@ impl Calibration {
         let config_error = |message: String| CylinderError::Config { path: path.to_path_buf(), message };
         let text = std::fs::read_to_string(path)
             .map_err(|e| config_error(format!("{e} (run `rung calibrate` to make one)")))?;
+        Self::load_str(&text, path)
+    }
+
+    /// Parses the text of a calibration TOML read from `path` (named in errors).
+    fn load_str(text: &str, path: &Path) -> Result<Self, CylinderError> {
+        let config_error = |message: String| CylinderError::Config { path: path.to_path_buf(), message };
         let c: Calibration =
-            toml::from_str(&text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
+            toml::from_str(text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
         if !(c.sphere_diameter_m > 0.0 && c.focal_px2 > 0.0)
             || c.slope_m_per_point.iter().chain(&c.intercept_m).any(|x| !x.is_finite())
         {
@@ -346,6 +359,13 @@ impl Calibration {
                 "not a usable calibration (non-positive sphere or focal, or a non-finite coefficient); recalibrate"
                     .into(),
             ));
+        }
+        if let Some(p) = &c.placement_scatter {
+            if ![p.along_baseline_px, p.across_baseline_px].iter().all(|x| x.is_finite() && *x >= 0.0) {
+                return Err(config_error(
+                    "placement_scatter must be zero or positive pixels (along_baseline_px, across_baseline_px); recalibrate or delete the section".into(),
+                ));
+            }
         }
         Ok(c)
     }
@@ -496,6 +516,18 @@ mod tests {
         let path = dir.join("calibration.toml");
         fit.calibration.save(&path).unwrap();
         assert_eq!(Calibration::load(&path).unwrap(), fit.calibration);
+        // With the placement scatter `rung calibrate` measures, and without it (older files).
+        let scatter = PlacementScatter { along_baseline_px: 0.55, across_baseline_px: 0.61 };
+        let measured = Calibration { placement_scatter: Some(scatter), ..fit.calibration.clone() };
+        measured.save(&path).unwrap();
+        assert_eq!(Calibration::load(&path).unwrap(), measured);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let older: String = text.split("[placement_scatter]").next().unwrap().to_string()
+            + &text.split_once("across_baseline_px = 0.61\n").unwrap().1;
+        assert_eq!(Calibration::load_str(&older, &path).unwrap(), fit.calibration);
+        let negative = text.replace("along_baseline_px = 0.55", "along_baseline_px = -0.55");
+        let e = Calibration::load_str(&negative, &path).unwrap_err().to_string();
+        assert!(e.contains("placement_scatter"), "{e}");
         std::fs::write(&path, "sphere_diameter_m = 0.16\n").unwrap();
         let e = Calibration::load(&path).unwrap_err().to_string();
         assert!(e.contains("calibration.toml") && e.contains("missing field"), "{e}");

@@ -155,7 +155,16 @@ pub struct FusionConfig {
     /// pixel phase and the same neighbouring edges, so their spread misses the error of
     /// locating an outline pair, which is fixed in pixels and so grows with distance.
     pub edge_std_floor_px: f64,
+    /// The point count's standard deviation is also at least this many pixels of width at the
+    /// sphere's range, where the calibration does not measure it (see
+    /// [`crate::PlacementScatter`]): a still scene's outline is decided pixel by pixel, the same
+    /// in every frame, so for an outline along the pixel grid each edge's rounding, uniform over
+    /// a pixel, is shared by the frames of one approach; two edges give `sqrt(2 / 12)` px.
+    pub point_std_floor_px: f64,
 }
+
+/// Two edges rounded to the pixel grid, each uniform over a pixel: `sqrt(2 / 12)` px of width.
+const POINT_STD_FLOOR_PX: f64 = 0.408;
 
 impl Default for FusionConfig {
     fn default() -> Self {
@@ -165,6 +174,7 @@ impl Default for FusionConfig {
             point_std_floor_m: 0.0003,
             edge_std_floor_m: 0.0003,
             edge_std_floor_px: 0.5,
+            point_std_floor_px: POINT_STD_FLOOR_PX,
         }
     }
 }
@@ -313,6 +323,9 @@ impl FusionConfig {
         }
         if self.edge_std_floor_px.is_nan() || self.edge_std_floor_px < 0.0 {
             return Err("edge_std_floor_px must be zero or positive (pixels)".into());
+        }
+        if self.point_std_floor_px.is_nan() || self.point_std_floor_px < 0.0 {
+            return Err("point_std_floor_px must be zero or positive (pixels)".into());
         }
         if !(self.point_std_floor_m > 0.0 && self.edge_std_floor_m > 0.0) {
             return Err("point_std_floor_m and edge_std_floor_m must be positive (metres), or a method with one frame takes all the weight".into());

@@ -17,6 +17,10 @@ pub struct FrameDiameters {
     /// One pixel at the axis's range for the edge estimate (range / fx), m: with
     /// `FusionConfig::edge_std_floor_px` it floors the edge method's std in eq. 3.
     pub edge_pixel_m: Option<f64>,
+    /// The point count's placement scatter at this frame's range, m (a
+    /// [`crate::PlacementScatter`] or `FusionConfig::point_std_floor_px` in pixels, times
+    /// range / fx): it floors the count's std in eq. 3.
+    pub point_floor_m: Option<f64>,
 }
 
 /// Whether a frame's point count enters the fusion.
@@ -68,7 +72,7 @@ pub struct Fusion {
 ///
 /// ```
 /// use rung_cylinder::{fuse, FrameDiameters};
-/// let f = |p: f64, e: f64| FrameDiameters { point_m: Some(p), points: Some(300), edge_m: Some(e), edge_pixel_m: None };
+/// let f = |p: f64, e: f64| FrameDiameters { point_m: Some(p), points: Some(300), edge_m: Some(e), edge_pixel_m: None, point_floor_m: None };
 /// let frames = [f(0.020, 0.0180), f(0.018, 0.0182), f(0.022, 0.0181)];
 /// let fused = fuse(&frames, &Default::default()).unwrap();
 /// // s_p = 2 mm, s_e = 0.1 mm (floored to 0.3 mm): w_p = 0.09 / (0.09 + 4) = 0.022.
@@ -101,9 +105,20 @@ pub fn fuse(frames: &[FrameDiameters], config: &FusionConfig) -> Result<Fusion, 
             config.edge_std_floor_m.max(config.edge_std_floor_px * pixels.iter().sum::<f64>() / pixels.len() as f64)
         }
     };
+    // The count's floor: its placement scatter at the window's mean range, over its valid frames.
+    let floors: Vec<f64> = frames
+        .iter()
+        .zip(&verdicts)
+        .filter(|(_, v)| v.0 == PointVerdict::Valid)
+        .filter_map(|(f, _)| f.point_floor_m)
+        .collect();
+    let point_floor_m = match floors.is_empty() {
+        true => config.point_std_floor_m,
+        false => config.point_std_floor_m.max(floors.iter().sum::<f64>() / floors.len() as f64),
+    };
     let weights = |point: &Option<MethodStats>, edge: &Option<MethodStats>| match (point, edge) {
         (Some(p), Some(e)) => {
-            let (vp, ve) = (p.std_m.max(config.point_std_floor_m).powi(2), e.std_m.max(edge_floor_m).powi(2));
+            let (vp, ve) = (p.std_m.max(point_floor_m).powi(2), e.std_m.max(edge_floor_m).powi(2));
             Some((ve / (ve + vp), vp / (ve + vp)))
         }
         (Some(_), None) => Some((1.0, 0.0)),
@@ -141,7 +156,7 @@ pub fn fuse(frames: &[FrameDiameters], config: &FusionConfig) -> Result<Fusion, 
 ///
 /// ```
 /// use rung_cylinder::{point_verdicts, FrameDiameters, PointVerdict};
-/// let f = |n: usize| FrameDiameters { point_m: Some(0.02), points: Some(n), edge_m: None, edge_pixel_m: None };
+/// let f = |n: usize| FrameDiameters { point_m: Some(0.02), points: Some(n), edge_m: None, edge_pixel_m: None, point_floor_m: None };
 /// let v = point_verdicts(&[f(300), f(40), f(310)], &Default::default());
 /// assert_eq!((v[0], v[1]), (PointVerdict::Valid, PointVerdict::FewPoints { points: 40, median: 300.0 }));
 /// ```
@@ -178,6 +193,7 @@ mod tests {
             points,
             edge_m: edge_mm.map(|d| d * 1e-3),
             edge_pixel_m: None,
+            point_floor_m: None,
         }
     }
 
@@ -190,6 +206,31 @@ mod tests {
         let (vp, ve) = (4.0, 1.3f64 * 1.3);
         assert!((fused.weight_point - ve / (ve + vp)).abs() < 1e-9, "{}", fused.weight_point);
         assert!((fused.diameter_m * 1e3 - (19.0 * ve + 18.2 * vp) / (ve + vp)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_counts_placement_floor_shifts_the_weight_to_the_edges() {
+        // Counts that agree to 0.1 mm frame to frame, but whose placement scatter is 1.2 mm (the
+        // outline the frames share); edges 18.0 +- 0.5 mm (floored 0.3 mm, no pixel floor).
+        let f = |p: f64, e: f64, floor: Option<f64>| FrameDiameters {
+            point_floor_m: floor,
+            ..frame(Some(p), Some(300), Some(e))
+        };
+        let plain = [f(19.9, 17.5, None), f(20.0, 18.0, None), f(20.1, 18.5, None)];
+        let config = FusionConfig { point_std_floor_m: 1e-5, ..Default::default() };
+        let before = fuse(&plain, &config).unwrap();
+        // Without the floor the count's 0.1 mm spread takes 96 % of the weight.
+        assert!((before.weight_point - 0.25 / 0.26).abs() < 1e-9, "{}", before.weight_point);
+        let floored = [f(19.9, 17.5, Some(0.0012)), f(20.0, 18.0, Some(0.0012)), f(20.1, 18.5, Some(0.0012))];
+        let after = fuse(&floored, &config).unwrap();
+        let (vp, ve) = (1.44, 0.25);
+        assert!((after.weight_point - ve / (vp + ve)).abs() < 1e-9, "{}", after.weight_point);
+        assert!((after.diameter_m * 1e3 - (20.0 * ve + 18.0 * vp) / (vp + ve)).abs() < 1e-9);
+        // A frame whose count failed does not bring its floor: the count keeps its 1.2 mm against
+        // the edges' 0.354 mm (17.5 and 18.0), not 50 mm.
+        let mixed = [f(19.9, 17.5, Some(0.0012)), FrameDiameters { point_m: None, ..f(0.0, 18.0, Some(0.05)) }];
+        let mixed = fuse(&mixed, &config).unwrap();
+        assert!((mixed.weight_point - 0.125 / 1.565).abs() < 1e-9, "{}", mixed.weight_point);
     }
 
     #[test]

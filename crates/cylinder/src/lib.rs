@@ -20,6 +20,7 @@ mod fusion;
 mod gaps;
 mod intrinsics;
 mod model;
+mod placement_scatter;
 mod point_count;
 mod representative;
 mod residuals;
@@ -41,6 +42,7 @@ pub use fusion::{fuse, point_verdicts, FrameDiameters, FrameVerdict, Fusion, Met
 pub use gaps::undecided_share;
 pub use intrinsics::{IntrinsicsModel, SensorLosses};
 pub use model::DiameterModel;
+pub use placement_scatter::{PlacementResiduals, PlacementScatter};
 pub use point_count::{PointCountMeasurement, PointCounter, CENTROID_DEPTH_FRACTION, MIN_BACKGROUND_READINGS};
 pub use representative::{representative_point, RepresentativePoint};
 pub use residuals::{

@@ -73,7 +73,12 @@ impl DiameterEstimator {
             .collect();
         let mut diameters: Vec<FrameDiameters> = measured
             .iter()
-            .map(|(m, d)| FrameDiameters { point_m: *d, points: points_of(m), edge_m: None, edge_pixel_m: None })
+            .map(|(m, d)| FrameDiameters {
+                point_m: *d,
+                points: points_of(m),
+                point_floor_m: m.as_ref().ok().map(|m| self.point_floor_m(m)),
+                ..Default::default()
+            })
             .collect();
         let verdicts = point_verdicts(&diameters, &self.fusion);
         let mut edges: Vec<Option<Result<EdgeEstimate, CylinderError>>> = Vec::with_capacity(frames.len());
@@ -112,6 +117,13 @@ impl DiameterEstimator {
             .map(|(((measurement, point_m), edge), verdict)| FrameEstimate { measurement, point_m, edge, verdict })
             .collect();
         WindowEstimate { frames, fusion }
+    }
+
+    /// The floor of a measurement's point-count std in eq. 3, m: the placement scatter the
+    /// calibration measured, else `FusionConfig::point_std_floor_px`, at its range.
+    fn point_floor_m(&self, m: &PointCountMeasurement) -> f64 {
+        let px = self.model.placement_scatter_px(m).unwrap_or(self.fusion.point_std_floor_px);
+        px * m.distance_m / self.counter.camera.fx
     }
 }
 

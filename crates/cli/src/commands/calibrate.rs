@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use rung_cylinder::{
     mean_std, residual_structure, AccuracyTable, Calibration, CalibrationOptions, CalibrationSample, Measured,
-    PointCounter, ResidualUnit, ALONG_BASELINE_BELOW, PRACTICAL_MM, SIGNIFICANCE,
+    PlacementResiduals, PlacementScatter, PointCounter, ResidualUnit, ALONG_BASELINE_BELOW, PRACTICAL_MM,
+    SIGNIFICANCE,
 };
 use rung_rgbd::Dataset;
 
@@ -120,12 +121,14 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let samples: Vec<CalibrationSample> = counted.iter().map(|c| c.sample).collect();
     let options =
         CalibrationOptions { distance_gap_m: args.distance_gap_m, geometry: config.projector, ..Default::default() };
-    let fit = Calibration::fit(
+    let mut fit = Calibration::fit(
         &samples,
         config.point_count.sphere_diameter_m,
         config.point_count.correct_inclination,
         options,
     )?;
+    let fx = camera.as_ref().map_or(0.0, |c| c.fx);
+    fit.calibration.placement_scatter = placement_scatter(&counted, &fit.residuals_mm, fx);
     let c = &fit.calibration;
 
     println!("\nFig. 3: per distance, effective width w = slope * points + intercept (frames along the baseline)");
@@ -178,6 +181,15 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let (mean, std) = mean_std(&fit.residuals_mm);
     let worst = fit.residuals_mm.iter().fold(0.0f64, |a, r| a.max(r.abs()));
     println!("        residuals per frame: mean {mean:+.3} mm, std {std:.3} mm, worst {worst:.3} mm");
+    match &c.placement_scatter {
+        Some(s) => println!(
+            "        placement scatter beyond the frames' spread: {:.2} px of width along the baseline, {:.2} px across it\n        (eq. 3 takes the count's std as at least this at the sphere's range: the frames of one placement share its outline)",
+            s.along_baseline_px, s.across_baseline_px
+        ),
+        None => println!(
+            "        placement scatter: not measured (no placement with two or more frames); eq. 3 uses [fusion] point_std_floor_px"
+        ),
+    }
 
     let units = measurement_residuals(&counted, &fit.residuals_mm);
     let warnings = print_residuals(&units, args.distance_gap_m, c.shadow_border.is_some());
@@ -195,6 +207,29 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         println!("{warnings} warning(s) above: see `rung calibrate --help` for the protocol");
     }
     Ok(())
+}
+
+/// The count's scatter between placements beyond what their frames' spread explains.
+fn placement_scatter(counted: &[Counted], residuals_mm: &[f64], fx_px: f64) -> Option<PlacementScatter> {
+    let mut groups: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for (i, c) in counted.iter().enumerate() {
+        groups.entry(c.measurement.as_str()).or_default().push(i);
+    }
+    let frames: Vec<(Vec<f64>, f64, f64)> = groups
+        .values()
+        .map(|idx| {
+            let k = idx.len() as f64;
+            let residuals = idx.iter().map(|&i| residuals_mm[i]).collect();
+            let distance = idx.iter().map(|&i| counted[i].sample.distance_m).sum::<f64>() / k;
+            let border = idx.iter().map(|&i| counted[i].sample.shadow_border).sum::<f64>() / k;
+            (residuals, distance, border)
+        })
+        .collect();
+    let placements: Vec<PlacementResiduals> = frames
+        .iter()
+        .map(|(r, z, b)| PlacementResiduals { residuals_mm: r, distance_m: *z, shadow_border: *b, fx_px })
+        .collect();
+    PlacementScatter::measure(&placements)
 }
 
 /// One residual per measurement: the mean of its frames', with its true distance where known.
