@@ -156,15 +156,11 @@ pub struct FusionConfig {
     /// locating an outline pair, which is fixed in pixels and so grows with distance.
     pub edge_std_floor_px: f64,
     /// The point count's standard deviation is also at least this many pixels of width at the
-    /// sphere's range, where the calibration does not measure it (see
-    /// [`crate::PlacementScatter`]): a still scene's outline is decided pixel by pixel, the same
-    /// in every frame, so for an outline along the pixel grid each edge's rounding, uniform over
-    /// a pixel, is shared by the frames of one approach; two edges give `sqrt(2 / 12)` px.
+    /// sphere's range where the calibration measured no [`crate::PlacementScatter`] (0: no
+    /// floor, the default). A structured-light sensor shows a still scene the same outline in
+    /// every frame, so the frames of one approach share its error; `rung calibrate` measures it.
     pub point_std_floor_px: f64,
 }
-
-/// Two edges rounded to the pixel grid, each uniform over a pixel: `sqrt(2 / 12)` px of width.
-const POINT_STD_FLOOR_PX: f64 = 0.408;
 
 impl Default for FusionConfig {
     fn default() -> Self {
@@ -174,7 +170,7 @@ impl Default for FusionConfig {
             point_std_floor_m: 0.0003,
             edge_std_floor_m: 0.0003,
             edge_std_floor_px: 0.5,
-            point_std_floor_px: POINT_STD_FLOOR_PX,
+            point_std_floor_px: 0.0,
         }
     }
 }
