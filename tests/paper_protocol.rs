@@ -152,6 +152,7 @@ fn calibrate_across_the_baseline_prints_residuals_and_warns_what_is_missing() {
     assert!(saved.contains("[shadow_border]") && saved.contains("correlation_window_px = 9.0"), "{saved}");
     // Two frames per placement: the scatter between placements beyond their frames' spread.
     assert!(both.contains("placement scatter beyond the frames' spread"), "{both}");
+    assert!(both.contains("so a cell of 2 placements is known to"), "{both}");
     assert!(saved.contains("[placement_scatter]") && saved.contains("across_baseline_px"), "{saved}");
     // Horizontal frames only: no orientation term, and a warning that says what to record.
     let alone = ok(&["calibrate", s(&horizontal), "-o", s(&dir.join("h.toml")), "--plots", s(&dir)]);

@@ -27,7 +27,10 @@ paper-calibration [--orientation vertical]` writes the same in simulation):
                orientation term is fitted and vertical or tilted cylinders are not calibrated
   placements   10 per pipe, distance and orientation, each at another place in the image and
                in front of another part of the background (0.5-1 m behind the pipe), 5 frames
-               each: 4 x 5 x 10 x 5 = 1000 frames per orientation, 2000 in all
+               each: 4 x 5 x 10 x 5 = 1000 frames per orientation, 2000 in all; the
+               placements of a still scene differ more than their frames (the sensor shows
+               each the same outline), and calibrate prints how many placements per cell hold
+               a cell's mean to 0.25 mm for the scatter it measures
   frames.csv   the true diameter_mm of every frame and a sequence value per placement
 Then `rung calibrate horizontal/ vertical/ -o calibration.toml`. Trust the calibration when no
 warning follows the residual tables: every cell's mean within its noise (3 standard errors or
@@ -192,6 +195,9 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     }
 
     let units = measurement_residuals(&counted, &fit.residuals_mm);
+    if let Some(s) = &c.placement_scatter {
+        print_placement_precision(s, &units, c.distance_range_m[1], fx, args.distance_gap_m);
+    }
     let warnings = print_residuals(&units, args.distance_gap_m, c.shadow_border.is_some());
 
     c.save(&args.output).with_context(|| format!("writing {}", args.output.display()))?;
@@ -230,6 +236,38 @@ fn placement_scatter(counted: &[Counted], residuals_mm: &[f64], fx_px: f64) -> O
         .map(|(r, z, b)| PlacementResiduals { residuals_mm: r, distance_m: *z, shadow_border: *b, fx_px })
         .collect();
     PlacementScatter::measure(&placements)
+}
+
+/// What the placement scatter means for a cell's mean at the calibration's farthest distance:
+/// its standard error over the placements recorded per cell, and how many would hold it to
+/// [`PRACTICAL_MM`].
+fn print_placement_precision(
+    scatter: &PlacementScatter,
+    units: &[(ResidualUnit, Option<f64>)],
+    farthest_m: f64,
+    fx_px: f64,
+    distance_gap_m: f64,
+) {
+    // Placements per diameter, distance and orientation to the baseline.
+    let mut per_cell: BTreeMap<(i64, i64, bool), usize> = BTreeMap::new();
+    for (u, _) in units {
+        let cell = (
+            (u.diameter_mm * 10.0).round() as i64,
+            (u.distance_m / distance_gap_m).round() as i64,
+            u.shadow_border > 0.5,
+        );
+        *per_cell.entry(cell).or_default() += 1;
+    }
+    let mut counts: Vec<usize> = per_cell.values().copied().collect();
+    counts.sort_unstable();
+    let (Some(&placements), true) = (counts.get(counts.len() / 2), fx_px > 0.0) else { return };
+    let worst_px = scatter.along_baseline_px.max(scatter.across_baseline_px);
+    let one_mm = worst_px * farthest_m * 1e3 / fx_px;
+    let needed = (one_mm / PRACTICAL_MM).powi(2).ceil().max(1.0);
+    println!(
+        "        at {farthest_m:.2} m one placement scatters {one_mm:.2} mm, so a cell of {placements} placements is known to +-{:.2} mm (one standard error); {needed:.0} placements per cell would hold it to {PRACTICAL_MM} mm",
+        one_mm / (placements as f64).sqrt()
+    );
 }
 
 /// One residual per measurement: the mean of its frames', with its true distance where known.
