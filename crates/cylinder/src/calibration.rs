@@ -522,8 +522,8 @@ mod tests {
         measured.save(&path).unwrap();
         assert_eq!(Calibration::load(&path).unwrap(), measured);
         let text = std::fs::read_to_string(&path).unwrap();
-        let older: String = text.split("[placement_scatter]").next().unwrap().to_string()
-            + &text.split_once("across_baseline_px = 0.61\n").unwrap().1;
+        let (before, rest) = text.split_once("[placement_scatter]").unwrap();
+        let older = format!("{before}{}", rest.split_once("across_baseline_px = 0.61\n").unwrap().1);
         assert_eq!(Calibration::load_str(&older, &path).unwrap(), fit.calibration);
         let negative = text.replace("along_baseline_px = 0.55", "along_baseline_px = -0.55");
         let e = Calibration::load_str(&negative, &path).unwrap_err().to_string();
