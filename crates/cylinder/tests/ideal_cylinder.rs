@@ -92,3 +92,49 @@ fn refuses_a_wall_and_a_cylinder_along_the_ray() {
     let e = estimate(0.03, Point3::new(0.0, 0.0, 1.0), Vector3::new(0.1, 0.0, 1.0)).unwrap_err().to_string();
     assert!(e.contains("from the viewing ray") || e.contains("not elongated"), "{e}");
 }
+
+#[test]
+fn the_placement_scatter_follows_the_axis_to_the_baseline() {
+    use rung_cylinder::{Calibration, DiameterModel, PlacementScatter, ProjectorGeometry, ShadowBorderTerms};
+    let camera = camera();
+    let counter = PointCounter::new(camera.clone(), Default::default());
+    let measure = |dir: Vector3<f64>| {
+        let a = Point3::new(0.02, -0.03, 1.2);
+        let depth = render(&camera, a, dir, 0.016, 2.0);
+        let (u, v) = camera.project(&a).unwrap();
+        counter.measure(&depth, u, v).unwrap()
+    };
+    let horizontal = measure(Vector3::new(1.0, 0.0, 0.0));
+    let vertical = measure(Vector3::new(0.03, 1.0, 0.0));
+    let scatter = PlacementScatter { along_baseline_px: 0.3, across_baseline_px: 0.9 };
+    let calibration = Calibration {
+        sphere_diameter_m: 0.16,
+        focal_px2: 570.3 * 570.3,
+        inclination_corrected: true,
+        slope_m_per_point: [0.0, 0.0, 2e-5],
+        intercept_m: [0.0; 3],
+        distance_range_m: [0.8, 1.6],
+        shadow_border: Some(ShadowBorderTerms {
+            geometry: ProjectorGeometry::default(),
+            slope_m_per_point: [0.0; 2],
+            intercept_m: [0.0; 2],
+        }),
+        placement_scatter: Some(scatter),
+        lines: vec![],
+    };
+    let model = DiameterModel::Calibrated(calibration.clone());
+    // Along the baseline the along value (the fitted axis may lean a hair); across it, with the
+    // wall 0.8 m behind (its shadow wider than half the window), the across value.
+    let along = model.placement_scatter_px(&horizontal).unwrap();
+    assert!((along - 0.3).abs() < 0.02, "{along}");
+    assert!((model.placement_scatter_px(&vertical).unwrap() - 0.9).abs() < 1e-9);
+    // Without the orientation term every axis is taken as along the baseline; without a
+    // measured scatter, or without a calibration, there is none.
+    let plain = DiameterModel::Calibrated(Calibration { shadow_border: None, ..calibration.clone() });
+    assert!((plain.placement_scatter_px(&vertical).unwrap() - 0.3).abs() < 1e-12);
+    let unmeasured = DiameterModel::Calibrated(Calibration { placement_scatter: None, ..calibration });
+    assert_eq!(unmeasured.placement_scatter_px(&vertical), None);
+    let intrinsics =
+        DiameterModel::Intrinsics(IntrinsicsModel { sphere_radius_m: counter.radius(), losses: SensorLosses::none() });
+    assert_eq!(intrinsics.placement_scatter_px(&horizontal), None);
+}
