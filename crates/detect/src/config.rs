@@ -167,11 +167,23 @@ pub struct RungConfig {
     /// ladder: heading within 10 deg, the view within 29 deg either side); a horizontal edge
     /// receding from the camera (a box's top, a table's side) lies farther.
     pub max_inclination_deg: f64,
+    /// A rung is round: over the middle half of a candidate, its depth rises from the middle
+    /// of its image to its outline, by `0.736` of its half-width for a cylinder (readings spread
+    /// evenly across it, a fit `depth = a + b s^2`). A face seen edge-on (a table top or a
+    /// shelf level with the camera, a box's edge) is flat. A candidate whose rise lies below this
+    /// fraction of a cylinder's by more than 3 standard errors is refused; 0 turns it off.
+    pub min_roundness: f64,
 }
 
 impl Default for RungConfig {
     fn default() -> Self {
-        RungConfig { min_diameter_mm: 12.0, max_diameter_mm: 60.0, border_px: 16.0, max_inclination_deg: 40.0 }
+        RungConfig {
+            min_diameter_mm: 12.0,
+            max_diameter_mm: 60.0,
+            border_px: 16.0,
+            max_inclination_deg: 40.0,
+            min_roundness: 0.3,
+        }
     }
 }
 
@@ -323,6 +335,12 @@ impl DetectionConfig {
         if !(self.rung.min_diameter_mm >= 0.0 && self.rung.min_diameter_mm < self.rung.max_diameter_mm) {
             return Err("[rung] needs 0 <= min_diameter_mm < max_diameter_mm".into());
         }
+        if !(0.0..1.0).contains(&self.rung.min_roundness) {
+            return Err(format!(
+                "[rung] min_roundness is {}; give a fraction of a cylinder's rise within [0, 1) (0: off)",
+                self.rung.min_roundness
+            ));
+        }
         let t = &self.target;
         if !(t.min_height_m < t.max_height_m && t.max_distance_m > 0.0) {
             return Err("[target] needs min_height_m < max_height_m and a positive max_distance_m".into());
@@ -360,6 +378,7 @@ mod tests {
             ("[grid]\ncell_width = 3\n", "unknown field"),
             ("[grid]\ncell_width_px = 2\n", "at least 4x4"),
             ("[target]\nrule = \"highest\"\n", "unknown variant"),
+            ("[rung]\nmin_roundness = 1.5\n", "min_roundness is 1.5"),
         ] {
             std::fs::write(&path, text).unwrap();
             let e = DetectionConfig::load(&path).unwrap_err().to_string();

@@ -296,6 +296,18 @@ impl Detector {
                 "not free-standing: {shell} readings just behind its {near} (a surface continues behind it: an edge, not a rung)"
             ));
         }
+        if let Some(x) = second.cross_section(lo + 0.25 * extent, hi - 0.25 * extent) {
+            let round = c.rung.min_roundness * CYLINDER_RISE * x.half_width_m;
+            if x.rise_m + 3.0 * x.rise_error_m < round {
+                return Err(format!(
+                    "flat across its axis: its depth rises {:.1} +- {:.1} mm over its {:.0} mm half-width, a cylinder's {:.1} mm (a face seen edge-on, not a rung)",
+                    x.rise_m * 1e3,
+                    x.rise_error_m * 1e3,
+                    x.half_width_m * 1e3,
+                    CYLINDER_RISE * x.half_width_m * 1e3
+                ));
+            }
+        }
         let surface = centroid + axis.as_ref() * (0.5 * (lo + hi));
         // The cells' axis can be off by several degrees (one short cell sees little of the
         // rung's yaw), so the first scan's tube misses the rung's ends; the second scan, along
@@ -417,6 +429,7 @@ impl Detector {
             image: vec![Moments::default(); bins],
             shell: vec![0; bins],
             behind: vec![[0; 2]; bins],
+            profile: vec![[0.0; 6]; bins],
             max_gap_bins: (c.max_gap_m / BIN_M).round() as usize,
         };
         // Per pixel in f32, relative to the centroid (distances of centimetres, to well under
@@ -446,6 +459,14 @@ impl Detector {
             if d2 <= inlier2 {
                 scan.inliers[k as usize].add(&Vector3::new((x * z) as f64, (y * z) as f64, z as f64));
                 scan.image[k as usize].add(&Vector3::new(x as f64, y as f64, 0.0));
+                // Across the axis: along the line of sight (depth behind the line) and across it.
+                let (px, py, pz) = (wx - t * ax, wy - t * ay, wz - t * az);
+                let q = (px * vx + py * vy + pz * vz) as f64;
+                let s2 = ((d2 as f64) - q * q).max(0.0);
+                let p = &mut scan.profile[k as usize];
+                for (acc, term) in p.iter_mut().zip([1.0, s2, s2 * s2, q, q * s2, q * q]) {
+                    *acc += term;
+                }
             } else if d2 > inner2 && d2 <= outer2 {
                 scan.shell[k as usize] += 1;
                 // From the axis to the reading, across the axis: mostly straight behind the
@@ -710,8 +731,28 @@ struct LineScan {
     /// Of the shell, the readings straight behind the axis along the line of sight, above and
     /// below it, per bin.
     behind: Vec<[usize; 2]>,
+    /// The inliers' cross-section per bin: sums of `1, s^2, s^4, q, q s^2, q^2` with `s` a
+    /// reading's offset across the axis and the line of sight and `q` its depth behind the
+    /// axis line along the line of sight (see [`LineScan::cross_section`]).
+    profile: Vec<[f64; 6]>,
     max_gap_bins: usize,
 }
+
+/// A candidate's cross-section: how far its depth rises from its middle to its outline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CrossSection {
+    /// The rise `b r^2` of the fit `q = a + b s^2` over the half-width `r`, m.
+    rise_m: f64,
+    /// Its standard error, m.
+    rise_error_m: f64,
+    /// The half-width, `sqrt(3 mean(s^2))` (the readings spread evenly across it), m.
+    half_width_m: f64,
+}
+
+/// A cylinder's rise over its half-width `r` in the fit of [`CrossSection`]: `0.736 r` for
+/// readings spread evenly across its image (the least-squares `b` of `1 - sqrt(1 - s^2)` on
+/// `s^2` over `[-1, 1]`).
+const CYLINDER_RISE: f64 = 0.736;
 
 impl LineScan {
     fn bin(&self, t: f64) -> usize {
@@ -758,6 +799,30 @@ impl LineScan {
         let mut m = Moments::default();
         self.bins_within(lo, hi).for_each(|k| m.merge(&per_bin[k]));
         m
+    }
+
+    /// The inliers' cross-section over `[lo, hi]`: `None` with fewer than 8 readings or no
+    /// spread across the axis.
+    fn cross_section(&self, lo: f64, hi: f64) -> Option<CrossSection> {
+        if hi <= lo {
+            return None;
+        }
+        let mut s = [0f64; 6];
+        for k in self.bins_within(lo, hi) {
+            s.iter_mut().zip(&self.profile[k]).for_each(|(a, b)| *a += b);
+        }
+        let [n, s2, s4, q, qs2, qq] = s;
+        let det = n * s4 - s2 * s2;
+        if n < 8.0 || det <= 1e-18 * n * n {
+            return None;
+        }
+        let b = (n * qs2 - s2 * q) / det;
+        let a = (q - b * s2) / n;
+        let residual = (qq - 2.0 * a * q - 2.0 * b * qs2 + n * a * a + 2.0 * a * b * s2 + b * b * s4).max(0.0);
+        let sigma2 = residual / (n - 2.0);
+        let b_error = (sigma2 * n / det).sqrt();
+        let r2 = 3.0 * s2 / n;
+        Some(CrossSection { rise_m: b * r2, rise_error_m: b_error * r2, half_width_m: r2.sqrt() })
     }
 
     /// Inlier and shell counts of the bins within `[lo, hi]`, and of the shell the readings

@@ -225,3 +225,38 @@ fn matching_against_the_truth_counts_rungs_and_distractors() {
     let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.3, false)], ..Default::default() });
     assert_eq!((o.found_rungs, o.false_candidates, o.target_true), (0, 1, Some(false)));
 }
+
+#[test]
+fn a_flat_face_seen_edge_on_is_refused_for_its_flatness_and_a_pipe_of_its_size_is_not() {
+    // A shelf board's front edge, 40 mm tall and 0.5 m wide, facing a level camera 1.2 m ahead
+    // (its top at eye height, so only the front shows), with the wall 0.4 m behind.
+    let camera = camera();
+    let board = |depth: &mut DepthImage| {
+        for v in 0..depth.height {
+            for u in 0..depth.width {
+                let (x, y) = camera.normalized(u as f64, v as f64);
+                let (px, py) = (x * 1.2, y * 1.2);
+                if (-0.3..=0.2).contains(&px) && (-0.12..=-0.08).contains(&py) {
+                    depth.set(u, v, 1.2);
+                }
+            }
+        }
+    };
+    let mut depth = DepthImage::new(640, 480);
+    board(&mut depth);
+    with_wall_and_floor(&camera, &mut depth, 1.6);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert!(found.candidates.is_empty(), "{:#?}", found.candidates);
+    assert!(found.rejected.iter().any(|r| r.reason.starts_with("flat across its axis")), "{:#?}", found.rejected);
+    // Without the test the board passes for a 40 mm rung: the roundness is what refuses it.
+    let mut off = DetectionConfig::default();
+    off.rung.min_roundness = 0.0;
+    let found = ideal_detector(off).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
+    // A 40 mm pipe in its place is round and kept.
+    let mut depth = DepthImage::new(640, 480);
+    paint_pipe(&camera, &mut depth, &Point3::new(-0.05, -0.1, 1.22), &Vector3::x(), 0.040, 0.5);
+    with_wall_and_floor(&camera, &mut depth, 1.6);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
+}
