@@ -350,8 +350,7 @@ impl Calibration {
     /// Parses the text of a calibration TOML read from `path` (named in errors).
     fn load_str(text: &str, path: &Path) -> Result<Self, CylinderError> {
         let config_error = |message: String| CylinderError::Config { path: path.to_path_buf(), message };
-        let c: Calibration =
-            toml::from_str(text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
+        let c: Calibration = toml::from_str(text).map_err(|e| config_error(crate::config::one_line(&e.to_string())))?;
         if !(c.sphere_diameter_m > 0.0 && c.focal_px2 > 0.0)
             || c.slope_m_per_point.iter().chain(&c.intercept_m).any(|x| !x.is_finite())
         {

@@ -8,8 +8,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use rung_cylinder::{
     mean_std, residual_structure, AccuracyTable, Calibration, CalibrationOptions, CalibrationSample, Measured,
-    PlacementResiduals, PlacementScatter, PointCounter, ResidualUnit, ALONG_BASELINE_BELOW, PRACTICAL_MM,
-    SIGNIFICANCE,
+    PlacementResiduals, PlacementScatter, PointCounter, ResidualUnit, ALONG_BASELINE_BELOW, PRACTICAL_MM, SIGNIFICANCE,
 };
 use rung_rgbd::Dataset;
 
