@@ -96,26 +96,18 @@ pub fn fuse(frames: &[FrameDiameters], config: &FusionConfig) -> Result<Fusion, 
             frames[..upto].iter().zip(&verdicts).filter(|(_, v)| v.1).filter_map(|(f, _)| f.edge_m).collect();
         (summary(&point), summary(&edge))
     };
-    // The edge floor in pixels at the window's mean range, over the frames whose edges are valid.
-    let pixels: Vec<f64> =
-        frames.iter().zip(&verdicts).filter(|(_, v)| v.1).filter_map(|(f, _)| f.edge_pixel_m).collect();
-    let edge_floor_m = match pixels.is_empty() {
-        true => config.edge_std_floor_m,
-        false => {
-            config.edge_std_floor_m.max(config.edge_std_floor_px * pixels.iter().sum::<f64>() / pixels.len() as f64)
-        }
-    };
-    // The count's floor: its placement scatter at the window's mean range, over its valid frames.
-    let floors: Vec<f64> = frames
-        .iter()
-        .zip(&verdicts)
-        .filter(|(_, v)| v.0 == PointVerdict::Valid)
-        .filter_map(|(f, _)| f.point_floor_m)
-        .collect();
-    let point_floor_m = match floors.is_empty() {
-        true => config.point_std_floor_m,
-        false => config.point_std_floor_m.max(floors.iter().sum::<f64>() / floors.len() as f64),
-    };
+    // Each method's floor at the window's mean range, over the frames where it is valid: the
+    // edge's in pixels, the count's its placement scatter.
+    let edge_floor_m = floored_mean(
+        config.edge_std_floor_m,
+        frames.iter().zip(&verdicts).filter(|(_, v)| v.1).filter_map(|(f, _)| f.edge_pixel_m),
+        config.edge_std_floor_px,
+    );
+    let point_floor_m = floored_mean(
+        config.point_std_floor_m,
+        frames.iter().zip(&verdicts).filter(|(_, v)| v.0 == PointVerdict::Valid).filter_map(|(f, _)| f.point_floor_m),
+        1.0,
+    );
     let weights = |point: &Option<MethodStats>, edge: &Option<MethodStats>| match (point, edge) {
         (Some(p), Some(e)) => {
             let (vp, ve) = (p.std_m.max(point_floor_m).powi(2), e.std_m.max(edge_floor_m).powi(2));
@@ -174,6 +166,15 @@ pub fn point_verdicts(frames: &[FrameDiameters], config: &FusionConfig) -> Vec<P
             (Some(_), _) => PointVerdict::Valid,
         })
         .collect()
+}
+
+/// `floor_m`, or `scale` times the mean of `values` where that is larger (no values: `floor_m`).
+fn floored_mean(floor_m: f64, values: impl Iterator<Item = f64>, scale: f64) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    match n {
+        0 => floor_m,
+        _ => floor_m.max(scale * sum / n as f64),
+    }
 }
 
 fn summary(values: &[f64]) -> Option<MethodStats> {

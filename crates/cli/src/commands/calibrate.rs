@@ -130,7 +130,9 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         options,
     )?;
     let fx = camera.as_ref().map_or(0.0, |c| c.fx);
-    fit.calibration.placement_scatter = placement_scatter(&counted, &fit.residuals_mm, fx);
+    let groups = placements(&counted);
+    let units = measurement_residuals(&counted, &groups, &fit.residuals_mm);
+    fit.calibration.placement_scatter = placement_scatter(&groups, &units, &fit.residuals_mm, fx);
     let c = &fit.calibration;
 
     println!("\nFig. 3: per distance, effective width w = slope * points + intercept (frames along the baseline)");
@@ -193,7 +195,6 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         ),
     }
 
-    let units = measurement_residuals(&counted, &fit.residuals_mm);
     if let Some(s) = &c.placement_scatter {
         print_placement_precision(s, &units, c.distance_range_m[1], fx, args.distance_gap_m);
     }
@@ -214,25 +215,33 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The count's scatter between placements beyond what their frames' spread explains.
-fn placement_scatter(counted: &[Counted], residuals_mm: &[f64], fx_px: f64) -> Option<PlacementScatter> {
+/// The frames (indices into `counted`) of each placement (measurement).
+fn placements(counted: &[Counted]) -> Vec<Vec<usize>> {
     let mut groups: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
     for (i, c) in counted.iter().enumerate() {
         groups.entry(c.measurement.as_str()).or_default().push(i);
     }
-    let frames: Vec<(Vec<f64>, f64, f64)> = groups
-        .values()
-        .map(|idx| {
-            let k = idx.len() as f64;
-            let residuals = idx.iter().map(|&i| residuals_mm[i]).collect();
-            let distance = idx.iter().map(|&i| counted[i].sample.distance_m).sum::<f64>() / k;
-            let border = idx.iter().map(|&i| counted[i].sample.shadow_border).sum::<f64>() / k;
-            (residuals, distance, border)
-        })
-        .collect();
+    groups.into_values().collect()
+}
+
+/// The count's scatter between placements beyond what their frames' spread explains, from the
+/// placements' frames and their units (as [`measurement_residuals`] makes them, in that order).
+fn placement_scatter(
+    groups: &[Vec<usize>],
+    units: &[(ResidualUnit, Option<f64>)],
+    residuals_mm: &[f64],
+    fx_px: f64,
+) -> Option<PlacementScatter> {
+    let frames: Vec<Vec<f64>> = groups.iter().map(|g| g.iter().map(|&i| residuals_mm[i]).collect()).collect();
     let placements: Vec<PlacementResiduals> = frames
         .iter()
-        .map(|(r, z, b)| PlacementResiduals { residuals_mm: r, distance_m: *z, shadow_border: *b, fx_px })
+        .zip(units)
+        .map(|(r, (u, _))| PlacementResiduals {
+            residuals_mm: r,
+            distance_m: u.distance_m,
+            shadow_border: u.shadow_border,
+            fx_px,
+        })
         .collect();
     PlacementScatter::measure(&placements)
 }
@@ -270,13 +279,13 @@ fn print_placement_precision(
 }
 
 /// One residual per measurement: the mean of its frames', with its true distance where known.
-fn measurement_residuals(counted: &[Counted], residuals_mm: &[f64]) -> Vec<(ResidualUnit, Option<f64>)> {
-    let mut groups: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
-    for (i, c) in counted.iter().enumerate() {
-        groups.entry(c.measurement.as_str()).or_default().push(i);
-    }
+fn measurement_residuals(
+    counted: &[Counted],
+    groups: &[Vec<usize>],
+    residuals_mm: &[f64],
+) -> Vec<(ResidualUnit, Option<f64>)> {
     groups
-        .values()
+        .iter()
         .map(|frames| {
             let k = frames.len() as f64;
             let mean = |f: &dyn Fn(usize) -> f64| frames.iter().map(|&i| f(i)).sum::<f64>() / k;
