@@ -5,11 +5,13 @@
 //! mast, the intrinsics, the arm's joint zeros) cancels, since the rung and the claw are seen
 //! through the same camera at nearly the same range.
 //!
-//! Held straight above its pre-insert pose, the claw's offset transfers to the hook in the
-//! direction that matters: a joint zero error that turns the arm about a horizontal joint axis
-//! moves the claw's vertical position alike at both heights (the rise changes only the
-//! horizontal part of its effect), and a camera angle error turns the vertical claw-to-rung
-//! lever into a horizontal error along the insertion, which the throat's depth absorbs.
+//! Held straight above its insert pose, the claw is seen nearly over the rung, and what the
+//! offset cannot tell (a rotation of the camera against the arm: a mount or floor error the scene
+//! did not tell, the principal point; a joint zero that moves the claw differently at another
+//! reach) turns the short lever between the claw and the rung, and between the view and the
+//! insert pose, into errors along that lever: vertical, a horizontal error along the insertion,
+//! which the throat's depth absorbs. Held above the pre-insert pose instead, 0.15-0.17 m in
+//! front, a degree of either would move the claw 3 mm across the throat.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use rung_rgbd::{CameraModel, DepthImage};
@@ -24,10 +26,16 @@ use crate::HookError;
 pub struct ClawLookSettings {
     /// Look at the claw before the hook (false: hook from the approach's estimate).
     pub enabled: bool,
-    /// The heights (m) straight above its pre-insert pose the claw may be held at for the look,
-    /// lowest first: the lowest the arm reaches with the claw in the camera's image is taken,
-    /// and the next one up when the claw is not registered there.
+    /// The heights (m) straight above its insert pose the claw may be held at for the look,
+    /// lowest first: the lowest the arm reaches, clear of the rung, with the claw in the
+    /// camera's image is taken, and the next one up when the claw is not registered there.
     pub rise_candidates_m: Vec<f64>,
+    /// The claw is held this far (m) along the rung from its insert pose, to one side or the
+    /// other, so that the arm's wrist does not hide the rung's middle from the camera.
+    pub along_rung_m: f64,
+    /// The view and the way down from it are checked against the rung this much (m) higher
+    /// than estimated: as far as the look itself may move it.
+    pub clearance_m: f64,
     /// A view is taken when at least this share of the claw's outline (its parts' centres and
     /// corners) is predicted inside the camera's image.
     pub min_share_in_view: f64,
@@ -59,6 +67,8 @@ impl ClawLookSettings {
             ("claw_look.rise_candidates_m", rises.iter().copied().fold(f64::NAN, f64::min), 0.5),
             ("claw_look.rise_candidates_m", rises.iter().copied().fold(f64::NAN, f64::max), 0.5),
             ("claw_look.min_share_in_view", self.min_share_in_view, 1.0),
+            ("claw_look.clearance_m", self.clearance_m, 0.1),
+            ("claw_look.along_rung_m", self.along_rung_m, 0.3),
             ("claw_look.model_radius_m", self.model_radius_m, 1.0),
             ("claw_look.search_m", self.search_m, 0.2),
             ("claw_look.inlier_m", self.inlier_m, 0.05),

@@ -231,6 +231,7 @@ mod tests {
             ("[claw_look]\nrise_candidates_m = [0.15, 0.1]", "claw_look.rise_candidates_m"),
             ("[claw_look]\nrise_candidates_m = []", "claw_look.rise_candidates_m"),
             ("[claw_look]\nmin_share_in_view = 1.5", "claw_look.min_share_in_view"),
+            ("[claw_look]\nclearance_m = -0.01", "claw_look.clearance_m"),
             ("[claw_look]\nframes = 0", "claw_look.frames"),
             ("[claw_look]\nmin_points = 3", "claw_look.min_points"),
         ] {

@@ -17,7 +17,9 @@
 //! 4. **Re-plan** from where odometry says the robot stands, with the approach measurements
 //!    fused with the start estimate carried over the drive (odometry's drift added); a second
 //!    look again if too uncertain.
-//! 5. **Hook**: any base correction, then the arm to pre-insert, insertion, lift.
+//! 5. **Hook**: any base correction; the last look, with the claw held above its insert pose
+//!    where the camera sees it over the rung (`[claw_look]`); then the arm to pre-insert,
+//!    insertion, lift.
 //!
 //! In assist mode the operator's confirmation gates each motion: the approach and the hook.
 //!
@@ -701,8 +703,7 @@ impl<'a> Mission<'a> {
         if motion == Motion::Hook {
             self.record.hook_estimate = Some(estimate.clone());
         }
-        let request =
-            PlanRequest { estimate, base: robot.base_odom, arm: robot.arm.clone(), obstacles: self.obstacles.clone() };
+        let request = self.request_here(&robot, estimate);
         let planned = Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan(&request));
         Some(match planned {
             Ok(plan) => {
@@ -763,19 +764,25 @@ impl<'a> Mission<'a> {
         Command::Arm { plan, phase: Phase::ToPreInsert }
     }
 
-    /// The arm to the lowest view height that `allowed` lets through, the arm reaches from
-    /// where it is (the hook of a rung that much higher, from where the base stands), and that
-    /// puts at least `claw_look.min_share_in_view` of the claw's outline inside the camera's
-    /// image. `None` when there is none.
+    /// The arm to the lowest view height that `allowed` lets through: the claw held that far
+    /// straight above its insert pose, reached from where the arm is with the base kept still,
+    /// with at least `claw_look.min_share_in_view` of the claw's outline inside the camera's
+    /// image, and the hook plannable from there (a claw held too low over the rung would sweep
+    /// through it on its way down to pre-insert). Both are checked against the rung
+    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it. `None`
+    /// when there is none.
     fn to_claw_view(&mut self, allowed: impl Fn(f64) -> bool) -> Option<Command> {
         let stack = self.stack;
         let (robot, estimate) = (self.robot.clone()?, self.estimate.clone()?);
         let base_to_camera = stack.camera_in_base.inverse();
+        let clearance = stack.config.claw_look.clearance_m;
+        let mut higher = estimate.clone();
+        higher.centre.z += clearance;
+        let along = stack.config.claw_look.along_rung_m;
         let mut refused = None;
-        for &rise in stack.config.claw_look.rise_candidates_m.iter().filter(|&&r| allowed(r)) {
-            let mut raised = estimate.clone();
-            raised.centre.z += rise;
-            let view = match self.plan_in_place(&robot, raised) {
+        let rises = stack.config.claw_look.rise_candidates_m.iter().filter(|&&r| allowed(r) && r > clearance);
+        for (rise, side) in rises.flat_map(|&r| [(r, 1.0), (r, -1.0)]) {
+            let view = match self.plan_view(&robot, higher.clone(), rise - clearance, side * along) {
                 Ok(view) => view,
                 Err(e) => {
                     refused = Some(e.to_string());
@@ -791,6 +798,11 @@ impl<'a> Mission<'a> {
                     rise * 1e3,
                     stack.config.claw_look.min_share_in_view * 1e2
                 ));
+                continue;
+            }
+            let from_view = RobotSnapshot { arm: held, ..robot.clone() };
+            if let Err(e) = self.plan_in_place(&from_view, higher.clone()) {
+                refused = Some(format!("the hook from the claw {:.0} mm up: {e}", rise * 1e3));
                 continue;
             }
             tracing::info!("mission: raising the claw {:.0} mm above the rung to look at both", rise * 1e3);
@@ -922,9 +934,29 @@ impl<'a> Mission<'a> {
 
     /// The hook of `estimate` planned from where `robot` stands, the base kept still.
     fn plan_in_place(&mut self, robot: &RobotSnapshot, estimate: RungEstimate) -> Result<HookPlan, PlanError> {
-        let request =
-            PlanRequest { estimate, base: robot.base_odom, arm: robot.arm.clone(), obstacles: self.obstacles.clone() };
+        let request = self.request_here(robot, estimate);
         Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan_in_place(&request))
+    }
+
+    /// The claw held `rise_m` above its insert pose for `estimate` and `along_m` along the rung,
+    /// from where `robot` stands.
+    fn plan_view(
+        &mut self,
+        robot: &RobotSnapshot,
+        estimate: RungEstimate,
+        rise_m: f64,
+        along_m: f64,
+    ) -> Result<HookPlan, PlanError> {
+        let request = self.request_here(robot, estimate);
+        Self::timed(
+            |t| &mut t.plan_ms,
+            &mut self.record.times,
+            || self.stack.planner.plan_view_in_place(&request, rise_m, along_m),
+        )
+    }
+
+    fn request_here(&self, robot: &RobotSnapshot, estimate: RungEstimate) -> PlanRequest {
+        PlanRequest { estimate, base: robot.base_odom, arm: robot.arm.clone(), obstacles: self.obstacles.clone() }
     }
 
     fn on_motion_done(&mut self) -> Option<Command> {

@@ -42,6 +42,8 @@ struct FakeRobot<'a> {
     /// error, say.
     claw_offset: Vector3<f64>,
     commands: Vec<String>,
+    /// The arm's joints at each look at the claw.
+    looked_from: Vec<Vec<f64>>,
 }
 
 impl<'a> FakeRobot<'a> {
@@ -58,6 +60,7 @@ impl<'a> FakeRobot<'a> {
             visible: true,
             claw_offset: Vector3::zeros(),
             commands: Vec::new(),
+            looked_from: Vec::new(),
         }
     }
 
@@ -113,7 +116,10 @@ impl<'a> FakeRobot<'a> {
     fn answer(&mut self, mission: &mut Mission, command: Command) -> Option<Command> {
         self.commands.push(describe(&command));
         match command {
-            Command::Measure { frames, .. } => {
+            Command::Measure { frames, look } => {
+                if look == Look::Claw {
+                    self.looked_from.push(self.arm.clone());
+                }
                 for _ in 0..frames {
                     let frame = self.frame();
                     if let Some(next) = mission.handle(Event::Frame(frame)) {
@@ -232,6 +238,20 @@ fn a_rung_in_front_is_measured_approached_re_planned_and_hooked() {
     // One view, at the lowest height that puts the claw in the image.
     assert_eq!(look.views.len(), 1, "{look:?}");
     assert!(look.claw_offset().unwrap().norm() < 1.5e-3, "{look:?}");
+    // Held straight above the insert pose, so that what the look cannot tell (a rotation between
+    // the camera and the arm) moves the claw along the insertion, and to one side of the rung's
+    // middle, where the wrist does not hide it: the configured rise, 5 cm along the rung (y).
+    let settings = &stack.config.claw_look;
+    let held = stack.planner.chain().fk(&robot.looked_from[0]).unwrap().translation.vector;
+    let insert = Vector3::from(plan.insert_tcp.position_m);
+    // (The hook's insert pose is the one after the look, which moved the rung by up to 1.5 mm.)
+    let d = held - insert;
+    assert!(d.x.abs() < 1.5e-3, "{d:?}");
+    assert!((d.y.abs() - settings.along_rung_m).abs() < 1.5e-3, "{d:?}");
+    assert!((d.z - look.views[0].rise_m).abs() < 1.5e-3, "{d:?}");
+    assert!(settings.rise_candidates_m.contains(&look.views[0].rise_m));
+    // Its lower tine (38.5 mm below the TCP) clear of the 32 mm rung and the look's clearance.
+    assert!(d.z - 0.0385 > 0.016 + settings.clearance_m, "{d:?}");
 }
 
 #[test]

@@ -185,29 +185,19 @@ impl ClawGeometry {
         self.open_centre_m + 0.5 * self.throat_width_m
     }
 
-    /// The gaps (m) between a rung of `diameter_m` and the lower and upper tines when it sits
-    /// `lower_gap_m` above the lower tine, or centred when the throat is too tight for that.
+    /// The gap (m) between a rung of `diameter_m` centred in the throat and either tine: how
+    /// far the claw may be off the rung across the throat before a tine touches it.
     ///
     /// ```
     /// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/rung_robot.urdf");
     /// # let robot = rung_robot::RobotModel::from_urdf_file(path).unwrap();
     /// # let config = rung_plan::PlannerConfig::default();
     /// let claw = rung_plan::ClawGeometry::from_model(&robot, &config.claw, "claw_tcp").unwrap();
-    /// let (lower, upper) = claw.seat_gaps_m(0.018, 0.005);
-    /// assert!((lower - 0.005).abs() < 1e-12 && (upper - 0.034).abs() < 1e-12);
-    /// let (lower, upper) = claw.seat_gaps_m(0.048, 0.005); // 4.5 mm each side: centred
-    /// assert!((lower - 0.0045).abs() < 1e-12 && (upper - 0.0045).abs() < 1e-12);
+    /// assert!((claw.seat_gap_m(0.018) - 0.0195).abs() < 1e-12); // (57 - 18) / 2 mm
+    /// assert!((claw.seat_gap_m(0.048) - 0.0045).abs() < 1e-12); // the paper's "less than 5 mm"
     /// ```
-    pub fn seat_gaps_m(&self, diameter_m: f64, lower_gap_m: f64) -> (f64, f64) {
-        let free = self.throat_width_m - diameter_m;
-        let lower = lower_gap_m.min(0.5 * free);
-        (lower, free - lower)
-    }
-
-    /// Coordinate along `open_axis` of the axis of a rung seated as [`ClawGeometry::seat_gaps_m`]
-    /// says (m, TCP frame).
-    pub fn seat_m(&self, diameter_m: f64, lower_gap_m: f64) -> f64 {
-        self.lower_face_m() + self.seat_gaps_m(diameter_m, lower_gap_m).0 + 0.5 * diameter_m
+    pub fn seat_gap_m(&self, diameter_m: f64) -> f64 {
+        0.5 * (self.throat_width_m - diameter_m)
     }
 
     /// How deep each of the claw's boxes overlaps `obstacle` (m, 0 when apart), with the claw

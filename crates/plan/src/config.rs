@@ -47,11 +47,9 @@ pub struct HookConfig {
     pub pre_insert_distance_m: f64,
     /// Throat bottom to the rung's surface at the end of insertion (m).
     pub bottom_gap_m: f64,
-    /// Lift after insertion, along the claw's opening axis (m).
+    /// How far the lower tine raises the rung (m): the lift after insertion rises along the
+    /// claw's opening axis by the centred seat's gap to the lower tine and then by this much.
     pub lift_m: f64,
-    /// Lower tine's inner face to the rung's surface at the end of insertion (m), when the
-    /// throat leaves more room than this; otherwise the rung is centred between the tines.
-    pub lower_tine_gap_m: f64,
     /// Pitches of the insertion direction about the rung axis (rad, > 0 pointing up), in order
     /// of preference.
     pub approach_pitch_candidates_rad: Vec<f64>,
@@ -171,7 +169,7 @@ impl PlannerConfig {
     /// ```
     /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/planner.toml");
     /// let config = rung_plan::PlannerConfig::from_file(path).unwrap();
-    /// assert_eq!(config.hook.lift_m, 0.015);
+    /// assert_eq!(config.hook.lift_m, 0.010);
     /// ```
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
@@ -217,14 +215,6 @@ impl PlannerConfig {
         positive("hook.pre_insert_distance_m", self.hook.pre_insert_distance_m)?;
         non_negative("hook.bottom_gap_m", self.hook.bottom_gap_m)?;
         non_negative("hook.lift_m", self.hook.lift_m)?;
-        non_negative("hook.lower_tine_gap_m", self.hook.lower_tine_gap_m)?;
-        if self.hook.lower_tine_gap_m > self.hook.lift_m {
-            return Err(bad(
-                "hook.lower_tine_gap_m",
-                self.hook.lower_tine_gap_m,
-                "must not exceed hook.lift_m, or the lift never brings the lower tine to the rung",
-            ));
-        }
         positive("hook.max_rung_tilt_rad", self.hook.max_rung_tilt_rad)?;
         if self.hook.approach_pitch_candidates_rad.is_empty() {
             return Err(bad("hook.approach_pitch_candidates_rad", 0.0, "needs at least one value"));

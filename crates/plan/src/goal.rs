@@ -63,6 +63,16 @@ pub(crate) struct KeyPoses {
     pub(crate) lift: Isometry3<f64>,
 }
 
+impl KeyPoses {
+    /// The claw held `rise_m` straight above (base_link z) the insert pose and moved `along`
+    /// (base_link, m), and kept there.
+    pub(crate) fn held_above_insert(self, rise_m: f64, along: Vector3<f64>) -> Self {
+        let mut view = self.insert;
+        view.translation.vector += Vector3::z() * rise_m + along;
+        KeyPoses { pre_insert: view, insert: view, lift: view }
+    }
+}
+
 /// The base goal for a standoff and lateral offset (m), and the key TCP poses there.
 pub(crate) fn key_poses(
     estimate: &RungEstimate,
@@ -87,13 +97,13 @@ pub(crate) fn key_poses(
         UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(hook_frame * claw_frame.transpose()));
     let centre = Vector3::new(standoff_m, lateral_m, estimate.centre.z);
     let r = 0.5 * estimate.diameter_m;
-    // The TCP such that the rung axis sits `depth` along the claw's insert axis, its surface
-    // `lower_tine_gap_m` above the lower tine (centred when the throat is tighter).
-    let seat = claw.seat_m(estimate.diameter_m, hook.lower_tine_gap_m);
+    // The TCP such that the rung axis sits `depth` along the claw's insert axis, centred
+    // between the tines.
+    let seat = claw.open_centre_m;
     let at = |depth: f64| Isometry3::from_parts(Translation3::from(centre - xb * depth - zb * seat), rot);
     let insert = at(claw.bottom_face_m + r + hook.bottom_gap_m);
     let mut lift = insert;
-    lift.translation.vector += zb * hook.lift_m;
+    lift.translation.vector += zb * (claw.seat_gap_m(estimate.diameter_m) + hook.lift_m);
     (goal, KeyPoses { pre_insert: at(claw.tips_m + hook.pre_insert_distance_m + r), insert, lift })
 }
 

@@ -109,8 +109,8 @@ impl TcpPose {
 /// The clearances of the plan (m unless stated).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Clearances {
-    /// The smaller of the rung's gaps to the two tines as seated (`hook.lower_tine_gap_m`):
-    /// how far off its seat the rung may be.
+    /// The rung's gap to either tine, centred as it is seated: how far off its seat the rung
+    /// may be.
     pub throat_clearance_m: f64,
     /// sigma_factor x (centre std + diameter std / 2): what the estimate may be off.
     pub uncertainty_m: f64,
@@ -425,8 +425,7 @@ impl HookPlanner {
         }
         let k = c.uncertainty.sigma_factor;
         let lateral = k * (e.centre_std_m + 0.5 * e.diameter_std_m);
-        let (lower, upper) = self.claw.seat_gaps_m(e.diameter_m, c.hook.lower_tine_gap_m);
-        let clearance = lower.min(upper);
+        let clearance = self.claw.seat_gap_m(e.diameter_m);
         if lateral > clearance {
             return Err(PlanError::TooUncertain {
                 rule: "lateral",
@@ -484,11 +483,12 @@ impl HookPlanner {
     ///     obstacles: vec![],
     /// };
     /// let plan = planner.plan(&request).unwrap();
-    /// // the lift rises 15 mm above the end of insertion (config/planner.toml `hook.lift_m`)
-    /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.015).abs() < 1e-12);
+    /// // the lift rises by the 12.5 mm the 32 mm rung leaves to the lower tine, then carries it
+    /// // 10 mm (config/planner.toml `hook.lift_m`)
+    /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.0225).abs() < 1e-12);
     /// ```
     pub fn plan(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, false)
+        self.plan_from(request, false, None)
     }
 
     /// The hook from where the base stands, with no base motion: the arm from its current
@@ -511,10 +511,39 @@ impl HookPlanner {
     /// assert!((plan.base_goal.x_m - 0.45).abs() < 1e-9 && (plan.base_goal.theta_rad - 0.02).abs() < 1e-9);
     /// ```
     pub fn plan_in_place(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, true)
+        self.plan_from(request, true, None)
     }
 
-    fn plan_from(&self, request: &PlanRequest, in_place: bool) -> Result<HookPlan> {
+    /// The claw held `rise_m` straight above (base_link z) its insert pose for the estimate and
+    /// `along_m` along the rung's axis, from where the base stands, as
+    /// [`HookPlanner::plan_in_place`] checks it: where the camera sees the claw over the rung,
+    /// and the rung beside it, for the last look. The plan's `ToPreInsert` phase ends there; its
+    /// insertion and lift stay where it ends.
+    ///
+    /// ```
+    /// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    /// # let model = rung_robot::RobotModel::from_urdf_file(format!("{root}/urdf/rung_robot.urdf")).unwrap();
+    /// # let robot = rung_robot::RobotConfig::from_file(format!("{root}/config/robot.toml")).unwrap();
+    /// # let planner = rung_plan::HookPlanner::new(&model, &robot, rung_plan::PlannerConfig::default()).unwrap();
+    /// use rung_plan::{PlanRequest, RungEstimate};
+    /// let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002);
+    /// let arm = vec![0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
+    /// let request = PlanRequest { estimate, base: rung_robot::Pose2::new(0.45, 0.0, 0.0), arm, obstacles: vec![] };
+    /// let hook = planner.plan_in_place(&request).unwrap();
+    /// let view = planner.plan_view_in_place(&request, 0.12, 0.05).unwrap();
+    /// let (above, insert) = (view.pre_insert_tcp.position_m, hook.insert_tcp.position_m);
+    /// assert!((above[0] - insert[0]).abs() < 1e-9 && (above[2] - insert[2] - 0.12).abs() < 1e-9);
+    /// assert!((above[1] - insert[1]).abs() - 0.05 < 1e-9); // the rung runs along y here
+    /// // Held 2 cm above the insert pose, the lower tine would be inside the rung.
+    /// assert!(planner.plan_view_in_place(&request, 0.02, 0.0).is_err());
+    /// ```
+    pub fn plan_view_in_place(&self, request: &PlanRequest, rise_m: f64, along_m: f64) -> Result<HookPlan> {
+        self.plan_from(request, true, Some((rise_m, along_m)))
+    }
+
+    /// A hook from the base goal candidates or `in_place`; with `view` (rise, along the rung;
+    /// m) the claw held there above the insert pose instead.
+    fn plan_from(&self, request: &PlanRequest, in_place: bool, view: Option<(f64, f64)>) -> Result<HookPlan> {
         let started = Instant::now();
         self.check_request(request)?;
         let e = &request.estimate;
@@ -546,7 +575,11 @@ impl HookPlanner {
             let pitched = axes.pitched(pitch);
             let mut candidates: Vec<Candidate> = Vec::new();
             for (slot, &(s, l)) in clearance.iter_mut().zip(&goals) {
-                let (goal, poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
+                let (goal, mut poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
+                if let Some((rise, along)) = view {
+                    let axis = poses.insert.rotation * self.claw.rung_axis;
+                    poses = poses.held_above_insert(rise, axis * along);
+                }
                 // In place, every branch of pre-insert: the arm starts wherever it looked from.
                 let branches = if in_place { IN_PLACE_BRANCHES } else { 1 };
                 let margin = c.goal.min_limit_margin_fraction;
@@ -687,8 +720,7 @@ impl HookPlanner {
         // Clearance figures.
         let e = &request.estimate;
         let r = 0.5 * e.diameter_m;
-        let (lower_gap, upper_gap) = self.claw.seat_gaps_m(e.diameter_m, c.hook.lower_tine_gap_m);
-        let throat_clearance_m = lower_gap.min(upper_gap);
+        let throat_clearance_m = self.claw.seat_gap_m(e.diameter_m);
         let uncertainty_m = c.uncertainty.sigma_factor * (e.centre_std_m + 0.5 * e.diameter_std_m);
         let finite = |d: f64| d.is_finite().then_some(d);
         let (base_d, _) = checker.min_distance(q_pre, &goal_iso, scene, &self.base_links, true)?;
@@ -702,7 +734,7 @@ impl HookPlanner {
             lateral_margin_m: throat_clearance_m - uncertainty_m,
             bottom_gap_m: c.hook.bottom_gap_m,
             axis_past_tips_m: self.claw.tips_m - (self.claw.bottom_face_m + r + c.hook.bottom_gap_m),
-            lower_tine_gap_after_lift_m: lower_gap - c.hook.lift_m,
+            lower_tine_gap_after_lift_m: -c.hook.lift_m,
             base_clearance_m: finite(base_d),
             arm_clearance_m: finite(arm_d),
             limit_margin_fraction: cand.limit_margin,

@@ -61,8 +61,6 @@ fn fixed_goal_config() -> PlannerConfig {
     let mut c = PlannerConfig::default();
     c.goal.standoff_candidates_m = vec![0.55];
     c.goal.lateral_candidates_m = vec![0.0];
-    // The hand-checked poses below are for a 10 mm lift.
-    c.hook.lift_m = 0.010;
     c
 }
 
@@ -90,28 +88,29 @@ fn known_rung_has_the_hand_checked_pre_insert_pose() {
     // By hand, from the URDF: the tine tips are 0.05 m ahead of the TCP, the throat bottom's inner
     // face 0.05 m behind it. Pre-insert puts the tips 0.08 m before the rung's near surface
     // (0.55 - 0.016): TCP x = 0.55 - 0.016 - 0.08 - 0.05 = 0.404 m. The tines' inner faces are
-    // 28.5 mm either side of the TCP along z; the rung's surface sits 5 mm above the lower one, so
-    // its axis is 28.5 - 5 - 16 = 7.5 mm below the TCP: TCP z = 0.6075 m. Orientation: the zero
-    // configuration's, x forward, z up (identity).
-    assert_close(plan.pre_insert_tcp.position_m, [0.404, 0.0, 0.6075], 1e-12);
+    // 28.5 mm either side of the TCP along z; the rung is centred between them, its axis level
+    // with the TCP: TCP z = 0.6 m. Orientation: the zero configuration's, x forward, z up
+    // (identity).
+    assert_close(plan.pre_insert_tcp.position_m, [0.404, 0.0, 0.6], 1e-12);
     let q = plan.pre_insert_tcp.isometry().rotation;
     assert!(q.angle_to(&UnitQuaternion::identity()) < 1e-12);
-    // End of insertion: the bottom 5 mm from the surface: TCP x = 0.55 + 0.05 - 0.016 - 0.005.
-    assert_close(plan.insert_tcp.position_m, [0.579, 0.0, 0.6075], 1e-12);
-    assert_close(plan.lift_tcp.position_m, [0.579, 0.0, 0.6175], 1e-12);
-    // Figures: gaps 5 mm below and 57 - 32 - 5 = 20 mm above, so 5 mm clearance; 2 x (2 + 0.25)
-    // mm = 4.5 mm uncertainty; the axis 0.05 - (-0.05 + 0.016 + 0.005) = 0.079 m past the tips;
-    // after the lift the lower tine carries the rung by 10 - 5 = 5 mm.
+    // End of insertion: the bottom 10 mm from the surface: TCP x = 0.55 + 0.05 - 0.016 - 0.010.
+    assert_close(plan.insert_tcp.position_m, [0.574, 0.0, 0.6], 1e-12);
+    // The lift: the (57 - 32) / 2 = 12.5 mm below the rung, then 10 mm carrying it.
+    assert_close(plan.lift_tcp.position_m, [0.574, 0.0, 0.6225], 1e-12);
+    // Figures: 12.5 mm clearance either side; 2 x (2 + 0.25) mm = 4.5 mm uncertainty; the axis
+    // 0.05 - (-0.05 + 0.016 + 0.010) = 0.074 m past the tips; after the lift the lower tine
+    // carries the rung by 10 mm.
     let c = &plan.clearances;
-    assert!((c.throat_clearance_m - 0.005).abs() < 1e-12 && (c.uncertainty_m - 0.0045).abs() < 1e-12);
-    assert!((c.axis_past_tips_m - 0.079).abs() < 1e-12);
-    assert!((c.lower_tine_gap_after_lift_m + 0.005).abs() < 1e-12);
+    assert!((c.throat_clearance_m - 0.0125).abs() < 1e-12 && (c.uncertainty_m - 0.0045).abs() < 1e-12);
+    assert!((c.axis_past_tips_m - 0.074).abs() < 1e-12);
+    assert!((c.lower_tine_gap_after_lift_m + 0.010).abs() < 1e-12);
     assert!(c.base_clearance_m.unwrap() >= 0.10);
     // FK of the trajectory's first insertion point is the pre-insert pose.
     let arm = planner.chain();
     let first = points_in(&plan, Phase::Insertion)[0];
     let fk = arm.fk(&first.positions).unwrap();
-    assert_close(fk.translation.vector.into(), [0.404, 0.0, 0.6075], 1e-9);
+    assert_close(fk.translation.vector.into(), [0.404, 0.0, 0.6], 1e-9);
     assert!(fk.rotation.angle_to(&UnitQuaternion::identity()) < 1e-9);
     // The base drives 0.3 m straight ahead.
     let last = plan.base_path.last().unwrap();
@@ -127,14 +126,14 @@ fn default_candidates_put_the_pre_insert_in_front_of_the_rung_from_the_chosen_go
     request.base = Pose2::new(0.0, 0.0, 0.0);
     let plan = planner.plan(&request).unwrap();
     let g = plan.base_goal;
-    // The rung in the goal's base_link frame, then the pre-insert 0.146 m before it and 7.5 mm
-    // above its axis (the seat).
+    // The rung in the goal's base_link frame, then the pre-insert 0.146 m before it and level
+    // with its axis (the rung centred between the tines).
     let (s, c) = g.theta_rad.sin_cos();
     let (dx, dy) = (1.0 - g.x_m, 0.1 - g.y_m);
     let rung = [c * dx + s * dy, -s * dx + c * dy, 0.6];
     assert!(g.theta_rad.abs() < 1e-12);
     assert!(planner.config().goal.standoff_candidates_m.iter().any(|&x| (x - rung[0]).abs() < 1e-9));
-    assert_close(plan.pre_insert_tcp.position_m, [rung[0] - 0.146, rung[1], 0.6075], 1e-9);
+    assert_close(plan.pre_insert_tcp.position_m, [rung[0] - 0.146, rung[1], 0.6], 1e-9);
     assert!(plan.clearances.limit_margin_fraction >= 0.05);
     // The camera re-measures during the approach, within the Xtion's range.
     assert!(!plan.observation_poses.is_empty());
@@ -162,10 +161,10 @@ fn insertion_waypoints_lie_on_a_straight_line() {
         assert!(along > prev && along <= (b - a).norm() + 1e-9);
         prev = along;
     }
-    // The lift goes straight up by 10 mm.
+    // The lift goes straight up by 12.5 + 10 mm.
     for p in points_in(&plan, Phase::Lift) {
         let t = arm.fk(&p.positions).unwrap().translation.vector;
-        assert!((t.x - 0.579).abs() < 1e-6 && t.y.abs() < 1e-6 && t.z >= 0.6075 - 1e-9 && t.z <= 0.6175 + 1e-9);
+        assert!((t.x - 0.574).abs() < 1e-6 && t.y.abs() < 1e-6 && t.z >= 0.6 - 1e-9 && t.z <= 0.6225 + 1e-9);
     }
 }
 
@@ -231,8 +230,8 @@ fn a_rung_2_m_high_is_refused_as_unreachable_naming_the_pose() {
     match &err {
         PlanError::Unreachable { pose, z, .. } => {
             assert_eq!(pose, "pre-insert");
-            // The TCP 7.5 mm above the rung's axis (the 32 mm rung's seat).
-            assert!((z - 2.0075).abs() < 1e-12, "{z}");
+            // The TCP level with the rung's axis (the rung centred between the tines).
+            assert!((z - 2.0).abs() < 1e-12, "{z}");
         }
         other => panic!("expected unreachable, got {other}"),
     }
@@ -272,14 +271,11 @@ fn uncertain_estimates_are_refused_naming_the_rule() {
         }
         other => panic!("expected too uncertain, got {other}"),
     }
-    // An 18 mm rung seated 10 mm above the lower tine with a 4 mm centre std passes the lateral
-    // rule (8.5 <= 10 mm) but not the depth rule: 2 x 4 mm = 8 mm > 5 mm gap + 2 mm allowed
+    // An 18 mm rung, centred 19.5 mm from either tine, with a 7 mm centre std passes the lateral
+    // rule (14.5 <= 19.5 mm) but not the depth rule: 2 x 7 mm = 14 mm > 10 mm gap + 2 mm allowed
     // interference.
-    let mut config = PlannerConfig::default();
-    config.hook.lower_tine_gap_m = 0.010;
-    let (planner, _, _) = self::planner(config);
     request.estimate.diameter_m = 0.018;
-    request.estimate.centre_std_m = 0.004;
+    request.estimate.centre_std_m = 0.007;
     let err = planner.plan(&request).unwrap_err();
     assert!(matches!(err, PlanError::TooUncertain { rule: "depth", .. }), "{err}");
 }
@@ -305,9 +301,9 @@ fn check_plan_finds_a_tampered_plan_and_a_rung_off_its_estimate() {
     let k = fast.arm.points.len() / 2;
     fast.arm.points[k].velocities[1] = 10.0;
     assert!(matches!(check_plan(&fast, &[], &model), Err(PlanError::LimitViolation { .. })));
-    // The true rung 6 mm lower than estimated: beyond the 5 mm gap, the lower tine hits it.
+    // The true rung 13 mm lower than estimated: beyond the 12.5 mm gap, the lower tine hits it.
     let mut scene = known_request().obstacles;
-    scene[1].pose.translation.vector.z -= 0.006;
+    scene[1].pose.translation.vector.z -= 0.013;
     match check_plan(&plan, &scene, &model).unwrap_err() {
         PlanError::Collision { link, other, segment, .. } => {
             assert_eq!((link.as_str(), other.as_str(), segment), ("claw_link/lower_tine", "rung 1", Phase::Insertion));
@@ -333,7 +329,7 @@ fn the_default_config_is_the_repository_file() {
     assert_eq!(file, PlannerConfig::default());
     let bad = std::fs::read_to_string(format!("{ROOT}/config/planner.toml"))
         .unwrap()
-        .replace("lift_m = 0.015", "lift_m = -1.0");
+        .replace("lift_m = 0.010", "lift_m = -1.0");
     assert!(PlannerConfig::from_toml(&bad).unwrap_err().to_string().contains("hook.lift_m"));
 }
 
@@ -381,11 +377,11 @@ fn a_high_rung_is_hooked_with_the_claw_pitched_up() {
         planner.config().hook.approach_pitch_candidates_rad.iter().any(|&p| p > 0.0 && (p - pitch).abs() < 1e-9),
         "pitch {pitch}"
     );
-    // Still across the rung, and the lift goes its configured 15 mm along the claw's opening
-    // axis.
+    // Still across the rung, and the lift goes along the claw's opening axis: the 12.5 mm the
+    // 32 mm rung leaves to the lower tine, then the configured 10 mm carrying it.
     assert!((rot * Vector3::y()).y > 1.0 - 1e-12);
     let lift = Vector3::from(plan.lift_tcp.position_m) - Vector3::from(plan.insert_tcp.position_m);
-    assert!((lift - rot * Vector3::z() * planner.config().hook.lift_m).norm() < 1e-12);
+    assert!((lift - rot * Vector3::z() * (0.0125 + planner.config().hook.lift_m)).norm() < 1e-12);
     check_plan(&plan, &request.obstacles, &model).unwrap();
 }
 

@@ -23,10 +23,7 @@ struct Setup {
 fn setup() -> Setup {
     let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
     let robot = RobotConfig::from_file(format!("{ROOT}/config/robot.toml")).unwrap();
-    let mut config = PlannerConfig::default();
-    // The hooks below are worked out by hand for a 10 mm lift, the criterion's own (the
-    // repository's planner lifts 15 mm, a margin for backlash).
-    config.hook.lift_m = 0.010;
+    let config = PlannerConfig::default();
     Setup {
         planner: HookPlanner::new(&model, &robot, config.clone()).unwrap(),
         judge: Judge::new(&model, &robot, &config.claw, JudgeCriteria::FACTS).unwrap(),
@@ -196,13 +193,13 @@ fn an_exact_hook_succeeds_with_the_planned_seat() {
     let verdict = s.judge.judge(&log, &world(centre, 0.032, Some(0.2)));
     assert!(verdict.failure.is_none(), "{:?}", verdict.failure);
     let f = verdict.figures.unwrap();
-    // Planned: 5 mm above the lower tine, 57 - 32 - 5 = 20 mm below the upper one, the throat
-    // bottom 5 mm from the surface (interference -5 mm), the axis 0.05 - (-0.05 + 0.016 + 0.005)
-    // = 79 mm behind the tips.
-    assert!((f.lower_gap_m - 0.005).abs() < 1e-4, "{f:?}");
-    assert!((f.upper_gap_m - 0.020).abs() < 1e-4, "{f:?}");
-    assert!((f.bottom_interference_m + 0.005).abs() < 1e-4, "{f:?}");
-    assert!((f.axis_past_tips_m - 0.079).abs() < 1e-4, "{f:?}");
+    // Planned: centred, (57 - 32) / 2 = 12.5 mm from either tine, the throat bottom 10 mm from
+    // the surface (interference -10 mm), the axis 0.05 - (-0.05 + 0.016 + 0.010) = 74 mm behind
+    // the tips.
+    assert!((f.lower_gap_m - 0.0125).abs() < 1e-4, "{f:?}");
+    assert!((f.upper_gap_m - 0.0125).abs() < 1e-4, "{f:?}");
+    assert!((f.bottom_interference_m + 0.010).abs() < 1e-4, "{f:?}");
+    assert!((f.axis_past_tips_m - 0.074).abs() < 1e-4, "{f:?}");
 }
 
 #[test]
@@ -225,20 +222,21 @@ fn a_claw_6_mm_off_centre_on_a_48_mm_rung_fails() {
 #[test]
 fn a_rung_out_of_the_lift_s_reach_is_not_held() {
     let s = setup();
-    // An 18 mm rung 6 mm higher than estimated: 11 mm above the lower tine, beyond the 10 mm lift.
+    // An 18 mm rung 11 mm higher than estimated: 19.5 + 11 = 30.5 mm above the lower tine,
+    // beyond the 19.5 + 10 mm lift.
     let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.018, 0.0003, 0.0005);
-    let verdict = s.judge.judge(&executed(&s, estimate), &world(Point3::new(1.0, 0.0, 0.606), 0.018, None));
+    let verdict = s.judge.judge(&executed(&s, estimate), &world(Point3::new(1.0, 0.0, 0.611), 0.018, None));
     let failure = verdict.failure.unwrap();
     assert_eq!(failure.reason, FailureReason::NotHeld, "{}", failure.detail);
-    assert!((verdict.figures.unwrap().lower_gap_m - 0.011).abs() < 1e-4);
+    assert!((verdict.figures.unwrap().lower_gap_m - 0.0305).abs() < 1e-4);
 }
 
 #[test]
 fn a_rung_nearer_than_estimated_meets_the_throat_bottom() {
     let s = setup();
-    // 8 mm nearer: the bottom presses 3 mm into it (2 mm allowed).
+    // 13 mm nearer: the bottom presses 3 mm into it (2 mm allowed).
     let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0003, 0.0005);
-    let verdict = s.judge.judge(&executed(&s, estimate), &world(Point3::new(0.992, 0.0, 0.6), 0.032, None));
+    let verdict = s.judge.judge(&executed(&s, estimate), &world(Point3::new(0.987, 0.0, 0.6), 0.032, None));
     let failure = verdict.failure.unwrap();
     assert_eq!(failure.reason, FailureReason::BottomInterference, "{}", failure.detail);
 }
@@ -248,7 +246,7 @@ fn a_wall_close_behind_the_rung_is_a_collision() {
     let s = setup();
     let centre = Point3::new(1.0, 0.0, 0.6);
     let estimate = RungEstimate::horizontal_across(centre.into(), 0.032, 0.0003, 0.0005);
-    // The tine tips end 79 mm past the axis: a wall 50 mm behind it is hit.
+    // The tine tips end 74 mm past the axis: a wall 50 mm behind it is hit.
     let verdict = s.judge.judge(&executed(&s, estimate), &world(centre, 0.032, Some(0.05)));
     let failure = verdict.failure.unwrap();
     assert_eq!(failure.reason, FailureReason::Collision, "{}", failure.detail);
@@ -315,9 +313,11 @@ fn the_lift_carries_the_rung_on_the_lower_tine() {
     );
     assert!(verdict.failure.is_none(), "{:?}", verdict.failure);
     let f = verdict.figures.unwrap();
-    // Seated 5 mm above the lower tine, lifted 10 mm: the tine raised the rung by 5 mm.
-    assert!((f.lift_m - 0.010).abs() < 2e-4, "{f:?}");
-    assert!((f.rung_raised_m - 0.005).abs() < 2e-4, "{f:?}");
+    // Centred, 12.5 mm above the lower tine; lifted 12.5 + 10 mm: the tine raised the rung by
+    // the configured 10 mm.
+    assert!((f.lower_gap_m - 0.0125).abs() < 2e-4 && (f.upper_gap_m - 0.0125).abs() < 2e-4, "{f:?}");
+    assert!((f.lift_m - 0.0225).abs() < 2e-4, "{f:?}");
+    assert!((f.rung_raised_m - 0.010).abs() < 2e-4, "{f:?}");
 }
 
 #[test]
@@ -369,19 +369,19 @@ fn a_claw_that_touches_the_floor_fails() {
 
 #[test]
 fn the_judge_holds_the_facts_not_the_planner() {
-    // A planner loosened to a 5 mm lift and 5 mm of bottom interference plans a hook the judge
-    // still measures against 10 mm and 2 mm.
+    // A planner loosened to no carry at all plans a hook the judge still measures against the
+    // criterion's 10 mm: a 50 mm rung centred 3.5 mm above the lower tine, and a lift of those
+    // 3.5 mm.
     let model = RobotModel::from_urdf_file(format!("{ROOT}/urdf/rung_robot.urdf")).unwrap();
     let robot = RobotConfig::from_file(format!("{ROOT}/config/robot.toml")).unwrap();
     let mut loose = PlannerConfig::default();
-    loose.hook.lift_m = 0.005;
-    loose.hook.lower_tine_gap_m = 0.002;
+    loose.hook.lift_m = 0.0;
     let planner = HookPlanner::new(&model, &robot, loose.clone()).unwrap();
     let judge = Judge::new(&model, &robot, &loose.claw, JudgeCriteria::FACTS).unwrap();
     let centre = Point3::new(1.0, 0.0, 0.6);
     let plan = planner
         .plan(&PlanRequest {
-            estimate: RungEstimate::horizontal_across(centre.into(), 0.032, 0.0003, 0.0005),
+            estimate: RungEstimate::horizontal_across(centre.into(), 0.050, 0.0003, 0.0005),
             base: Pose2::new(0.0, 0.0, 0.0),
             arm: STOWED.to_vec(),
             obstacles: vec![],
@@ -395,7 +395,7 @@ fn the_judge_holds_the_facts_not_the_planner() {
         1,
     );
     execute(&mut state, &plan);
-    let failure = judge.judge(&state.log, &world(centre, 0.032, None)).failure.expect("a 5 mm lift is too little");
+    let failure = judge.judge(&state.log, &world(centre, 0.050, None)).failure.expect("a 3.5 mm lift is too little");
     assert_eq!(failure.reason, FailureReason::NotHeld, "{}", failure.detail);
     assert!(failure.detail.contains("less than 10 mm"), "{}", failure.detail);
 }
