@@ -66,21 +66,20 @@ fn trials_write_a_report_and_replay_one_by_one() {
 
 #[test]
 fn a_too_uncertain_estimate_is_measured_again_at_rest_before_refusing() {
-    // Seed 9300408: the first estimate is too uncertain for the claw (5.26 mm against 5 mm, by
-    // the lateral rule); ten more frames at rest bring it within, and the hook succeeds. The
-    // in-place re-plan after the last look at the claw starts from the view pose, whose nearest
-    // pre-insert branch flips the wrist on the insertion: the planner must try the other one.
+    // Seed 9910038 with the realistic faults: the first estimate of its 44 mm rung is too
+    // uncertain for the claw (6.42 mm against the 6.12 mm either side of the centred rung, by the
+    // lateral rule); ten more frames at rest bring it within, and the hook succeeds.
     let dir = scratch("remeasure");
     let report = dir.join("report");
-    let (ok, stdout, stderr) = trials(&["--count", "1", "--seed", "9300408", "--report", report.to_str().unwrap()]);
+    let seed = ["--count", "1", "--seed", "9910038", "--faults", "realistic"];
+    let (ok, stdout, stderr) = trials(&[&seed[..], &["--report", report.to_str().unwrap()]].concat());
     assert!(ok && stdout.contains("success: 1/1"), "{stdout}\n{stderr}");
     assert!(stdout.contains("measured again at rest after a too-uncertain refusal: 1 trials, 1 of them then hooked"));
     assert_eq!(json(&report.join("trials.json"))[0]["remeasured_at_rest"], 1);
     // Without the second look (the robot's own setting, config/hook.toml), the planner refuses.
     let no_second_look = dir.join("hook.toml");
     std::fs::write(&no_second_look, "[perception]\nframes_on_refusal = 0\n").unwrap();
-    let (ok, stdout, _) =
-        trials(&["--count", "1", "--seed", "9300408", "--hook-config", no_second_look.to_str().unwrap()]);
+    let (ok, stdout, _) = trials(&[&seed[..], &["--hook-config", no_second_look.to_str().unwrap()]].concat());
     assert!(ok && stdout.contains("success: 0/1") && stdout.contains("estimate too uncertain"), "{stdout}");
 }
 
