@@ -33,8 +33,9 @@ pub struct ClawLookSettings {
     /// The claw is held this far (m) along the rung from its insert pose, to one side or the
     /// other, so that the arm's wrist does not hide the rung's middle from the camera.
     pub along_rung_m: f64,
-    /// The view and the way down from it are checked against the rung this much (m) higher
-    /// than estimated: as far as the look itself may move it.
+    /// The view and the way back from it are checked against the rung this much (m) higher
+    /// than estimated, and the move to the view against the obstacles seen grown by as much:
+    /// as far as the look itself may find them off the arm.
     pub clearance_m: f64,
     /// A view is taken when at least this share of the claw's outline (its parts' centres and
     /// corners) is predicted inside the camera's image.
@@ -123,6 +124,51 @@ impl ClawPart {
             Shape::Sphere { radius } => closest_on_sphere(&local, &Point3::origin(), radius),
         };
         (self.pose * on, self.pose * normal)
+    }
+
+    /// Whether the part, grown by `margin_m` on every side, lies on the sight line from `eye` to
+    /// `p` or holds `p`: a reading there is the part, or a flying pixel between the part and
+    /// what is behind it. Every shape is taken as its bounding box (grown along each axis).
+    ///
+    /// ```
+    /// use nalgebra::{Isometry3, Point3, Vector3};
+    /// let shape = rung_robot::Shape::Box { half_extents: Vector3::new(0.1, 0.2, 0.3) };
+    /// let part = rung_hook::ClawPart { pose: Isometry3::translation(1.0, 0.0, 0.0), shape, fitted: false };
+    /// // Seen along +y, level: on it, within the margin, behind it, the part's.
+    /// let hides = |p: Point3<f64>| part.hides(&Point3::new(p.x, -5.0, p.z), &p, 0.05);
+    /// assert!(hides(Point3::new(1.0, 0.0, 0.34)));
+    /// assert!(hides(Point3::new(1.0, 2.0, 0.0)));
+    /// // Beside it or in front of it: not.
+    /// assert!(!hides(Point3::new(1.0, 0.0, 0.36)));
+    /// assert!(!hides(Point3::new(1.0, -1.0, 0.0)));
+    /// ```
+    pub fn hides(&self, eye: &Point3<f64>, p: &Point3<f64>, margin_m: f64) -> bool {
+        let half = match self.shape {
+            Shape::Box { half_extents } => half_extents,
+            Shape::Cylinder { radius, half_length } => Vector3::new(radius, radius, half_length),
+            Shape::Capsule { radius, half_length } => Vector3::new(radius, radius, half_length + radius),
+            Shape::Sphere { radius } => Vector3::repeat(radius),
+        }
+        .add_scalar(margin_m);
+        // Slab test of the segment eye -> p against the grown box, in the part's frame.
+        let (a, b) = (self.pose.inverse_transform_point(eye), self.pose.inverse_transform_point(p));
+        let d = b - a;
+        let (mut enter, mut exit) = (0.0_f64, 1.0_f64);
+        for i in 0..3 {
+            if d[i].abs() < 1e-12 {
+                if a[i].abs() > half[i] {
+                    return false;
+                }
+                continue;
+            }
+            let (t0, t1) = ((-half[i] - a[i]) / d[i], (half[i] - a[i]) / d[i]);
+            enter = enter.max(t0.min(t1));
+            exit = exit.min(t0.max(t1));
+            if enter > exit {
+                return false;
+            }
+        }
+        true
     }
 }
 

@@ -76,6 +76,9 @@ pub struct OccupancySettings {
     pub floor_clearance_m: f64,
     /// Readings this close to a rung's surface belong to it (m).
     pub clearance_m: f64,
+    /// Readings this close to the arm's own parts, where its model puts them, are the arm (m):
+    /// as far as the camera's mounting and the arm's errors may put it from its model.
+    pub own_arm_margin_m: f64,
     /// A reading off both its neighbours on a line, in opposite directions, by more than this
     /// (m) is a mixed pixel between two surfaces and ignored.
     pub mixed_pixel_jump_m: f64,
@@ -171,6 +174,7 @@ impl HookConfig {
             ("perception.odometry_drift_fraction", p.odometry_drift_fraction),
             ("occupancy.floor_clearance_m", o.floor_clearance_m),
             ("occupancy.clearance_m", o.clearance_m),
+            ("occupancy.own_arm_margin_m", o.own_arm_margin_m),
             ("occupancy.mixed_pixel_jump_m", o.mixed_pixel_jump_m),
             ("mission.observation_gate_m", self.mission.observation_gate_m),
         ] {

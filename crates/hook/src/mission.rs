@@ -305,8 +305,9 @@ enum Stage {
     Driving { plan: Arc<HookPlan>, motion: Motion, taken: Vec<bool> },
     /// Running an arm phase.
     Arm { plan: Arc<HookPlan>, phase: Phase },
-    /// Raising the claw above the rung for a view of the last look.
-    ToView,
+    /// Raising the claw above the rung for a view of the last look: up in front of the rung
+    /// (`ToPreInsert`), then level over it (`Insertion`).
+    ToView { plan: Arc<HookPlan>, phase: Phase },
     /// Over.
     Finished(Ending),
 }
@@ -413,7 +414,7 @@ impl<'a> Mission<'a> {
 
     /// Whether the robot is moving on the mission's command (a drive or an arm phase).
     pub fn is_moving(&self) -> bool {
-        matches!(self.stage, Stage::Driving { .. } | Stage::Arm { .. } | Stage::ToView)
+        matches!(self.stage, Stage::Driving { .. } | Stage::Arm { .. } | Stage::ToView { .. })
     }
 
     /// Takes one event; returns the new command when the mission wants something new.
@@ -442,7 +443,7 @@ impl<'a> Mission<'a> {
                 let doing = match &self.stage {
                     Stage::Driving { motion, .. } => format!("the base path of the {motion:?} plan").to_lowercase(),
                     Stage::Arm { phase, .. } => format!("the arm's {phase}"),
-                    Stage::ToView => "the arm's move to view the claw".into(),
+                    Stage::ToView { .. } => "the arm's move to view the claw".into(),
                     _ => "the last motion".into(),
                 };
                 Some(self.finish(Ending::Refused(Refusal::MotionFailed { doing, detail })))
@@ -651,7 +652,8 @@ impl<'a> Mission<'a> {
             e.centre.z,
             measured.frames
         );
-        self.obstacles = self.stack.planner_obstacles(&frames[0], &candidates, &e.centre);
+        let arm = self.robot.as_ref().map_or(&[][..], |r| &r.arm[..]);
+        self.obstacles = self.stack.planner_obstacles(&frames[0], &candidates, &e.centre, arm);
         self.estimate = Some(e.clone());
         self.record.start = Some(measured);
         self.next = Motion::Approach;
@@ -768,9 +770,9 @@ impl<'a> Mission<'a> {
     /// straight above its insert pose, reached from where the arm is with the base kept still,
     /// with at least `claw_look.min_share_in_view` of the claw's outline inside the camera's
     /// image, and the hook plannable from there (a claw held too low over the rung would sweep
-    /// through it on its way down to pre-insert). Both are checked against the rung
-    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it. `None`
-    /// when there is none.
+    /// through it on its way back to pre-insert). Both are checked against the rung
+    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it, and the
+    /// move to the view against the obstacles grown by as much. `None` when there is none.
     fn to_claw_view(&mut self, allowed: impl Fn(f64) -> bool) -> Option<Command> {
         let stack = self.stack;
         let (robot, estimate) = (self.robot.clone()?, self.estimate.clone()?);
@@ -789,7 +791,7 @@ impl<'a> Mission<'a> {
                     continue;
                 }
             };
-            let held = view.arm.positions_at(view.phase(Phase::ToPreInsert).map_or(0.0, |p| p.end_s));
+            let held = view.arm.positions_at(view.phase(Phase::Insertion).map_or(0.0, |p| p.end_s));
             let share = stack.claw.share_in_view(&held, &base_to_camera, stack.perception.camera());
             if share < stack.config.claw_look.min_share_in_view {
                 refused = Some(format!(
@@ -801,14 +803,15 @@ impl<'a> Mission<'a> {
                 continue;
             }
             let from_view = RobotSnapshot { arm: held, ..robot.clone() };
-            if let Err(e) = self.plan_in_place(&from_view, higher.clone()) {
+            if let Err(e) = self.plan_from_view(&from_view, higher.clone()) {
                 refused = Some(format!("the hook from the claw {:.0} mm up: {e}", rise * 1e3));
                 continue;
             }
             tracing::info!("mission: raising the claw {:.0} mm above the rung to look at both", rise * 1e3);
             self.claw_look.rise_m = rise;
-            self.stage = Stage::ToView;
-            return Some(Command::Arm { plan: Arc::new(view), phase: Phase::ToPreInsert });
+            let plan = Arc::new(view);
+            self.stage = Stage::ToView { plan: plan.clone(), phase: Phase::ToPreInsert };
+            return Some(Command::Arm { plan, phase: Phase::ToPreInsert });
         }
         if let (Some(e), true) = (refused, self.claw_look.views.is_empty()) {
             tracing::warn!("mission: no view of the claw above the rung ({e}); hooking without the last look");
@@ -882,8 +885,8 @@ impl<'a> Mission<'a> {
     }
 
     /// The end of the last look: the rung where it was seen beside the claw (else where it was
-    /// known), moved across its axis by the claw's offset, and the hook planned again from
-    /// where the arm holds the claw.
+    /// known), moved across its axis by the claw's offset with the obstacles seen around it,
+    /// and the hook planned again from where the arm holds the claw.
     fn hook_after_claw_look(&mut self, robot: RobotSnapshot, estimate: RungEstimate) -> Command {
         let progress = std::mem::take(&mut self.claw_look);
         let axis = estimate.axis.into_inner();
@@ -904,6 +907,11 @@ impl<'a> Mission<'a> {
             let across = moved - axis * axis.dot(&moved);
             corrected.centre = estimate.centre + across;
             look.correction_m = across.norm();
+            // What the camera saw around the rung shares the rung's error against the arm (the
+            // same camera, the same frames, the same drive): moved with it.
+            for o in &mut self.obstacles {
+                o.pose.translation.vector += across;
+            }
             tracing::info!(
                 "mission: claw seen {:.1} mm off the arm's model in {} frames of {} views, the rung in {} frames; the rung moved {:.1} mm",
                 offset.norm() * 1e3,
@@ -921,7 +929,7 @@ impl<'a> Mission<'a> {
         self.record.claw_look = Some(look);
         self.record.hook_estimate = Some(corrected.clone());
         self.estimate = Some(corrected.clone());
-        match self.plan_in_place(&robot, corrected) {
+        match self.plan_from_view(&robot, corrected) {
             Ok(plan) => {
                 let plan = Arc::new(plan);
                 self.record.plan = Some(plan.clone());
@@ -932,14 +940,17 @@ impl<'a> Mission<'a> {
         }
     }
 
-    /// The hook of `estimate` planned from where `robot` stands, the base kept still.
-    fn plan_in_place(&mut self, robot: &RobotSnapshot, estimate: RungEstimate) -> Result<HookPlan, PlanError> {
+    /// The hook of `estimate` from the claw held above the rung, where `robot` stands: backed
+    /// out level first, then down to pre-insert.
+    fn plan_from_view(&mut self, robot: &RobotSnapshot, estimate: RungEstimate) -> Result<HookPlan, PlanError> {
         let request = self.request_here(robot, estimate);
-        Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan_in_place(&request))
+        Self::timed(|t| &mut t.plan_ms, &mut self.record.times, || self.stack.planner.plan_from_view(&request))
     }
 
     /// The claw held `rise_m` above its insert pose for `estimate` and `along_m` along the rung,
-    /// from where `robot` stands.
+    /// from where `robot` stands, the arm kept `claw_look.clearance_m` farther from every
+    /// obstacle seen than the plan needs: before the look, what the camera saw may be that far
+    /// off the arm.
     fn plan_view(
         &mut self,
         robot: &RobotSnapshot,
@@ -947,7 +958,11 @@ impl<'a> Mission<'a> {
         rise_m: f64,
         along_m: f64,
     ) -> Result<HookPlan, PlanError> {
-        let request = self.request_here(robot, estimate);
+        let mut request = self.request_here(robot, estimate);
+        let margin = self.stack.config.claw_look.clearance_m;
+        for o in &mut request.obstacles {
+            o.shape = o.shape.grown(margin);
+        }
         Self::timed(
             |t| &mut t.plan_ms,
             &mut self.record.times,
@@ -967,7 +982,11 @@ impl<'a> Mission<'a> {
                 self.plan_next()
             }
             Stage::Driving { plan, motion: Motion::Hook, .. } => Some(self.start_arm(plan)),
-            Stage::ToView => {
+            Stage::ToView { plan, phase: Phase::ToPreInsert } => {
+                self.stage = Stage::ToView { plan: plan.clone(), phase: Phase::Insertion };
+                Some(Command::Arm { plan, phase: Phase::Insertion })
+            }
+            Stage::ToView { .. } => {
                 let frames = self.stack.config.claw_look.frames;
                 self.stage = Stage::Measuring { look: Look::Claw, wanted: frames, frames: Vec::new() };
                 Some(Command::Measure { frames, look: Look::Claw })

@@ -1,5 +1,7 @@
 //! What the planner knows of the world besides the target rung, from the depth the camera
-//! sees: the other rungs found as cylinders, everything else as occupied cubes.
+//! sees: the other rungs found as cylinders, everything else as occupied cubes, but for the
+//! robot's own arm where the camera sees it (a claw stowed low comes into the image of a
+//! camera mounted a degree down) and the flying pixels behind it.
 
 use std::collections::BTreeMap;
 
@@ -8,22 +10,23 @@ use rung_detect::Candidate;
 use rung_rgbd::{CameraModel, DepthImage};
 use rung_robot::{Obstacle, Shape};
 
-use crate::OccupancySettings;
+use crate::{ClawPart, OccupancySettings};
 
 /// The planner's obstacles from one frame seen from `camera_odom`: the `candidates` other than
 /// the one at `target` as cylinders, the rest of the readings as occupied cubes (those near any
-/// candidate left to its cylinder).
+/// candidate left to its cylinder, and those on or behind the arm's parts `own_arm`, in odom).
 pub fn planner_obstacles(
     depth: &DepthImage,
     camera: &CameraModel,
     camera_odom: &Isometry3<f64>,
     candidates: &[Candidate],
     target: &Point3<f64>,
+    own_arm: &[ClawPart],
     settings: &OccupancySettings,
 ) -> Vec<Obstacle> {
     let mut out = candidate_obstacles(candidates, camera_odom, Some(target));
     let all = candidate_obstacles(candidates, camera_odom, None);
-    out.extend(occupancy_obstacles(depth, camera, camera_odom, &all, settings));
+    out.extend(occupancy_obstacles(depth, camera, camera_odom, &all, own_arm, settings));
     out
 }
 
@@ -55,12 +58,16 @@ pub fn candidate_obstacles(
 /// `pixel_step`-th pixel of every `pixel_step`-th row) in odom, above the floor and within
 /// `range_m` of the camera, binned in cubes of `voxel_m`; cubes with at least `min_points`
 /// readings, merged into columns of consecutive cubes. Readings within `clearance_m` of a
-/// rung's surface in `rungs` are left out: the rungs are obstacles of their own.
+/// rung's surface in `rungs` are left out: the rungs are obstacles of their own; so are those
+/// whose sight line passes within `own_arm_margin_m` of the arm's parts `own_arm` (odom, where
+/// the arm's model puts them): the arm itself and the flying pixels that trail behind its
+/// outline, which would otherwise block every motion of the arm.
 pub fn occupancy_obstacles(
     depth: &DepthImage,
     camera: &CameraModel,
     camera_odom: &Isometry3<f64>,
     rungs: &[Obstacle],
+    own_arm: &[ClawPart],
     settings: &OccupancySettings,
 ) -> Vec<Obstacle> {
     let s = settings;
@@ -73,6 +80,7 @@ pub fn occupancy_obstacles(
             local.z.abs() <= half_length + s.clearance_m && local.coords.xy().norm() <= radius + s.clearance_m
         })
     };
+    let eye = Point3::from(camera_odom.translation.vector);
     for v in (0..camera.height).step_by(step) {
         for u in (0..camera.width).step_by(step) {
             let z = depth.get(u, v) as f64;
@@ -80,7 +88,8 @@ pub fn occupancy_obstacles(
                 continue;
             }
             let p = camera_odom * camera.back_project(u as f64, v as f64, z);
-            if p.z < s.floor_clearance_m || near_rung(&p) {
+            let on_arm = || own_arm.iter().any(|a| a.hides(&eye, &p, s.own_arm_margin_m));
+            if p.z < s.floor_clearance_m || near_rung(&p) || on_arm() {
                 continue;
             }
             let key =

@@ -12,7 +12,7 @@ use rung_plan::{HookPlanner, PlannerConfig};
 use rung_rgbd::CameraModel;
 use rung_robot::{DiffDriveGeometry, Obstacle, Pose2, RobotConfig, RobotModel};
 
-use crate::{occupancy, ClawModel, HookConfig, HookError, Perception, RgbdFrame};
+use crate::{occupancy, ClawModel, ClawPart, HookConfig, HookError, Perception, RgbdFrame};
 
 /// Where the stack's settings come from. A file given is read; a file not given is
 /// `config_dir/<name>.toml` when that exists, else the built-in defaults (the repository's
@@ -227,19 +227,28 @@ impl RobotStack {
     }
 
     /// What the planner knows of the world from `frame`: the `candidates` found in it other
-    /// than the one at `target` as cylinders, the rest of its readings as occupied cubes.
+    /// than the one at `target` as cylinders, the rest of its readings as occupied cubes but
+    /// for those on or behind the arm itself, its joints at `arm` (empty: not known, none left
+    /// out).
     pub fn planner_obstacles(
         &self,
         frame: &RgbdFrame,
         candidates: &[rung_detect::Candidate],
         target: &nalgebra::Point3<f64>,
+        arm: &[f64],
     ) -> Vec<Obstacle> {
+        let base = frame.camera_odom * self.camera_in_base.inverse();
+        let own_arm: Vec<ClawPart> = match arm.is_empty() {
+            true => Vec::new(),
+            false => self.claw.parts_in_base(arm).into_iter().map(|p| ClawPart { pose: base * p.pose, ..p }).collect(),
+        };
         occupancy::planner_obstacles(
             &frame.depth,
             self.perception.camera(),
             &frame.camera_odom,
             candidates,
             target,
+            &own_arm,
             &self.config.occupancy,
         )
     }

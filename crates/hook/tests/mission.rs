@@ -199,8 +199,9 @@ fn hook_commands(with_correction: bool) -> Vec<String> {
     if with_correction {
         out.push("drive Hook".into());
     }
-    // The claw raised above the rung and looked at, then the arm's three phases.
-    out.extend(["arm move to pre-insert".to_string(), "look at the claw 3".into()]);
+    // The claw raised in front of the rung, carried level over it and looked at, then the
+    // arm's three phases.
+    out.extend(["arm move to pre-insert".to_string(), "arm insertion".into(), "look at the claw 3".into()]);
     out.extend(Phase::ARM.iter().map(|p| format!("arm {p}")));
     out.push("finish".into());
     out
@@ -385,8 +386,11 @@ fn a_motion_the_robot_cannot_finish_ends_the_mission_with_the_reason() {
     let mut mission = Mission::new(&stack, MissionMode::Auto);
     mission.handle(robot.snapshot());
     let mut command = mission.handle(Event::Target(TargetChoice::Detected));
+    // The hook's insertion, after the look at the claw (whose view is reached by one too).
+    let mut looked = false;
     while let Some(c) = command {
-        if matches!(c, Command::Arm { phase: Phase::Insertion, .. }) {
+        looked |= matches!(c, Command::Measure { look: Look::Claw, .. });
+        if looked && matches!(c, Command::Arm { phase: Phase::Insertion, .. }) {
             command = mission.handle(Event::MotionFailed("the controller aborted the goal".into()));
             assert!(matches!(command, Some(Command::Finish)));
             break;

@@ -65,11 +65,17 @@ pub(crate) struct KeyPoses {
 
 impl KeyPoses {
     /// The claw held `rise_m` straight above (base_link z) the insert pose and moved `along`
-    /// (base_link, m), and kept there.
-    pub(crate) fn held_above_insert(self, rise_m: f64, along: Vector3<f64>) -> Self {
+    /// (base_link, m), and kept there; `from_behind`: reached level from as far back as
+    /// pre-insert (so that its tines pass over the rung no lower than they are held), which
+    /// becomes the pre-insert pose, else every pose the view.
+    pub(crate) fn held_above_insert(self, rise_m: f64, along: Vector3<f64>, from_behind: bool) -> Self {
         let mut view = self.insert;
         view.translation.vector += Vector3::z() * rise_m + along;
-        KeyPoses { pre_insert: view, insert: view, lift: view }
+        let mut behind = view;
+        if from_behind {
+            behind.translation.vector += self.pre_insert.translation.vector - self.insert.translation.vector;
+        }
+        KeyPoses { pre_insert: behind, insert: view, lift: view }
     }
 }
 

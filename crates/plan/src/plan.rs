@@ -20,7 +20,7 @@ use crate::collision_check::{Checker, Scene, TargetRules};
 use crate::config::{ClawConfig, PlannerConfig};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
-use crate::goal::{evaluate_branches, hook_axes, key_poses, Candidate};
+use crate::goal::{evaluate_branches, hook_axes, key_poses, Candidate, KeyPoses};
 use crate::phase::Phase;
 use crate::trajectory::{time_path, JointTrajectory};
 
@@ -488,7 +488,7 @@ impl HookPlanner {
     /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.0225).abs() < 1e-12);
     /// ```
     pub fn plan(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, false, None)
+        self.plan_from(request, false, None, false)
     }
 
     /// The hook from where the base stands, with no base motion: the arm from its current
@@ -511,14 +511,17 @@ impl HookPlanner {
     /// assert!((plan.base_goal.x_m - 0.45).abs() < 1e-9 && (plan.base_goal.theta_rad - 0.02).abs() < 1e-9);
     /// ```
     pub fn plan_in_place(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, true, None)
+        self.plan_from(request, true, None, false)
     }
 
     /// The claw held `rise_m` straight above (base_link z) its insert pose for the estimate and
     /// `along_m` along the rung's axis, from where the base stands, as
     /// [`HookPlanner::plan_in_place`] checks it: where the camera sees the claw over the rung,
-    /// and the rung beside it, for the last look. The plan's `ToPreInsert` phase ends there; its
-    /// insertion and lift stay where it ends.
+    /// and the rung beside it, for the last look. The plan's `ToPreInsert` phase ends level with
+    /// the view as far back as pre-insert, its insertion carries the claw level to the view (its
+    /// tines pass over the rung no lower than they are held), its lift stays there; where the
+    /// pose behind is out of reach (the base far back, the claw near its own mast), the
+    /// `ToPreInsert` phase goes to the view and the insertion stays there.
     ///
     /// ```
     /// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -531,19 +534,63 @@ impl HookPlanner {
     /// let request = PlanRequest { estimate, base: rung_robot::Pose2::new(0.45, 0.0, 0.0), arm, obstacles: vec![] };
     /// let hook = planner.plan_in_place(&request).unwrap();
     /// let view = planner.plan_view_in_place(&request, 0.12, 0.05).unwrap();
-    /// let (above, insert) = (view.pre_insert_tcp.position_m, hook.insert_tcp.position_m);
+    /// let (above, insert) = (view.insert_tcp.position_m, hook.insert_tcp.position_m);
     /// assert!((above[0] - insert[0]).abs() < 1e-9 && (above[2] - insert[2] - 0.12).abs() < 1e-9);
     /// assert!((above[1] - insert[1]).abs() - 0.05 < 1e-9); // the rung runs along y here
+    /// // Reached level from above pre-insert.
+    /// let (behind, pre) = (view.pre_insert_tcp.position_m, hook.pre_insert_tcp.position_m);
+    /// assert!((behind[0] - pre[0]).abs() < 1e-9 && (behind[2] - above[2]).abs() < 1e-9);
     /// // Held 2 cm above the insert pose, the lower tine would be inside the rung.
     /// assert!(planner.plan_view_in_place(&request, 0.02, 0.0).is_err());
     /// ```
     pub fn plan_view_in_place(&self, request: &PlanRequest, rise_m: f64, along_m: f64) -> Result<HookPlan> {
-        self.plan_from(request, true, Some((rise_m, along_m)))
+        self.plan_from(request, true, Some((rise_m, along_m)), false)
+    }
+
+    /// The hook from where the base stands, as [`HookPlanner::plan_in_place`], for an arm
+    /// holding the claw above the rung (the last look of
+    /// [`HookPlanner::plan_view_in_place`]): the claw first backs out level, along the
+    /// insertion's line, until it is above pre-insert, then comes down to it, so that no tine
+    /// passes over the rung lower than it was held (a straight joint move would bring the lower
+    /// tine down across the rung's top). A direct joint move when those lines are out of reach.
+    ///
+    /// ```
+    /// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    /// # let model = rung_robot::RobotModel::from_urdf_file(format!("{root}/urdf/rung_robot.urdf")).unwrap();
+    /// # let robot = rung_robot::RobotConfig::from_file(format!("{root}/config/robot.toml")).unwrap();
+    /// # let planner = rung_plan::HookPlanner::new(&model, &robot, rung_plan::PlannerConfig::default()).unwrap();
+    /// use rung_plan::{PlanRequest, RungEstimate};
+    /// let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002);
+    /// let arm = vec![0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
+    /// let mut request = PlanRequest { estimate, base: rung_robot::Pose2::new(0.45, 0.0, 0.0), arm, obstacles: vec![] };
+    /// let view = planner.plan_view_in_place(&request, 0.08, 0.05).unwrap();
+    /// request.arm = view.arm.points.last().unwrap().positions.clone();
+    /// let hook = planner.plan_from_view(&request).unwrap();
+    /// # let _ = &view;
+    /// // Over the move to pre-insert the TCP never sinks below the held height in front of
+    /// // pre-insert's depth, and ends at pre-insert.
+    /// let chain = planner.chain();
+    /// let to_pre = hook.phase(rung_plan::Phase::ToPreInsert).unwrap();
+    /// let (pre, held) = (hook.pre_insert_tcp.position_m, view.insert_tcp.position_m);
+    /// for p in hook.arm.points.iter().filter(|p| p.time_from_start_s <= to_pre.end_s) {
+    ///     let tcp = chain.fk(&p.positions).unwrap().translation.vector;
+    ///     assert!(tcp.z > held[2] - 1e-3 || tcp.x < pre[0] + 1e-3, "{tcp:?}");
+    /// }
+    /// ```
+    pub fn plan_from_view(&self, request: &PlanRequest) -> Result<HookPlan> {
+        self.plan_from(request, true, None, true)
     }
 
     /// A hook from the base goal candidates or `in_place`; with `view` (rise, along the rung;
-    /// m) the claw held there above the insert pose instead.
-    fn plan_from(&self, request: &PlanRequest, in_place: bool, view: Option<(f64, f64)>) -> Result<HookPlan> {
+    /// m) the claw held there above the insert pose instead; `back_out`: to pre-insert as
+    /// [`HookPlanner::plan_from_view`] moves.
+    fn plan_from(
+        &self,
+        request: &PlanRequest,
+        in_place: bool,
+        view: Option<(f64, f64)>,
+        back_out: bool,
+    ) -> Result<HookPlan> {
         let started = Instant::now();
         self.check_request(request)?;
         let e = &request.estimate;
@@ -575,22 +622,31 @@ impl HookPlanner {
             let pitched = axes.pitched(pitch);
             let mut candidates: Vec<Candidate> = Vec::new();
             for (slot, &(s, l)) in clearance.iter_mut().zip(&goals) {
-                let (goal, mut poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
-                if let Some((rise, along)) = view {
-                    let axis = poses.insert.rotation * self.claw.rung_axis;
-                    poses = poses.held_above_insert(rise, axis * along);
-                }
+                let (goal, poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
+                // A view reached level from behind first, else straight (near the robot's body
+                // the pose behind may be out of reach).
+                let variants = match view {
+                    Some((rise, along)) => {
+                        let along = poses.insert.rotation * self.claw.rung_axis * along;
+                        vec![poses.held_above_insert(rise, along, true), poses.held_above_insert(rise, along, false)]
+                    }
+                    None => vec![poses],
+                };
                 // In place, every branch of pre-insert: the arm starts wherever it looked from.
                 let branches = if in_place { IN_PLACE_BRANCHES } else { 1 };
                 let margin = c.goal.min_limit_margin_fraction;
-                let mut cands =
+                let mut cands = Vec::new();
+                for poses in variants {
                     match evaluate_branches(&self.ik, &self.chain, &request.arm, goal, poses, margin, branches) {
-                        Ok(cands) => cands,
+                        Ok(mut found) => cands.append(&mut found),
                         Err(err) => {
                             first_error.get_or_insert(err);
-                            continue;
                         }
-                    };
+                    }
+                }
+                if cands.is_empty() {
+                    continue;
+                }
                 if in_place {
                     candidates.append(&mut cands);
                     continue;
@@ -615,7 +671,7 @@ impl HookPlanner {
                 });
             }
             for cand in &candidates {
-                match self.plan_candidate(request, cand, &scene, &settings, started) {
+                match self.plan_candidate(request, cand, &scene, &settings, started, back_out) {
                     Ok(plan) => return Ok(plan),
                     Err(err) => {
                         plan_error.get_or_insert(err);
@@ -633,6 +689,22 @@ impl HookPlanner {
         Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base goal candidates".into() }))
     }
 
+    /// From the arm at `start`, holding the claw above the rung: the TCP's straight line back
+    /// along the insertion (insert to pre-insert) at its height, then down to pre-insert.
+    /// `None` when either line leaves the arm's reach or jumps between IK branches.
+    fn backing_out(&self, start: &[f64], poses: &KeyPoses) -> Option<Vec<Vec<f64>>> {
+        let (step, jump) = (self.config.arm.cartesian_step_m, self.config.arm.max_joint_step_rad);
+        let held = self.chain.fk(start).ok()?;
+        let mut above = held;
+        above.translation.vector += poses.pre_insert.translation.vector - poses.insert.translation.vector;
+        let phase = Phase::ToPreInsert;
+        let mut path = cartesian_line(&self.ik, &self.chain, &held, &above, start, step, jump, phase).ok()?;
+        let last = path.last()?.clone();
+        let down = cartesian_line(&self.ik, &self.chain, &above, &poses.pre_insert, &last, step, jump, phase).ok()?;
+        path.extend(down.into_iter().skip(1));
+        Some(path)
+    }
+
     fn plan_candidate(
         &self,
         request: &PlanRequest,
@@ -640,11 +712,11 @@ impl HookPlanner {
         scene: &Scene,
         settings: &CheckSettings,
         started: Instant,
+        back_out: bool,
     ) -> Result<HookPlan> {
         let c = &self.config;
         let checker = self.checker();
         let goal_iso = cand.goal.isometry();
-        let q_pre = &cand.q[0];
         let mut checked = 0;
         // The base path with the arm held as it is (stowed for travel), then the arm to
         // pre-insert at the goal: nothing sweeps the arm's reach through the approach.
@@ -666,8 +738,12 @@ impl HookPlanner {
         let Some(base) = base else {
             return Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base path".into() }));
         };
-        let to_pre = joint_line(&request.arm, q_pre, c.arm.collision_joint_resolution_rad);
+        let to_pre = match back_out.then(|| self.backing_out(&request.arm, &cand.poses)).flatten() {
+            Some(path) => path,
+            None => joint_line(&request.arm, &cand.q[0], c.arm.collision_joint_resolution_rad),
+        };
         checked += checker.check_path(&to_pre, &goal_iso, scene, Phase::ToPreInsert)?;
+        let q_pre = to_pre.last().unwrap_or(&cand.q[0]);
         // Insertion and lift: straight TCP lines.
         let step = c.arm.cartesian_step_m;
         let jump = c.arm.max_joint_step_rad;
