@@ -33,9 +33,8 @@ pub struct ClawLookSettings {
     /// The claw is held this far (m) along the rung from its insert pose, to one side or the
     /// other, so that the arm's wrist does not hide the rung's middle from the camera.
     pub along_rung_m: f64,
-    /// The view and the way back from it are checked against the rung this much (m) higher
-    /// than estimated, and the move to the view against the obstacles seen grown by as much:
-    /// as far as the look itself may find them off the arm.
+    /// The view and the ways to and from it are checked against the rung this much (m) higher
+    /// than estimated: as far as the look itself may move it.
     pub clearance_m: f64,
     /// A view is taken when at least this share of the claw's outline (its parts' centres and
     /// corners) is predicted inside the camera's image.

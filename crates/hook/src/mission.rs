@@ -771,8 +771,8 @@ impl<'a> Mission<'a> {
     /// with at least `claw_look.min_share_in_view` of the claw's outline inside the camera's
     /// image, and the hook plannable from there (a claw held too low over the rung would sweep
     /// through it on its way back to pre-insert). Both are checked against the rung
-    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it, and the
-    /// move to the view against the obstacles grown by as much. `None` when there is none.
+    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it. `None`
+    /// when there is none.
     fn to_claw_view(&mut self, allowed: impl Fn(f64) -> bool) -> Option<Command> {
         let stack = self.stack;
         let (robot, estimate) = (self.robot.clone()?, self.estimate.clone()?);
@@ -948,9 +948,7 @@ impl<'a> Mission<'a> {
     }
 
     /// The claw held `rise_m` above its insert pose for `estimate` and `along_m` along the rung,
-    /// from where `robot` stands, the arm kept `claw_look.clearance_m` farther from every
-    /// obstacle seen than the plan needs: before the look, what the camera saw may be that far
-    /// off the arm.
+    /// from where `robot` stands.
     fn plan_view(
         &mut self,
         robot: &RobotSnapshot,
@@ -958,11 +956,7 @@ impl<'a> Mission<'a> {
         rise_m: f64,
         along_m: f64,
     ) -> Result<HookPlan, PlanError> {
-        let mut request = self.request_here(robot, estimate);
-        let margin = self.stack.config.claw_look.clearance_m;
-        for o in &mut request.obstacles {
-            o.shape = o.shape.grown(margin);
-        }
+        let request = self.request_here(robot, estimate);
         Self::timed(
             |t| &mut t.plan_ms,
             &mut self.record.times,
@@ -982,7 +976,11 @@ impl<'a> Mission<'a> {
                 self.plan_next()
             }
             Stage::Driving { plan, motion: Motion::Hook, .. } => Some(self.start_arm(plan)),
-            Stage::ToView { plan, phase: Phase::ToPreInsert } => {
+            // Level over the rung when the view was reached from in front of it (a view reached
+            // straight has no such move: none is sent).
+            Stage::ToView { plan, phase: Phase::ToPreInsert }
+                if plan.phase(Phase::Insertion).is_some_and(|p| p.end_s > p.start_s) =>
+            {
                 self.stage = Stage::ToView { plan: plan.clone(), phase: Phase::Insertion };
                 Some(Command::Arm { plan, phase: Phase::Insertion })
             }

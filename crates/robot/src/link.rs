@@ -63,26 +63,6 @@ impl Shape {
             Shape::Capsule { radius, half_length } => radius + half_length,
         }
     }
-
-    /// The shape grown by `margin_m` on every side: a box's half extents, a cylinder's radius
-    /// and half length, a capsule's or sphere's radius (a box's grown corners stay square, so
-    /// it holds everything within the margin and a little more).
-    ///
-    /// ```
-    /// use rung_robot::Shape;
-    /// let s = Shape::Cylinder { radius: 0.02, half_length: 0.2 }.grown(0.03);
-    /// assert_eq!(s, Shape::Cylinder { radius: 0.05, half_length: 0.23 });
-    /// ```
-    pub fn grown(&self, margin_m: f64) -> Shape {
-        match *self {
-            Shape::Box { half_extents } => Shape::Box { half_extents: half_extents.add_scalar(margin_m) },
-            Shape::Cylinder { radius, half_length } => {
-                Shape::Cylinder { radius: radius + margin_m, half_length: half_length + margin_m }
-            }
-            Shape::Sphere { radius } => Shape::Sphere { radius: radius + margin_m },
-            Shape::Capsule { radius, half_length } => Shape::Capsule { radius: radius + margin_m, half_length },
-        }
-    }
 }
 
 /// One collision element of a link.
