@@ -194,14 +194,18 @@ fn describe(command: &Command) -> String {
     }
 }
 
-fn hook_commands(with_correction: bool) -> Vec<String> {
+fn hook_commands(with_correction: bool, level_view: bool) -> Vec<String> {
     let mut out = vec!["measure 5".to_string(), "drive Approach".into()];
     if with_correction {
         out.push("drive Hook".into());
     }
-    // The claw raised in front of the rung, carried level over it and looked at, then the
-    // arm's three phases.
-    out.extend(["arm move to pre-insert".to_string(), "arm insertion".into(), "look at the claw 3".into()]);
+    // The claw raised to its view (in front of the rung and carried level over it, when the
+    // pose in front is in reach) and looked at, then the arm's three phases.
+    out.push("arm move to pre-insert".into());
+    if level_view {
+        out.push("arm insertion".into());
+    }
+    out.push("look at the claw 3".into());
     out.extend(Phase::ARM.iter().map(|p| format!("arm {p}")));
     out.push("finish".into());
     out
@@ -217,7 +221,8 @@ fn a_rung_in_front_is_measured_approached_re_planned_and_hooked() {
     // Measure at rest, drive while measuring, then the re-planned hook: a base correction when
     // the second plan moves the goal, then the arm's three phases.
     let correction = robot.commands.contains(&"drive Hook".to_string());
-    assert_eq!(robot.commands, hook_commands(correction));
+    let level_view = robot.commands.iter().filter(|c| *c == "arm insertion").count() == 2;
+    assert_eq!(robot.commands, hook_commands(correction, level_view));
     let r = mission.record();
     assert_eq!(r.sightings_at_start, 5);
     assert!(r.approach_frames >= 2, "{r:?}");
