@@ -238,9 +238,10 @@ impl RobotStack {
         arm: &[f64],
     ) -> Vec<Obstacle> {
         let base = frame.camera_odom * self.camera_in_base.inverse();
-        let own_arm: Vec<ClawPart> = match arm.is_empty() {
-            true => Vec::new(),
-            false => self.claw.parts_in_base(arm).into_iter().map(|p| ClawPart { pose: base * p.pose, ..p }).collect(),
+        let own_arm: Vec<ClawPart> = if arm.is_empty() {
+            Vec::new()
+        } else {
+            self.claw.parts_in_base(arm).into_iter().map(|p| ClawPart { pose: base * p.pose, ..p }).collect()
         };
         occupancy::planner_obstacles(
             &frame.depth,

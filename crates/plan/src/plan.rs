@@ -24,6 +24,19 @@ use crate::goal::{evaluate_branches, hook_axes, key_poses, Candidate, KeyPoses};
 use crate::phase::Phase;
 use crate::trajectory::{time_path, JointTrajectory};
 
+/// Where a plan starts from, and what it ends with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Start {
+    /// The base driven to the best of the goal candidates: [`HookPlanner::plan`].
+    Goals,
+    /// The base kept where it stands: [`HookPlanner::plan_in_place`].
+    InPlace,
+    /// In place, the claw held over the insert pose: [`HookPlanner::plan_view_in_place`].
+    View { rise_m: f64, along_m: f64 },
+    /// In place, the claw backing out of such a view: [`HookPlanner::plan_from_view`].
+    FromView,
+}
+
 /// IK branches of pre-insert tried when planning in place: every one a 6-DoF closed form gives.
 const IN_PLACE_BRANCHES: usize = 8;
 
@@ -488,7 +501,7 @@ impl HookPlanner {
     /// assert!((plan.lift_tcp.position_m[2] - plan.insert_tcp.position_m[2] - 0.0225).abs() < 1e-12);
     /// ```
     pub fn plan(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, false, None, false)
+        self.plan_from(request, Start::Goals)
     }
 
     /// The hook from where the base stands, with no base motion: the arm from its current
@@ -511,7 +524,7 @@ impl HookPlanner {
     /// assert!((plan.base_goal.x_m - 0.45).abs() < 1e-9 && (plan.base_goal.theta_rad - 0.02).abs() < 1e-9);
     /// ```
     pub fn plan_in_place(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, true, None, false)
+        self.plan_from(request, Start::InPlace)
     }
 
     /// The claw held `rise_m` straight above (base_link z) its insert pose for the estimate and
@@ -544,7 +557,7 @@ impl HookPlanner {
     /// assert!(planner.plan_view_in_place(&request, 0.02, 0.0).is_err());
     /// ```
     pub fn plan_view_in_place(&self, request: &PlanRequest, rise_m: f64, along_m: f64) -> Result<HookPlan> {
-        self.plan_from(request, true, Some((rise_m, along_m)), false)
+        self.plan_from(request, Start::View { rise_m, along_m })
     }
 
     /// The hook from where the base stands, as [`HookPlanner::plan_in_place`], for an arm
@@ -566,7 +579,6 @@ impl HookPlanner {
     /// let view = planner.plan_view_in_place(&request, 0.08, 0.05).unwrap();
     /// request.arm = view.arm.points.last().unwrap().positions.clone();
     /// let hook = planner.plan_from_view(&request).unwrap();
-    /// # let _ = &view;
     /// // Over the move to pre-insert the TCP never sinks below the held height in front of
     /// // pre-insert's depth, and ends at pre-insert.
     /// let chain = planner.chain();
@@ -578,19 +590,12 @@ impl HookPlanner {
     /// }
     /// ```
     pub fn plan_from_view(&self, request: &PlanRequest) -> Result<HookPlan> {
-        self.plan_from(request, true, None, true)
+        self.plan_from(request, Start::FromView)
     }
 
-    /// A hook from the base goal candidates or `in_place`; with `view` (rise, along the rung;
-    /// m) the claw held there above the insert pose instead; `back_out`: to pre-insert as
-    /// [`HookPlanner::plan_from_view`] moves.
-    fn plan_from(
-        &self,
-        request: &PlanRequest,
-        in_place: bool,
-        view: Option<(f64, f64)>,
-        back_out: bool,
-    ) -> Result<HookPlan> {
+    /// A hook, or the view of the last look, as `start` says.
+    fn plan_from(&self, request: &PlanRequest, start: Start) -> Result<HookPlan> {
+        let in_place = start != Start::Goals;
         let started = Instant::now();
         self.check_request(request)?;
         let e = &request.estimate;
@@ -625,12 +630,15 @@ impl HookPlanner {
                 let (goal, poses) = key_poses(e, &self.claw, &c.hook, &pitched, s, l);
                 // A view reached level from behind first, else straight (near the robot's body
                 // the pose behind may be out of reach).
-                let variants = match view {
-                    Some((rise, along)) => {
-                        let along = poses.insert.rotation * self.claw.rung_axis * along;
-                        vec![poses.held_above_insert(rise, along, true), poses.held_above_insert(rise, along, false)]
+                let variants = match start {
+                    Start::View { rise_m, along_m } => {
+                        let along = poses.insert.rotation * self.claw.rung_axis * along_m;
+                        vec![
+                            poses.held_above_insert(rise_m, along, true),
+                            poses.held_above_insert(rise_m, along, false),
+                        ]
                     }
-                    None => vec![poses],
+                    _ => vec![poses],
                 };
                 // In place, every branch of pre-insert: the arm starts wherever it looked from.
                 let branches = if in_place { IN_PLACE_BRANCHES } else { 1 };
@@ -671,7 +679,7 @@ impl HookPlanner {
                 });
             }
             for cand in &candidates {
-                match self.plan_candidate(request, cand, &scene, &settings, started, back_out) {
+                match self.plan_candidate(request, cand, &scene, &settings, started, start == Start::FromView) {
                     Ok(plan) => return Ok(plan),
                     Err(err) => {
                         plan_error.get_or_insert(err);
