@@ -7,7 +7,7 @@ use rung_robot::{CollisionModel, Obstacle, Pose2, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::claw::ClawGeometry;
-use crate::collision_check::{Checker, Scene};
+use crate::collision_check::{Checker, Scene, StartContacts};
 use crate::error::{PlanError, Result};
 use crate::phase::Phase;
 use crate::plan::{arm_slots, base_links, HookPlan};
@@ -136,7 +136,8 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
             .filter(|p| p.time_from_start_s >= phase.start_s - 1e-9 && p.time_from_start_s <= phase.end_s + 1e-9)
             .map(|p| p.positions.clone())
             .collect();
-        report.configurations_checked += checker.check_path(&waypoints, base, &scene, segment)?;
+        report.configurations_checked +=
+            checker.check_path(&waypoints, base, &scene, segment, &mut StartContacts::default())?;
     }
     let held = plan
         .phase(Phase::BasePath)
@@ -145,8 +146,14 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         .map(|p| p.positions.clone())
         .ok_or_else(|| violation("the arm trajectory has no points".into()))?;
     let path: Vec<Pose2> = plan.base_path.iter().map(|b| b.pose.into()).collect();
-    report.base_poses_checked =
-        checker.check_base_path(&held, &path, &scene, s.base_check_step_m, s.base_check_step_rad)?;
+    report.base_poses_checked = checker.check_base_path(
+        &held,
+        &path,
+        &scene,
+        s.base_check_step_m,
+        s.base_check_step_rad,
+        &mut StartContacts::default(),
+    )?;
     let (d, _) = checker.min_distance(&held, &goal, &scene, &base_links(model, &chain), true)?;
     report.base_clearance_m = d.is_finite().then_some(d);
     Ok(report)

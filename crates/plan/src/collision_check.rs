@@ -112,6 +112,16 @@ impl Scene {
     }
 }
 
+/// The contacts a motion may start in: where the arm already is, having got there, in a
+/// model whose obstacles are seen with the camera's errors and whose arm has its own. Each is
+/// excused from its motion's first configuration until the first one free of it; after that,
+/// or for a contact that was not there at the start, the motion is refused as ever. The
+/// default excuses nothing: a check against the world as it is.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct StartContacts {
+    pairs: Vec<(String, String)>,
+}
+
 /// Checks configurations of the arm at a base pose.
 pub(crate) struct Checker<'a> {
     pub(crate) model: &'a RobotModel,
@@ -138,7 +148,8 @@ impl Checker<'_> {
         Ok(())
     }
 
-    /// The first contact at one configuration: (robot link, other), or `None`.
+    /// The first contact at one configuration that `start` does not excuse: (robot link,
+    /// other), or `None`. The contacts `start` excuses that are over are no longer excused.
     fn contact(
         &self,
         q: &[f64],
@@ -146,21 +157,51 @@ impl Checker<'_> {
         scene: &Scene,
         segment: Phase,
         poses: &mut Vec<Isometry3<f64>>,
+        start: &mut StartContacts,
     ) -> Result<Option<(String, String)>> {
-        self.poses(q, base, poses)?;
-        if let Some(c) = self.collisions.self_collisions(poses)?.into_iter().next() {
-            return Ok(Some((c.first, c.second)));
+        if start.pairs.is_empty() {
+            return Ok(self.contacts(q, base, scene, segment, poses, false)?.pop());
         }
-        if let Some(c) = self.collisions.obstacle_contacts(poses, &scene.obstacles)?.into_iter().next() {
-            return Ok(Some((c.first, c.second)));
+        let now = self.contacts(q, base, scene, segment, poses, true)?;
+        start.pairs.retain(|p| now.contains(p));
+        Ok(now.into_iter().find(|c| !start.pairs.contains(c)))
+    }
+
+    /// The contacts at one configuration, (robot link, other): all of them, or only the first.
+    fn contacts(
+        &self,
+        q: &[f64],
+        base: &Isometry3<f64>,
+        scene: &Scene,
+        segment: Phase,
+        poses: &mut Vec<Isometry3<f64>>,
+        all: bool,
+    ) -> Result<Vec<(String, String)>> {
+        self.poses(q, base, poses)?;
+        let mut found = Vec::new();
+        let mut add = |pair: (String, String)| {
+            found.push(pair);
+            !all
+        };
+        for c in self.collisions.self_collisions(poses)? {
+            if add((c.first, c.second)) {
+                return Ok(found);
+            }
+        }
+        for c in self.collisions.obstacle_contacts(poses, &scene.obstacles)? {
+            if add((c.first, c.second)) {
+                return Ok(found);
+            }
         }
         let claw_name = &self.model.links()[self.claw.claw_link].name;
         let claw_pose = poses[self.claw.claw_link];
         for t in &scene.targets {
             if t.role == TargetRole::Envelope {
                 let contacts = self.collisions.obstacle_contacts(poses, std::slice::from_ref(&t.obstacle))?;
-                if let Some(c) = contacts.into_iter().find(|c| &c.first != claw_name) {
-                    return Ok(Some((c.first, c.second)));
+                for c in contacts.into_iter().filter(|c| &c.first != claw_name) {
+                    if add((c.first, c.second)) {
+                        return Ok(found);
+                    }
                 }
             }
             for e in &self.claw.elements {
@@ -180,23 +221,37 @@ impl Checker<'_> {
                         parry_bridge::penetration(&e.parry, &pe, &t.parry, &t.obstacle.pose) > scene.bottom_allowance_m
                     }
                 };
-                if touching {
-                    return Ok(Some((format!("{claw_name}/{}", e.name), t.obstacle.name.clone())));
+                if touching && add((format!("{claw_name}/{}", e.name), t.obstacle.name.clone())) {
+                    return Ok(found);
                 }
             }
         }
-        Ok(None)
+        Ok(found)
+    }
+
+    /// The contacts of the arm held at `q` with the base at `base`, where the robot stands:
+    /// excused while a motion from there leaves them ([`StartContacts`]).
+    pub(crate) fn start_contacts(
+        &self,
+        q: &[f64],
+        base: &Isometry3<f64>,
+        scene: &Scene,
+        segment: Phase,
+    ) -> Result<StartContacts> {
+        Ok(StartContacts { pairs: self.contacts(q, base, scene, segment, &mut Vec::new(), true)? })
     }
 
     /// Checks a joint path (straight lines in joint space between waypoints) at `base`,
     /// subdivided so that no joint moves more than the joint resolution and the TCP no more than
-    /// the TCP resolution between checked configurations; returns how many were checked.
+    /// the TCP resolution between checked configurations; returns how many were checked. The
+    /// contacts `start` excuses are allowed until they are over.
     pub(crate) fn check_path(
         &self,
         waypoints: &[Vec<f64>],
         base: &Isometry3<f64>,
         scene: &Scene,
         segment: Phase,
+        start: &mut StartContacts,
     ) -> Result<usize> {
         let mut poses = Vec::new();
         let mut checked = 0;
@@ -204,7 +259,7 @@ impl Checker<'_> {
         let collide =
             |pct: f64, (link, other): (String, String)| PlanError::Collision { segment, percent: pct, link, other };
         if let Some(first) = waypoints.first() {
-            if let Some(hit) = self.contact(first, base, scene, segment, &mut poses)? {
+            if let Some(hit) = self.contact(first, base, scene, segment, &mut poses, start)? {
                 return Err(collide(0.0, hit));
             }
             checked += 1;
@@ -218,7 +273,7 @@ impl Checker<'_> {
             for i in 1..=n {
                 let u = i as f64 / n as f64;
                 let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (y - x) * u).collect();
-                if let Some(hit) = self.contact(&q, base, scene, segment, &mut poses)? {
+                if let Some(hit) = self.contact(&q, base, scene, segment, &mut poses, start)? {
                     return Err(collide(100.0 * (k as f64 + u) / last, hit));
                 }
                 checked += 1;
@@ -229,6 +284,7 @@ impl Checker<'_> {
 
     /// Checks the base path with the arm held at `q`: at every sample that is `step_m` or
     /// `step_rad` away from the last checked one, and at the last; returns how many were checked.
+    /// The contacts `start` excuses are allowed until they are over.
     pub(crate) fn check_base_path(
         &self,
         q: &[f64],
@@ -236,6 +292,7 @@ impl Checker<'_> {
         scene: &Scene,
         step_m: f64,
         step_rad: f64,
+        start: &mut StartContacts,
     ) -> Result<usize> {
         let mut poses = Vec::new();
         let mut checked = 0;
@@ -254,7 +311,7 @@ impl Checker<'_> {
                 continue;
             }
             last = Some(*p);
-            if let Some((link, other)) = self.contact(q, &p.isometry(), scene, Phase::BasePath, &mut poses)? {
+            if let Some((link, other)) = self.contact(q, &p.isometry(), scene, Phase::BasePath, &mut poses, start)? {
                 return Err(PlanError::Collision {
                     segment: Phase::BasePath,
                     percent: 100.0 * i as f64 / n,

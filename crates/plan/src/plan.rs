@@ -10,13 +10,13 @@
 use std::time::Instant;
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
-use rung_robot::{Chain, ClosedFormIk, CollisionModel, DiffDrive, Obstacle, Pose2, RobotConfig, RobotModel};
+use rung_robot::{Chain, ClosedFormIk, CollisionModel, DiffDrive, IkSolver, Obstacle, Pose2, RobotConfig, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::approach;
 use crate::arm_path::{cartesian_line, joint_line};
 use crate::claw::ClawGeometry;
-use crate::collision_check::{Checker, Scene, TargetRules};
+use crate::collision_check::{Checker, Scene, StartContacts, TargetRules};
 use crate::config::{ClawConfig, PlannerConfig};
 use crate::error::{PlanError, Result};
 use crate::estimate::RungEstimate;
@@ -562,10 +562,11 @@ impl HookPlanner {
 
     /// The hook from where the base stands, as [`HookPlanner::plan_in_place`], for an arm
     /// holding the claw above the rung (the last look of
-    /// [`HookPlanner::plan_view_in_place`]): the claw first backs out level, along the
-    /// insertion's line, until it is above pre-insert, then comes down to it, so that no tine
-    /// passes over the rung lower than it was held (a straight joint move would bring the lower
-    /// tine down across the rung's top). A direct joint move when those lines are out of reach.
+    /// [`HookPlanner::plan_view_in_place`]): the claw first moves level until it is straight
+    /// above pre-insert, wherever the rung now is, then comes straight down to it, so that no
+    /// tine passes over the rung lower than it was held (a straight joint move would bring the
+    /// lower tine down across the rung's top). A direct joint move when those lines are out of
+    /// reach.
     ///
     /// ```
     /// # let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -578,16 +579,14 @@ impl HookPlanner {
     /// let mut request = PlanRequest { estimate, base: rung_robot::Pose2::new(0.45, 0.0, 0.0), arm, obstacles: vec![] };
     /// let view = planner.plan_view_in_place(&request, 0.08, 0.05).unwrap();
     /// request.arm = view.arm.points.last().unwrap().positions.clone();
+    /// // The look found the rung 20 mm nearer the robot than the claw was held for.
+    /// request.estimate.centre.x -= 0.02;
     /// let hook = planner.plan_from_view(&request).unwrap();
-    /// // Over the move to pre-insert the TCP never sinks below the held height in front of
-    /// // pre-insert's depth, and ends at pre-insert.
-    /// let chain = planner.chain();
+    /// // The move to pre-insert ends at the new pre-insert pose.
     /// let to_pre = hook.phase(rung_plan::Phase::ToPreInsert).unwrap();
-    /// let (pre, held) = (hook.pre_insert_tcp.position_m, view.insert_tcp.position_m);
-    /// for p in hook.arm.points.iter().filter(|p| p.time_from_start_s <= to_pre.end_s) {
-    ///     let tcp = chain.fk(&p.positions).unwrap().translation.vector;
-    ///     assert!(tcp.z > held[2] - 1e-3 || tcp.x < pre[0] + 1e-3, "{tcp:?}");
-    /// }
+    /// let end = hook.arm.positions_at(to_pre.end_s);
+    /// let tcp = planner.chain().fk(&end).unwrap().translation.vector;
+    /// assert!((tcp - nalgebra::Vector3::from(hook.pre_insert_tcp.position_m)).norm() < 1e-6);
     /// ```
     pub fn plan_from_view(&self, request: &PlanRequest) -> Result<HookPlan> {
         self.plan_from(request, Start::FromView)
@@ -679,7 +678,7 @@ impl HookPlanner {
                 });
             }
             for cand in &candidates {
-                match self.plan_candidate(request, cand, &scene, &settings, started, start == Start::FromView) {
+                match self.plan_candidate(request, cand, &scene, &settings, started, start) {
                     Ok(plan) => return Ok(plan),
                     Err(err) => {
                         plan_error.get_or_insert(err);
@@ -697,20 +696,49 @@ impl HookPlanner {
         Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base goal candidates".into() }))
     }
 
-    /// From the arm at `start`, holding the claw above the rung: the TCP's straight line back
-    /// along the insertion (insert to pre-insert) at its height, then down to pre-insert.
-    /// `None` when either line leaves the arm's reach or jumps between IK branches.
+    /// From the arm at `start`, holding the claw above the rung: the TCP at its height to
+    /// straight above pre-insert, then straight down to it, each leg a Cartesian line where it
+    /// can be ([`HookPlanner::leg`]). `None` when a leg's end is out of reach.
+    ///
+    /// Above pre-insert, not back by the insertion's length from where the claw is held: after
+    /// the last look the rung is where the look put it, centimetres from where the claw was held
+    /// over it, and a claw that came down on a slant toward the rung's new place would bring
+    /// its lower tine across the rung's top.
     fn backing_out(&self, start: &[f64], poses: &KeyPoses) -> Option<Vec<Vec<f64>>> {
-        let (step, jump) = (self.config.arm.cartesian_step_m, self.config.arm.max_joint_step_rad);
         let held = self.chain.fk(start).ok()?;
         let mut above = held;
-        above.translation.vector += poses.pre_insert.translation.vector - poses.insert.translation.vector;
-        let phase = Phase::ToPreInsert;
-        let mut path = cartesian_line(&self.ik, &self.chain, &held, &above, start, step, jump, phase).ok()?;
+        above.translation.vector = poses.pre_insert.translation.vector;
+        above.translation.vector.z = held.translation.vector.z;
+        let mut path = self.leg(&held, &above, start)?;
         let last = path.last()?.clone();
-        let down = cartesian_line(&self.ik, &self.chain, &above, &poses.pre_insert, &last, step, jump, phase).ok()?;
-        path.extend(down.into_iter().skip(1));
+        path.extend(self.leg(&above, &poses.pre_insert, &last)?.into_iter().skip(1));
         Some(path)
+    }
+
+    /// The TCP's straight line from `from` to `to`, the arm starting at `q`; where the line
+    /// jumps between IK branches (across the wrist's singularity, where the claw is held level
+    /// at the shoulder's height), a joint line to the solution for `to` nearest `q`, whose TCP
+    /// strays from the straight line by what the collision checks allow. `None` when `to` is out
+    /// of reach.
+    fn leg(&self, from: &Isometry3<f64>, to: &Isometry3<f64>, q: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let arm = &self.config.arm;
+        let line = cartesian_line(
+            &self.ik,
+            &self.chain,
+            from,
+            to,
+            q,
+            arm.cartesian_step_m,
+            arm.max_joint_step_rad,
+            Phase::ToPreInsert,
+        );
+        match line {
+            Ok(path) => Some(path),
+            Err(_) => {
+                let end = self.ik.solve(to, q).ok()?.into_iter().next()?.positions;
+                Some(joint_line(q, &end, arm.collision_joint_resolution_rad))
+            }
+        }
     }
 
     fn plan_candidate(
@@ -720,22 +748,31 @@ impl HookPlanner {
         scene: &Scene,
         settings: &CheckSettings,
         started: Instant,
-        back_out: bool,
+        start: Start,
     ) -> Result<HookPlan> {
         let c = &self.config;
         let checker = self.checker();
         let goal_iso = cand.goal.isometry();
         let mut checked = 0;
+        // In place, the arm is where a motion of its own brought it: contacts the model puts it
+        // in there are the model's errors, excused while the arm leaves them.
+        let mut leaving = match start {
+            Start::Goals => StartContacts::default(),
+            _ => checker.start_contacts(&request.arm, &request.base.isometry(), scene, Phase::BasePath)?,
+        };
         // The base path with the arm held as it is (stowed for travel), then the arm to
         // pre-insert at the goal: nothing sweeps the arm's reach through the approach.
         let mut base = None;
         let mut first_error = None;
         for path in approach::base_paths(&self.drive, c.base.path, request.base, cand.goal)? {
             let poses: Vec<Pose2> = path.samples.iter().map(|s| s.pose).collect();
-            match checker.check_base_path(&request.arm, &poses, scene, c.base.check_step_m, c.base.check_step_rad) {
+            let mut leaving_here = leaving.clone();
+            let (step_m, step_rad) = (c.base.check_step_m, c.base.check_step_rad);
+            match checker.check_base_path(&request.arm, &poses, scene, step_m, step_rad, &mut leaving_here) {
                 Ok(n) => {
                     checked += n;
                     base = Some(path);
+                    leaving = leaving_here;
                     break;
                 }
                 Err(err) => {
@@ -746,11 +783,13 @@ impl HookPlanner {
         let Some(base) = base else {
             return Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base path".into() }));
         };
+        let back_out = start == Start::FromView;
         let to_pre = match back_out.then(|| self.backing_out(&request.arm, &cand.poses)).flatten() {
             Some(path) => path,
             None => joint_line(&request.arm, &cand.q[0], c.arm.collision_joint_resolution_rad),
         };
-        checked += checker.check_path(&to_pre, &goal_iso, scene, Phase::ToPreInsert)?;
+        checked += checker.check_path(&to_pre, &goal_iso, scene, Phase::ToPreInsert, &mut leaving)?;
+        // A contact the arm has not left by pre-insert is refused at the insertion's start.
         let q_pre = to_pre.last().unwrap_or(&cand.q[0]);
         // Insertion and lift: straight TCP lines.
         let step = c.arm.cartesian_step_m;
@@ -758,10 +797,10 @@ impl HookPlanner {
         let p = &cand.poses;
         let insertion =
             cartesian_line(&self.ik, &self.chain, &p.pre_insert, &p.insert, q_pre, step, jump, Phase::Insertion)?;
-        checked += checker.check_path(&insertion, &goal_iso, scene, Phase::Insertion)?;
+        checked += checker.check_path(&insertion, &goal_iso, scene, Phase::Insertion, &mut StartContacts::default())?;
         let q_insert = insertion.last().unwrap_or(q_pre).clone();
         let lift = cartesian_line(&self.ik, &self.chain, &p.insert, &p.lift, &q_insert, step, jump, Phase::Lift)?;
-        checked += checker.check_path(&lift, &goal_iso, scene, Phase::Lift)?;
+        checked += checker.check_path(&lift, &goal_iso, scene, Phase::Lift, &mut StartContacts::default())?;
         // Timing.
         let (v, a) = (&self.velocity_limits, c.timing.max_joint_acceleration_rad_per_s2);
         let mut arm = JointTrajectory {

@@ -407,3 +407,67 @@ fn a_low_rung_is_hooked_from_a_goal_whose_camera_sees_it() {
     assert!(below_axis > 0.0 && below_axis < half_fov - 0.03, "{below_axis} rad below the axis, half fov {half_fov}");
     assert!(1.2 - plan.base_goal.x_m > 0.63, "standoff {:.3} m", 1.2 - plan.base_goal.x_m);
 }
+
+/// The claw held over the rung for the last look, and the request to plan the hook from there.
+fn held_over_the_rung() -> (HookPlanner, RobotModel, PlanRequest, Vec<f64>) {
+    let (planner, model, _) = planner(PlannerConfig::default());
+    let estimate = RungEstimate::horizontal_across([1.0, 0.0, 0.6], 0.032, 0.0005, 0.002);
+    let arm = vec![0.0, -1.05, 1.05, 0.0, -1.5, 0.0];
+    let mut request = PlanRequest { estimate, base: Pose2::new(0.45, 0.0, 0.0), arm, obstacles: vec![] };
+    let view = planner.plan_view_in_place(&request, 0.08, 0.05).unwrap();
+    let held = view.arm.points.last().unwrap().positions.clone();
+    request.arm = held.clone();
+    (planner, model, request, held)
+}
+
+/// A 2 cm cube at `tcp_offset` (TCP frame) from the TCP of the arm at `q`, the base at 0.45 m.
+fn cube_at_claw(planner: &HookPlanner, q: &[f64], tcp_offset: Vector3<f64>) -> Obstacle {
+    let tcp = planner.chain().fk(q).unwrap();
+    let at = tcp * nalgebra::Point3::from(tcp_offset) + Vector3::new(0.45, 0.0, 0.0);
+    Obstacle {
+        name: "seen cube".into(),
+        shape: Shape::Box { half_extents: Vector3::repeat(0.01) },
+        pose: pose_from_xyz_rpy(at.x, at.y, at.z, 0.0, 0.0, 0.0),
+    }
+}
+
+#[test]
+fn a_hook_may_start_in_contact_with_what_it_leaves_but_not_run_into_it() {
+    let (planner, model, mut request, held) = held_over_the_rung();
+    // The upper tine (33.5 mm above the TCP) inside a seen cube where the arm stands: the model's
+    // errors, since the arm got there. Backing out leaves it: the plan is made.
+    let upper_tine = Vector3::new(0.0, 0.0, 0.0335);
+    request.obstacles = vec![cube_at_claw(&planner, &held, upper_tine)];
+    let plan = planner.plan_from_view(&request).unwrap();
+    // A check against the world as it is excuses nothing: the plan starts in that cube.
+    match check_plan(&plan, &request.obstacles, &model) {
+        Err(PlanError::Collision { other, percent, .. }) => assert_eq!((other.as_str(), percent), ("seen cube", 0.0)),
+        other => panic!("expected the start in collision, got {other:?}"),
+    }
+    // The same cube where the upper tine will be at pre-insert, not where it is: refused.
+    let q_pre = points_in(&plan, Phase::Insertion)[0].positions.clone();
+    request.obstacles = vec![cube_at_claw(&planner, &q_pre, upper_tine)];
+    match planner.plan_from_view(&request) {
+        Err(PlanError::Collision { link, other, .. }) => assert_eq!(other, "seen cube", "{link}"),
+        other => panic!("expected a collision with the cube on the way down, got {other:?}"),
+    }
+}
+
+/// The claw held over a rung the look then found 20 mm nearer and 10 mm lower comes down
+/// straight over the new pre-insert, not on a slant across the rung.
+#[test]
+fn from_the_view_the_claw_comes_down_over_the_rung_where_the_look_put_it() {
+    let (planner, _, mut request, held) = held_over_the_rung();
+    let held_z = planner.chain().fk(&held).unwrap().translation.vector.z;
+    request.estimate.centre -= Vector3::new(0.02, 0.0, 0.01);
+    let plan = planner.plan_from_view(&request).unwrap();
+    let pre = plan.pre_insert_tcp.position_m;
+    let mut came_down = false;
+    for p in points_in(&plan, Phase::ToPreInsert) {
+        let tcp = planner.chain().fk(&p.positions).unwrap().translation.vector;
+        let over_pre = (tcp.x - pre[0]).abs() < 1e-3 && (tcp.y - pre[1]).abs() < 1e-3;
+        assert!((tcp.z - held_z).abs() < 1e-3 || over_pre, "the TCP at {tcp:?}, pre-insert at {pre:?}");
+        came_down |= over_pre && tcp.z < held_z - 0.05;
+    }
+    assert!(came_down);
+}
