@@ -76,6 +76,8 @@ pub struct OccupancySettings {
     pub floor_clearance_m: f64,
     /// Readings this close to a rung's surface belong to it (m).
     pub clearance_m: f64,
+    /// Each obstacle is the box its readings span, grown by this much on every side (m).
+    pub box_padding_m: f64,
     /// Readings this close to the arm's own parts, where its model puts them, are the arm (m):
     /// as far as the camera's mounting and the arm's errors may put it from its model.
     pub own_arm_margin_m: f64,
@@ -175,6 +177,7 @@ impl HookConfig {
             ("occupancy.floor_clearance_m", o.floor_clearance_m),
             ("occupancy.clearance_m", o.clearance_m),
             ("occupancy.own_arm_margin_m", o.own_arm_margin_m),
+            ("occupancy.box_padding_m", o.box_padding_m),
             ("occupancy.mixed_pixel_jump_m", o.mixed_pixel_jump_m),
             ("mission.observation_gate_m", self.mission.observation_gate_m),
         ] {

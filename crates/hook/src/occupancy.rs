@@ -54,14 +54,42 @@ pub fn candidate_obstacles(
         .collect()
 }
 
+/// The readings that fell in one cube: how many, and the box they span (odom).
+#[derive(Clone, Copy, Debug)]
+struct CubeReadings {
+    count: usize,
+    min: Vector3<f64>,
+    max: Vector3<f64>,
+}
+
+impl CubeReadings {
+    fn new(p: &Point3<f64>) -> Self {
+        Self { count: 1, min: p.coords, max: p.coords }
+    }
+
+    fn add(&mut self, p: &Point3<f64>) {
+        self.count += 1;
+        self.min = self.min.inf(&p.coords);
+        self.max = self.max.sup(&p.coords);
+    }
+
+    fn merge(&mut self, other: &CubeReadings) {
+        self.count += other.count;
+        self.min = self.min.inf(&other.min);
+        self.max = self.max.sup(&other.max);
+    }
+}
+
 /// The scene the camera sees, as box obstacles for the planner: the depth readings (every
 /// `pixel_step`-th pixel of every `pixel_step`-th row) in odom, above the floor and within
 /// `range_m` of the camera, binned in cubes of `voxel_m`; cubes with at least `min_points`
-/// readings, merged into columns of consecutive cubes. Readings within `clearance_m` of a
-/// rung's surface in `rungs` are left out: the rungs are obstacles of their own; so are those
-/// whose sight line passes within `own_arm_margin_m` of the arm's parts `own_arm` (odom, where
-/// the arm's model puts them): the arm itself and the flying pixels that trail behind its
-/// outline, which would otherwise block every motion of the arm.
+/// readings, merged into columns of consecutive cubes, each obstacle the box its readings span
+/// grown by `box_padding_m` (a whole cube would reach up to its edge in front of a surface at
+/// the cube's back: a rung's front seen 4 cm nearer than it is). Readings within
+/// `clearance_m` of a rung's surface in `rungs` are left out: the rungs are obstacles of their
+/// own; so are those whose sight line passes within `own_arm_margin_m` of the arm's parts
+/// `own_arm` (odom, where the arm's model puts them): the arm itself and the flying pixels
+/// that trail behind its outline, which would otherwise block every motion of the arm.
 pub fn occupancy_obstacles(
     depth: &DepthImage,
     camera: &CameraModel,
@@ -71,7 +99,7 @@ pub fn occupancy_obstacles(
     settings: &OccupancySettings,
 ) -> Vec<Obstacle> {
     let s = settings;
-    let mut cubes: BTreeMap<(i32, i32, i32), usize> = BTreeMap::new();
+    let mut cubes: BTreeMap<(i32, i32, i32), CubeReadings> = BTreeMap::new();
     let step = s.pixel_step.max(1);
     let near_rung = |p: &Point3<f64>| {
         rungs.iter().any(|o| {
@@ -94,33 +122,35 @@ pub fn occupancy_obstacles(
             }
             let key =
                 ((p.x / s.voxel_m).floor() as i32, (p.y / s.voxel_m).floor() as i32, (p.z / s.voxel_m).floor() as i32);
-            *cubes.entry(key).or_default() += 1;
+            cubes.entry(key).and_modify(|c| c.add(&p)).or_insert_with(|| CubeReadings::new(&p));
         }
     }
     // Columns: runs of consecutive occupied cubes in z (the map is sorted by x, y, then z).
     let mut out = Vec::new();
-    let mut run: Option<(i32, i32, i32, i32)> = None;
-    let flush = |r: (i32, i32, i32, i32), out: &mut Vec<Obstacle>| {
-        let (i, j, k0, k1) = r;
-        let h = s.voxel_m;
-        let centre = Vector3::new((i as f64 + 0.5) * h, (j as f64 + 0.5) * h, 0.5 * (k0 + k1 + 1) as f64 * h);
+    let mut run: Option<((i32, i32, i32), CubeReadings)> = None;
+    let flush = |(_, c): ((i32, i32, i32), CubeReadings), out: &mut Vec<Obstacle>| {
+        let centre = 0.5 * (c.min + c.max);
+        let half = 0.5 * (c.max - c.min) + Vector3::repeat(s.box_padding_m);
         out.push(Obstacle {
             name: format!("seen {:.2} {:.2} {:.2}", centre.x, centre.y, centre.z),
-            shape: Shape::Box { half_extents: Vector3::new(0.5 * h, 0.5 * h, 0.5 * (k1 - k0 + 1) as f64 * h) },
+            shape: Shape::Box { half_extents: half },
             pose: Isometry3::translation(centre.x, centre.y, centre.z),
         });
     };
-    for (&(i, j, k), &n) in &cubes {
-        if n < s.min_points {
+    for (&(i, j, k), c) in &cubes {
+        if c.count < s.min_points {
             continue;
         }
         run = match run {
-            Some((ri, rj, k0, k1)) if ri == i && rj == j && k == k1 + 1 => Some((ri, rj, k0, k)),
+            Some(((ri, rj, rk), mut r)) if ri == i && rj == j && k == rk + 1 => {
+                r.merge(c);
+                Some(((i, j, k), r))
+            }
             Some(r) => {
                 flush(r, &mut out);
-                Some((i, j, k, k))
+                Some(((i, j, k), *c))
             }
-            None => Some((i, j, k, k)),
+            None => Some(((i, j, k), *c)),
         };
     }
     if let Some(r) = run {

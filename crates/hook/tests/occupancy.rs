@@ -117,3 +117,42 @@ fn the_floor_and_far_readings_are_not_obstacles() {
     let cubes = occupancy_obstacles(&depth, &camera, &pose, &[], &[], &s);
     assert!(cubes.is_empty(), "{} cubes, the first at {:?}", cubes.len(), cubes.first().map(|o| o.pose.translation));
 }
+
+#[test]
+fn the_obstacles_hug_the_surface_they_were_seen_on() {
+    // A wall 1.49 m ahead: in the cubes from 1.45 to 1.50 m, 4 cm of whose depth lie in front of it.
+    let camera = CameraModel::pinhole(64, 48, 57.0, 57.0, 31.5, 23.5);
+    let mut depth = DepthImage::new(64, 48);
+    let wall_x = 1.49;
+    // The camera looks along +x: the wall's depth is its distance at every pixel.
+    for v in 0..48 {
+        for u in 0..64 {
+            depth.set(u, v, wall_x as f32);
+        }
+    }
+    let s = settings();
+    let boxes = occupancy_obstacles(&depth, &camera, &camera_odom(), &[], &[], &s);
+    assert!(boxes.len() > 10);
+    let pad = s.box_padding_m;
+    for o in &boxes {
+        let Shape::Box { half_extents } = o.shape else { panic!("{o:?} is not a box") };
+        let x = o.pose.translation.vector.x;
+        // Each box spans the wall's readings grown by the padding, not its whole cube.
+        assert!((x - half_extents.x - (wall_x - pad)).abs() < 1e-4, "front at {:.4} m", x - half_extents.x);
+        assert!((x + half_extents.x - (wall_x + pad)).abs() < 1e-4, "back at {:.4} m", x + half_extents.x);
+        assert!(half_extents.y <= 0.5 * s.voxel_m + pad + 1e-9, "{half_extents:?}");
+    }
+    // Every reading lies inside a box.
+    let pose = camera_odom();
+    for v in (0..48).step_by(s.pixel_step) {
+        for u in (0..64).step_by(s.pixel_step) {
+            let p = pose * camera.back_project(u as f64, v as f64, depth.get(u, v) as f64);
+            let inside = boxes.iter().any(|o| {
+                let Shape::Box { half_extents } = o.shape else { return false };
+                let d = p.coords - o.pose.translation.vector;
+                d.iter().zip(half_extents.iter()).all(|(a, h)| a.abs() <= h + 1e-9)
+            });
+            assert!(inside, "reading at {p:?} outside every box");
+        }
+    }
+}
