@@ -134,6 +134,22 @@ pub struct HookFigures {
     pub rung_raised_m: f64,
 }
 
+impl HookFigures {
+    /// How far the rung's axis sat above the middle of the throat (m; negative: below): the
+    /// claw's error across the rung where the tines leave it the least room.
+    ///
+    /// ```
+    /// let f = rung_sim::HookFigures {
+    ///     rung: 1, lower_gap_m: 0.006, upper_gap_m: 0.002, axis_past_tips_m: 0.08,
+    ///     bottom_interference_m: -0.005, along_rung_m: 0.0, lift_m: 0.02, rung_raised_m: 0.01,
+    /// };
+    /// assert!((f.seat_offset_m() - 0.002).abs() < 1e-12);
+    /// ```
+    pub fn seat_offset_m(&self) -> f64 {
+        0.5 * (self.lower_gap_m - self.upper_gap_m)
+    }
+}
+
 /// The verdict on one executed hook.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Verdict {

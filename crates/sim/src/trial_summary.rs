@@ -90,6 +90,10 @@ pub struct TrialSummary {
     pub centre_error_mm: ErrorStats,
     /// Odometry's position error at the end (mm).
     pub odometry_error_mm: ErrorStats,
+    /// The true rung's axis above the throat's middle at the end of insertion, in the trials
+    /// that got that far (mm, [`crate::HookFigures::seat_offset_m`]).
+    #[serde(default)]
+    pub seat_offset_mm: ErrorStats,
     /// Success per 6 mm of target diameter.
     pub by_diameter: Vec<DiameterBin>,
     /// Mean wall time per stage (ms per trial).
@@ -170,6 +174,7 @@ impl TrialSummary {
             start_centre_error_mm: ErrorStats::of(&values(|o| o.start_centre_error_mm)),
             centre_error_mm: ErrorStats::of(&values(|o| o.centre_error_mm)),
             odometry_error_mm: ErrorStats::of(&values(|o| o.estimate.as_ref().map(|_| o.odometry_error_m * 1e3))),
+            seat_offset_mm: ErrorStats::of(&values(|o| o.figures.map(|f| f.seat_offset_m() * 1e3))),
             by_diameter,
             mean_times,
         }
@@ -216,6 +221,11 @@ impl std::fmt::Display for TrialSummary {
             e(&self.centre_error_mm)
         )?;
         writeln!(f, "odometry error at the end (mm): {}", e(&self.odometry_error_mm))?;
+        writeln!(
+            f,
+            "the true rung's axis above the throat's middle at the insert pose (mm): {}",
+            e(&self.seat_offset_mm)
+        )?;
         write!(f, "success by diameter:")?;
         for b in &self.by_diameter {
             if b.trials > 0 {

@@ -133,7 +133,8 @@ pub fn write(
 <tr><td>diameter (estimate - truth)</td>{de}</tr>
 <tr><td>centre across the axis at the start (perception alone)</td>{se}</tr>
 <tr><td>centre across the axis at the hook, as the robot sees it</td>{ce}</tr>
-<tr><td>odometry at the end</td>{oe}</tr></table>
+<tr><td>odometry at the end</td>{oe}</tr>
+<tr><td>the true rung's axis above the throat's middle at the insert pose</td>{so}</tr></table>
 <p>Time per trial (ms): render {r:.0}, detect {d:.1}, estimate {es:.1}, plan {p:.1}, execute {x:.1}, judge {j:.1}.</p>
 <img src="diameter_error.png" alt="diameter error against distance"><img src="success_by_diameter.png" alt="success against diameter">
 <img src="base_paths.png" alt="base paths from above">
@@ -155,6 +156,7 @@ pub fn write(
         se = e(&summary.start_centre_error_mm),
         ce = e(&summary.centre_error_mm),
         oe = e(&summary.odometry_error_mm),
+        so = e(&summary.seat_offset_mm),
         r = t.render_ms,
         d = t.detect_ms,
         es = t.estimate_ms,

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use anyhow::bail;
-use rung_sim::{wilson_interval, FaultGroup, FaultPreset, FaultSizes, TrialRunner, TrialSummary};
+use rung_sim::{wilson_interval, ErrorStats, FaultGroup, FaultPreset, FaultSizes, TrialRunner, TrialSummary};
 use serde::Serialize;
 
 use super::trials::{run_batch, without_answers, TrialsArgs};
@@ -28,6 +28,9 @@ pub struct SweepPoint {
     pub success_interval_95: (f64, f64),
     /// Failures by reason.
     pub failures: Vec<(String, usize)>,
+    /// The true rung's axis above the throat's middle at the insert pose (mm): what the faults
+    /// cost before they cost a hook.
+    pub seat_offset_mm: ErrorStats,
 }
 
 /// The groups `name` names (`all`: every one).
@@ -59,14 +62,17 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<()> {
         "sensitivity sweep: {} trials per point from seed {}, sizes {:?} x realistic, the other faults at zero",
         args.count, args.seed, args.sweep_steps
     );
-    println!("{:<11} {:>6}  {:<44} {:>22} {:>22}", "group", "scale", "size", "success, answers on", "answers off");
+    println!(
+        "{:<11} {:>6}  {:<44} {:>22} {:>22}  {:>23}",
+        "group", "scale", "size", "success, answers on", "answers off", "seat offset std, on/off"
+    );
     for &group in &groups {
         for &scale in &args.sweep_steps {
             let mut c = config.clone();
             c.faults.preset = FaultPreset::Realistic;
             c.faults.realistic = FaultSizes::ZERO.with_group(&realistic, group, scale);
             let size = c.faults.realistic.describe(group);
-            let mut cells = Vec::new();
+            let (mut cells, mut centre) = (Vec::new(), Vec::new());
             for (answers, stack) in [(true, &with), (false, &bare)] {
                 let runner = TrialRunner::new(c.clone(), sensor.clone(), stack)?;
                 let outcomes = run_batch(&runner, args.seed, args.count, false)?;
@@ -86,9 +92,19 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<()> {
                     successes: s.successes,
                     success_interval_95: wilson_interval(s.successes, s.trials),
                     failures: s.failures.iter().map(|(r, seeds)| (r.clone(), seeds.len())).collect(),
+                    seat_offset_mm: s.seat_offset_mm,
                 });
+                centre.push(format!("{:.2}", s.seat_offset_mm.std));
             }
-            println!("{:<11} {:>6.2}  {:<44} {:>22} {:>22}", group.name(), scale, size, cells[0], cells[1]);
+            println!(
+                "{:<11} {:>6.2}  {:<44} {:>22} {:>22}  {:>20} mm",
+                group.name(),
+                scale,
+                size,
+                cells[0],
+                cells[1],
+                centre.join(" / ")
+            );
         }
     }
     println!("\ntolerance (the smallest swept size at which success falls below 99 %):");
