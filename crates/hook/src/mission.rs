@@ -771,33 +771,42 @@ impl<'a> Mission<'a> {
     /// with at least `claw_look.min_share_in_view` of the claw's outline inside the camera's
     /// image, and the hook plannable from there (a claw held too low over the rung would sweep
     /// through it on its way back to pre-insert). Both are checked against the rung
-    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it. Of the two
-    /// sides along the rung, the one whose view keeps the arm farther from what the camera saw
-    /// (a rail, the wall): before the look the arm may be centimetres off its model. `None`
+    /// `claw_look.clearance_m` higher than estimated, as far as the look may move it. `None`
     /// when there is none.
     fn to_claw_view(&mut self, allowed: impl Fn(f64) -> bool) -> Option<Command> {
         let stack = self.stack;
         let (robot, estimate) = (self.robot.clone()?, self.estimate.clone()?);
+        let base_to_camera = stack.camera_in_base.inverse();
         let clearance = stack.config.claw_look.clearance_m;
         let mut higher = estimate.clone();
         higher.centre.z += clearance;
         let along = stack.config.claw_look.along_rung_m;
         let mut refused = None;
-        let rises: Vec<f64> =
-            stack.config.claw_look.rise_candidates_m.iter().copied().filter(|&r| allowed(r) && r > clearance).collect();
-        for rise in rises {
-            let mut views = Vec::new();
-            for side in [1.0, -1.0] {
-                match self.checked_view(&robot, &higher, rise, side * along) {
-                    Ok(view) => views.push(view),
-                    Err(e) => refused = Some(e),
+        let rises = stack.config.claw_look.rise_candidates_m.iter().filter(|&&r| allowed(r) && r > clearance);
+        for (rise, side) in rises.flat_map(|&r| [(r, 1.0), (r, -1.0)]) {
+            let view = match self.plan_view(&robot, higher.clone(), rise - clearance, side * along) {
+                Ok(view) => view,
+                Err(e) => {
+                    refused = Some(e.to_string());
+                    continue;
                 }
-            }
-            // The farther from what was seen; the first side when both are as far.
-            let clear = |v: &HookPlan| v.clearances.arm_clearance_m.unwrap_or(f64::INFINITY);
-            let Some(view) = views.into_iter().reduce(|best, v| if clear(&v) > clear(&best) { v } else { best }) else {
-                continue;
             };
+            let held = view.arm.positions_at(view.phase(Phase::Insertion).map_or(0.0, |p| p.end_s));
+            let share = stack.claw.share_in_view(&held, &base_to_camera, stack.perception.camera());
+            if share < stack.config.claw_look.min_share_in_view {
+                refused = Some(format!(
+                    "{:.0} % of the claw {:.0} mm up is inside the camera's image, less than claw_look.min_share_in_view {:.0} %",
+                    share * 1e2,
+                    rise * 1e3,
+                    stack.config.claw_look.min_share_in_view * 1e2
+                ));
+                continue;
+            }
+            let from_view = RobotSnapshot { arm: held, ..robot.clone() };
+            if let Err(e) = self.plan_from_view(&from_view, higher.clone()) {
+                refused = Some(format!("the hook from the claw {:.0} mm up: {e}", rise * 1e3));
+                continue;
+            }
             tracing::info!("mission: raising the claw {:.0} mm above the rung to look at both", rise * 1e3);
             self.claw_look.rise_m = rise;
             let plan = Arc::new(view);
@@ -808,37 +817,6 @@ impl<'a> Mission<'a> {
             tracing::warn!("mission: no view of the claw above the rung ({e}); hooking without the last look");
         }
         None
-    }
-
-    /// The view `rise_m` above the insert pose of `higher` (the rung raised by the look's
-    /// clearance) and `along_m` along it, if the claw is in the camera's image there and the
-    /// hook can be planned from it; else why not.
-    fn checked_view(
-        &mut self,
-        robot: &RobotSnapshot,
-        higher: &RungEstimate,
-        rise_m: f64,
-        along_m: f64,
-    ) -> Result<HookPlan, String> {
-        let stack = self.stack;
-        let settings = &stack.config.claw_look;
-        let view =
-            self.plan_view(robot, higher.clone(), rise_m - settings.clearance_m, along_m).map_err(|e| e.to_string())?;
-        let held = view.arm.positions_at(view.phase(Phase::Insertion).map_or(0.0, |p| p.end_s));
-        let base_to_camera = stack.camera_in_base.inverse();
-        let share = stack.claw.share_in_view(&held, &base_to_camera, stack.perception.camera());
-        if share < settings.min_share_in_view {
-            return Err(format!(
-                "{:.0} % of the claw {:.0} mm up is inside the camera's image, less than claw_look.min_share_in_view {:.0} %",
-                share * 1e2,
-                rise_m * 1e3,
-                settings.min_share_in_view * 1e2
-            ));
-        }
-        let from_view = RobotSnapshot { arm: held, ..robot.clone() };
-        self.plan_from_view(&from_view, higher.clone())
-            .map_err(|e| format!("the hook from the claw {:.0} mm up: {e}", rise_m * 1e3))?;
-        Ok(view)
     }
 
     /// A view of the last look: the claw registered in each frame (its offset from where the

@@ -44,8 +44,6 @@ struct FakeRobot<'a> {
     commands: Vec<String>,
     /// The arm's joints at each look at the claw.
     looked_from: Vec<Vec<f64>>,
-    /// A vertical post (odom, m) beside the rung: a ladder's rail, say.
-    post: Option<Point3<f64>>,
 }
 
 impl<'a> FakeRobot<'a> {
@@ -63,7 +61,6 @@ impl<'a> FakeRobot<'a> {
             claw_offset: Vector3::zeros(),
             commands: Vec::new(),
             looked_from: Vec::new(),
-            post: None,
         }
     }
 
@@ -81,11 +78,6 @@ impl<'a> FakeRobot<'a> {
             let centre = camera_odom.inverse_transform_point(&(self.rung + Vector3::z() * dz));
             let axis = camera_odom.inverse_transform_vector(&Vector3::y());
             rung_detect::paint_pipe(camera, &mut depth, &centre, &axis, self.diameter_m, 0.4);
-        }
-        if let Some(post) = self.post {
-            let (centre, up) =
-                (camera_odom.inverse_transform_point(&post), camera_odom.inverse_transform_vector(&Vector3::z()));
-            rung_detect::paint_pipe(camera, &mut depth, &centre, &up, 0.04, 1.0);
         }
         // The claw's boxes where the arm truly holds them, ray-cast, read from the Xtion's 0.5 m
         // minimum range (the claw stowed for travel is nearer).
@@ -287,27 +279,6 @@ fn the_last_look_moves_the_rung_by_the_claw_s_offset_from_the_arm_s_model() {
     let d = e.centre - robot.rung;
     let across = d - Vector3::y() * d.y;
     assert!((across + robot.claw_offset).norm() < 3e-3, "{across:?}");
-}
-
-#[test]
-fn the_claw_is_looked_at_on_the_side_of_the_rung_away_from_a_post_beside_it() {
-    let stack = stack_with(|_| {});
-    let tcp_y_at_look = |post: Option<f64>| {
-        let mut robot = FakeRobot::new(&stack, [1.0, 0.05, 0.6], 0.032);
-        robot.post = post.map(|y| Point3::new(1.0, y, 0.6));
-        let mut mission = Mission::new(&stack, MissionMode::Auto);
-        robot.play(&mut mission, TargetChoice::Detected);
-        assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
-        let held = robot.looked_from.first().expect("a look at the claw");
-        let tcp = stack.planner.chain().fk(held).unwrap();
-        (robot.base.isometry() * tcp).translation.vector.y
-    };
-    let along = stack.config.claw_look.along_rung_m;
-    // Nothing beside the rung: the first side, +y.
-    assert!(tcp_y_at_look(None) > 0.05 + 0.5 * along, "{}", tcp_y_at_look(None));
-    // A post 20 cm to that side, where the rung ends (a rail): the other.
-    let away = tcp_y_at_look(Some(0.05 + 0.2));
-    assert!(away < 0.05 - 0.5 * along, "{away}");
 }
 
 #[test]
