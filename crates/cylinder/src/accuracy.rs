@@ -8,21 +8,29 @@ use crate::{group_by_gaps, mean_std};
 /// One measurement (a fused sequence of frames) of a cylinder of known diameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measured {
+    /// The cylinder's true diameter (mm): the table's row.
     pub true_diameter_mm: f64,
     /// The measured distance (representative depth), m: groups the table's columns.
     pub distance_m: f64,
     /// The true distance if known, m: labels the columns.
     pub true_distance_m: Option<f64>,
+    /// The measured diameter (mm).
     pub estimate_mm: f64,
 }
 
 /// One cell of the table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AccuracyCell {
+    /// The true diameter (mm).
     pub diameter_mm: f64,
+    /// The column's distance (mm, rounded): its measurements' mean true distance when all know
+    /// it, else their mean measured one.
     pub distance_mm: f64,
+    /// Measurements in the cell.
     pub measurements: usize,
+    /// Their mean (mm).
     pub mean_mm: f64,
+    /// Their standard deviation (mm).
     pub std_mm: f64,
     /// `mean - truth`, mm.
     pub error_mm: f64,
@@ -31,8 +39,11 @@ pub struct AccuracyCell {
 /// The table of cells, diameters in rows and distances in columns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AccuracyTable {
+    /// The rows' diameters (mm), ascending.
     pub diameters_mm: Vec<f64>,
+    /// The columns' distances (mm), one per group of depths.
     pub distances_mm: Vec<f64>,
+    /// The cells that hold measurements.
     pub cells: Vec<AccuracyCell>,
 }
 

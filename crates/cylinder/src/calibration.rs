@@ -15,7 +15,9 @@ use crate::{
 /// One calibration frame: the true diameter and what the counter measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CalibrationSample {
+    /// The cylinder's true diameter, m.
     pub diameter_m: f64,
+    /// The measurement's distance (the sphere centre's depth), m.
     pub distance_m: f64,
     /// The measurement's `equivalent_points`.
     pub points: f64,
@@ -54,7 +56,9 @@ pub fn shadow_border(m: &PointCountMeasurement, geometry: &ProjectorGeometry) ->
 pub struct ShadowBorderTerms {
     /// The sensor geometry the fractions were computed with.
     pub geometry: ProjectorGeometry,
+    /// The slope's `[c0, c1]` (m per point, and per point per metre of depth).
     pub slope_m_per_point: [f64; 2],
+    /// The intercept's `[c0, c1]` (m, and m per metre of depth).
     pub intercept_m: [f64; 2],
 }
 
@@ -70,11 +74,17 @@ const MIN_ORIENTATION_SHARE: f64 = 0.1;
 /// point of Fig. 4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DistanceLine {
+    /// The distance's mean depth, m.
     pub distance_m: f64,
+    /// Diameter per point, m.
     pub slope_m_per_point: f64,
+    /// Diameter at zero points, m.
     pub intercept_m: f64,
+    /// The line's coefficient of determination.
     pub r2: f64,
+    /// Its residuals' root mean square, mm.
     pub rms_mm: f64,
+    /// Frames it was fitted to.
     pub frames: usize,
     /// `[diameter_mm, mean points, std points]` of each diameter at this distance.
     pub cells: Vec<[f64; 3]>,
@@ -97,6 +107,7 @@ pub struct Calibration {
     /// cylinders. Fitted to all frames at once; the per-distance `lines` (diameter against
     /// count) are the paper's Fig. 3, for inspection.
     pub slope_m_per_point: [f64; 3],
+    /// The intercept's `[c0, c1, c2]`, as the slope's.
     pub intercept_m: [f64; 3],
     /// The calibration's depth range, m; estimates outside it are extrapolations.
     pub distance_range_m: [f64; 2],
@@ -117,6 +128,7 @@ pub struct Calibration {
 /// A calibration and how well it fits its data.
 #[derive(Debug, Clone)]
 pub struct CalibrationFit {
+    /// The fitted calibration.
     pub calibration: Calibration,
     /// Fig. 4: the per-distance slopes against distance (the two-stage fit of the paper).
     pub slope_fit: PolyFit,

@@ -62,6 +62,7 @@ pub struct EdgeConfig {
     /// below `low` never an edge, above `high` always. The colour noise (2-3 levels) gives
     /// about 10; the outline of a pipe against a wall of similar brightness about 60-150.
     pub canny_low: f64,
+    /// The upper hysteresis threshold, as `canny_low`.
     pub canny_high: f64,
     /// Sobel aperture of the Canny detector (3, 5 or 7).
     pub canny_aperture: i32,
@@ -72,6 +73,7 @@ pub struct EdgeConfig {
     /// Probabilistic Hough (HoughLinesP) accumulator resolution: distance in pixels, angle in
     /// degrees.
     pub hough_rho_px: f64,
+    /// The accumulator's angle resolution, degrees.
     pub hough_theta_deg: f64,
     /// Votes a Hough line needs, as a fraction of the expected strip length in pixels.
     pub hough_votes_fraction: f64,
@@ -149,6 +151,7 @@ pub struct FusionConfig {
     /// that a method with one valid frame (std 0) or identical frames does not take all the
     /// weight: about the spread each method shows on a good window.
     pub point_std_floor_m: f64,
+    /// The edge method's floor, as `point_std_floor_m`, metres.
     pub edge_std_floor_m: f64,
     /// The edge estimate's standard deviation is also at least this many pixels at the axis's
     /// range (`edge_std_floor_px * range / fx`, from each frame's `FrameDiameters::edge_pixel_m`): the frames of one approach share the same
@@ -179,6 +182,7 @@ impl Default for FusionConfig {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorConfig {
+    /// The point count in the sphere.
     pub point_count: PointCountConfig,
     /// The depth sensor's projector geometry (datasheet values), for the projector's shadow.
     pub projector: crate::ProjectorGeometry,

@@ -26,12 +26,15 @@ pub struct FrameDiameters {
 /// Whether a frame's point count enters the fusion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PointVerdict {
+    /// It enters.
     Valid,
     /// No point-count estimate (the depth failed at the click, or the measurement did).
     Missing,
     /// The depth failed in part: far fewer points than the window's median count.
     FewPoints {
+        /// The frame's count.
         points: usize,
+        /// The window's median count.
         median: f64,
     },
 }
@@ -39,7 +42,9 @@ pub enum PointVerdict {
 /// A frame's verdicts and the fused weights with the frames up to and including it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameVerdict {
+    /// Whether its point count enters.
     pub point: PointVerdict,
+    /// Whether its edge estimate enters.
     pub edge_valid: bool,
     /// eq. 3's weights of the point-count and edge means over frames `1..=k`, `None` while
     /// neither method has a valid frame (for plots of the weights as frames arrive).
@@ -49,21 +54,28 @@ pub struct FrameVerdict {
 /// A method's summary over the valid frames of a window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MethodStats {
+    /// The mean diameter, m.
     pub mean_m: f64,
     /// Sample standard deviation (0 for one frame), m.
     pub std_m: f64,
+    /// Valid frames.
     pub frames: usize,
 }
 
 /// The fused estimate of one window.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fusion {
+    /// The fused diameter (eq. 3), m.
     pub diameter_m: f64,
+    /// The point count over the window, when any frame has one.
     pub point: Option<MethodStats>,
+    /// The image edges over the window, when any frame has them.
     pub edge: Option<MethodStats>,
     /// eq. 3's weights (sum 1); one method alone when the other has no valid frame.
     pub weight_point: f64,
+    /// The edge method's weight.
     pub weight_edge: f64,
+    /// Each frame's verdicts, in order.
     pub frames: Vec<FrameVerdict>,
 }
 

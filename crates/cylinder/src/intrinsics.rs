@@ -85,7 +85,9 @@ impl Default for SensorLosses {
 /// cylinders and an ideal sensor it is the paper's `n = d h fx fy / z^2` (eq. 2, `h` of eq. 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntrinsicsModel {
+    /// The counting sphere's radius `R`, m.
     pub sphere_radius_m: f64,
+    /// What the sensor loses of the surface.
     pub losses: SensorLosses,
 }
 

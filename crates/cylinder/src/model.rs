@@ -3,7 +3,9 @@ use crate::{shadow_border, Calibration, IntrinsicsModel, PointCountMeasurement};
 /// How a count becomes a diameter: a calibration, or the camera model alone.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DiameterModel {
+    /// Fitted to frames of known diameters (`rung calibrate`).
     Calibrated(Calibration),
+    /// From the camera's intrinsics and the sensor's losses alone.
     Intrinsics(IntrinsicsModel),
 }
 

@@ -27,6 +27,7 @@ pub struct PlacementScatter {
 /// One calibration placement: its frames' residuals (model minus truth) and where it was.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlacementResiduals<'a> {
+    /// Each frame's model diameter minus the truth, mm.
     pub residuals_mm: &'a [f64],
     /// The sphere centre's mean depth, m.
     pub distance_m: f64,

@@ -16,8 +16,11 @@ use crate::{
 /// One frame's point-count measurement, before any diameter model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointCountMeasurement {
+    /// The clicked pixel and its point on the surface.
     pub representative: RepresentativePoint,
+    /// The points in the sphere.
     pub sphere: SphereSample,
+    /// The cylinder's axis from their principal directions, when they are elongated.
     pub axis: Option<CylinderAxis>,
     /// Depth of the sphere's centre (the paper's distance), metres: on the click's ray, at the
     /// depth of the centroid of the points inside, about a fifth of a radius behind the front.
@@ -78,7 +81,9 @@ impl PointCountMeasurement {
 /// Counts points in a sphere around clicked pixels of one camera's depth images.
 #[derive(Debug, Clone)]
 pub struct PointCounter {
+    /// The depth camera's model.
     pub camera: CameraModel,
+    /// Its settings.
     pub config: PointCountConfig,
     /// The depth sensor's projector (for the undecided pixels beside its shadow).
     pub geometry: ProjectorGeometry,

@@ -8,8 +8,11 @@ use crate::{CylinderError, PointCountConfig};
 /// The clicked pixel and its 3-D point on the cylinder's surface (optical frame, metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RepresentativePoint {
+    /// The pixel's column.
     pub u: f64,
+    /// Its row.
     pub v: f64,
+    /// Its point on the surface (optical frame, m).
     pub point: Point3<f64>,
     /// Foreground readings the depth was taken from.
     pub readings: usize,

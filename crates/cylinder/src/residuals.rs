@@ -18,8 +18,11 @@ pub const PRACTICAL_MM: f64 = 0.25;
 /// One measurement's residual.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ResidualUnit {
+    /// The true diameter, mm.
     pub diameter_mm: f64,
+    /// The measurement's distance, m.
     pub distance_m: f64,
+    /// Its shadow-border fraction (0 along the baseline, 1 across it).
     pub shadow_border: f64,
     /// Mean of the measurement's frames' residuals (model minus truth), mm.
     pub residual_mm: f64,
@@ -46,10 +49,15 @@ impl Trend {
 /// A cell whose mean residual is structure.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutlyingCell {
+    /// The cell's true diameter, mm.
     pub diameter_mm: f64,
+    /// Its distance, m.
     pub distance_m: f64,
+    /// Its mean residual, mm.
     pub mean_mm: f64,
+    /// That mean's standard error, mm.
     pub standard_error_mm: f64,
+    /// Measurements in it.
     pub measurements: usize,
 }
 
@@ -58,7 +66,9 @@ pub struct OutlyingCell {
 pub struct ResidualReport {
     /// Standard deviation of the measurements' residuals about the regression, mm.
     pub noise_mm: f64,
+    /// The residuals' dependence on each variable.
     pub trends: Vec<Trend>,
+    /// The cells whose mean residual is structure.
     pub outlying_cells: Vec<OutlyingCell>,
 }
 

@@ -6,8 +6,11 @@ use rung_rgbd::{CameraModel, DepthImage, PixelRays};
 /// The depth points inside a sphere: their number and their first and second moments.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SphereSample {
+    /// The sphere's centre (optical frame, m).
     pub center: Point3<f64>,
+    /// Its radius, m.
     pub radius: f64,
+    /// Points inside.
     pub count: usize,
     /// Mean of the points inside (optical frame, metres).
     pub mean: Point3<f64>,
@@ -20,10 +23,15 @@ pub struct SphereSample {
 /// Mean and covariance of pixel coordinates `(u, v)`: an ellipse in the image.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PixelMoments {
+    /// Mean column.
     pub mean_u: f64,
+    /// Mean row.
     pub mean_v: f64,
+    /// Variance of the columns, px^2.
     pub cov_uu: f64,
+    /// Covariance of columns and rows, px^2.
     pub cov_uv: f64,
+    /// Variance of the rows, px^2.
     pub cov_vv: f64,
 }
 

@@ -21,16 +21,20 @@ pub enum Method {
 /// One frame of an approach: its images and the representative pixel.
 #[derive(Debug, Clone, Copy)]
 pub struct WindowFrame<'a> {
+    /// The depth image (m).
     pub depth: &'a DepthImage,
     /// Needed by [`Method::Edge`] and [`Method::Fused`].
     pub color: Option<&'a ColorImage>,
+    /// The representative pixel's column (px).
     pub u: f64,
+    /// Its row (px).
     pub v: f64,
 }
 
 /// What one frame gave.
 #[derive(Debug)]
 pub struct FrameEstimate {
+    /// The point count at the representative pixel, or why it failed.
     pub measurement: Result<PointCountMeasurement, CylinderError>,
     /// The point-count diameter, m (when the count measured).
     pub point_m: Option<f64>,
@@ -44,17 +48,24 @@ pub struct FrameEstimate {
 /// The estimate of one approach.
 #[derive(Debug)]
 pub struct WindowEstimate {
+    /// Each frame's estimates, in order.
     pub frames: Vec<FrameEstimate>,
+    /// The fused diameter, or why there is none.
     pub fusion: Result<Fusion, CylinderError>,
 }
 
 /// The paper's estimator, from frames to a fused diameter.
 #[derive(Debug, Clone)]
 pub struct DiameterEstimator {
+    /// The point count in the sphere (§IV-A).
     pub counter: PointCounter,
+    /// The count-to-diameter model: calibrated, or from the camera model alone.
     pub model: DiameterModel,
+    /// The image-edge estimate (§IV-B).
     pub edges: EdgeEstimator,
+    /// The fusion's settings (§IV-C).
     pub fusion: FusionConfig,
+    /// Which estimates are combined.
     pub method: Method,
 }
 

@@ -28,11 +28,13 @@ pub struct EdgeSeed {
     /// The click (column, row): the image of the representative point and of the cylinder
     /// centre point behind it.
     pub u: f64,
+    /// The click's row.
     pub v: f64,
     /// The sphere's centre (optical frame, m), on the click's ray at the depth of the centroid
     /// of its points; the range to the axis is taken as its range plus
     /// `(1 - CENTROID_DEPTH_FRACTION)` of a radius.
     pub sphere_center: Point3<f64>,
+    /// The sphere's radius, m.
     pub sphere_radius_m: f64,
     /// The cylinder's radius from the point count, m.
     pub radius_m: f64,
@@ -72,6 +74,7 @@ impl EdgeSeed {
 /// One frame's edge estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EdgeEstimate {
+    /// The diameter between the two outlines, m.
     pub diameter_m: f64,
     /// The two refined outlines as pixel segments `((u, v), (u, v))` over their edge samples
     /// (image coordinates, for overlays and markers): the upper (or, for a steep axis, the
@@ -90,7 +93,9 @@ pub struct EdgeEstimate {
 /// The edge estimator for one camera's colour images.
 #[derive(Debug, Clone)]
 pub struct EdgeEstimator {
+    /// The colour camera's model.
     pub camera: CameraModel,
+    /// Its settings.
     pub config: EdgeConfig,
     linear: [f32; 256],
 }

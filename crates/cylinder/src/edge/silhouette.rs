@@ -14,7 +14,9 @@ use rung_rgbd::CameraModel;
 /// pixel centres at integer coordinates).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImageLine {
+    /// A point on it `(u, v)`, px.
     pub point: (f64, f64),
+    /// Its unit direction `(du, dv)`.
     pub direction: (f64, f64),
 }
 
