@@ -617,6 +617,12 @@ impl HookPlanner {
                 .collect()
         };
         let checker = self.checker();
+        // In place, the arm is where a motion of its own brought it: contacts the model puts it
+        // in there are the model's errors, excused while the arm leaves them.
+        let starting = match start {
+            Start::Goals => StartContacts::default(),
+            _ => checker.start_contacts(&request.arm, &request.base.isometry(), &scene, Phase::BasePath)?,
+        };
         let mut first_error = None;
         let mut plan_error = None;
         let mut blocked: Option<(f64, String)> = None;
@@ -678,8 +684,11 @@ impl HookPlanner {
                 });
             }
             for cand in &candidates {
-                match self.plan_candidate(request, cand, &scene, &settings, started, start) {
-                    Ok(plan) => return Ok(plan),
+                match self.plan_candidate(request, cand, &scene, &settings, start, &starting) {
+                    Ok(mut plan) => {
+                        plan.timings.planning_ms = started.elapsed().as_secs_f64() * 1e3;
+                        return Ok(plan);
+                    }
                     Err(err) => {
                         plan_error.get_or_insert(err);
                     }
@@ -747,19 +756,14 @@ impl HookPlanner {
         cand: &Candidate,
         scene: &Scene,
         settings: &CheckSettings,
-        started: Instant,
         start: Start,
+        starting: &StartContacts,
     ) -> Result<HookPlan> {
         let c = &self.config;
         let checker = self.checker();
         let goal_iso = cand.goal.isometry();
         let mut checked = 0;
-        // In place, the arm is where a motion of its own brought it: contacts the model puts it
-        // in there are the model's errors, excused while the arm leaves them.
-        let mut leaving = match start {
-            Start::Goals => StartContacts::default(),
-            _ => checker.start_contacts(&request.arm, &request.base.isometry(), scene, Phase::BasePath)?,
-        };
+        let mut leaving = starting.clone();
         // The base path with the arm held as it is (stowed for travel), then the arm to
         // pre-insert at the goal: nothing sweeps the arm's reach through the approach.
         let mut base = None;
@@ -783,13 +787,10 @@ impl HookPlanner {
         let Some(base) = base else {
             return Err(first_error.unwrap_or(PlanError::InvalidRequest { reason: "no base path".into() }));
         };
-        let back_out = start == Start::FromView;
-        let to_pre = match back_out.then(|| self.backing_out(&request.arm, &cand.poses)).flatten() {
-            Some(path) => path,
-            None => joint_line(&request.arm, &cand.q[0], c.arm.collision_joint_resolution_rad),
-        };
+        let backed_out = if start == Start::FromView { self.backing_out(&request.arm, &cand.poses) } else { None };
+        let to_pre =
+            backed_out.unwrap_or_else(|| joint_line(&request.arm, &cand.q[0], c.arm.collision_joint_resolution_rad));
         checked += checker.check_path(&to_pre, &goal_iso, scene, Phase::ToPreInsert, &mut leaving)?;
-        // A contact the arm has not left by pre-insert is refused at the insertion's start.
         let q_pre = to_pre.last().unwrap_or(&cand.q[0]);
         // Insertion and lift: straight TCP lines.
         let step = c.arm.cartesian_step_m;
@@ -797,6 +798,7 @@ impl HookPlanner {
         let p = &cand.poses;
         let insertion =
             cartesian_line(&self.ik, &self.chain, &p.pre_insert, &p.insert, q_pre, step, jump, Phase::Insertion)?;
+        // A contact the arm has not left by pre-insert is refused at the insertion's start.
         checked += checker.check_path(&insertion, &goal_iso, scene, Phase::Insertion, &mut StartContacts::default())?;
         let q_insert = insertion.last().unwrap_or(q_pre).clone();
         let lift = cartesian_line(&self.ik, &self.chain, &p.insert, &p.lift, &q_insert, step, jump, Phase::Lift)?;
@@ -877,7 +879,8 @@ impl HookPlanner {
             timings: Timings {
                 phases,
                 total_s: t_lift,
-                planning_ms: started.elapsed().as_secs_f64() * 1e3,
+                // Set by the caller, which started the clock.
+                planning_ms: 0.0,
                 configurations_checked: checked,
             },
             settings: settings.clone(),
