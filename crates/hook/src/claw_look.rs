@@ -13,7 +13,7 @@
 //! which the throat's depth absorbs. Held above the pre-insert pose instead, 0.15-0.17 m in
 //! front, a degree of either would move the claw 3 mm across the throat.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix6, Point3, UnitQuaternion, Vector3, Vector6};
 use rung_rgbd::{CameraModel, DepthImage};
 use rung_robot::{RobotConfig, RobotModel, Shape};
 use serde::{Deserialize, Serialize};
@@ -54,6 +54,8 @@ pub struct ClawLookSettings {
     /// A registered offset larger than this (m) is not trusted: more than the errors between
     /// the camera and the claw can make.
     pub max_offset_m: f64,
+    /// A registered rotation larger than this (deg) is not trusted, for the same reason.
+    pub max_rotation_deg: f64,
 }
 
 impl ClawLookSettings {
@@ -73,6 +75,7 @@ impl ClawLookSettings {
             ("claw_look.search_m", self.search_m, 0.2),
             ("claw_look.inlier_m", self.inlier_m, 0.05),
             ("claw_look.max_offset_m", self.max_offset_m, 0.2),
+            ("claw_look.max_rotation_deg", self.max_rotation_deg, 20.0),
         ] {
             crate::config::positive_up_to(name, v, max)?;
         }
@@ -315,20 +318,60 @@ impl ClawModel {
     }
 }
 
-/// A direction of the offset is fitted when the readings' normals along it add up to at least
-/// this share of the readings: the tines' edges constrain a claw seen on its top face by about
-/// 5 %; a direction nothing constrains keeps the offset it had.
+/// A direction of the claw's motion is fitted when the readings' normals along it add up to at
+/// least this share of the readings: the tines' edges constrain a claw seen on its top face by
+/// about 5 %; a direction nothing constrains keeps the motion it had.
 const MIN_CONSTRAINT_SHARE: f64 = 0.01;
 
-/// Where the claw was found in a depth image, against where it was expected.
+/// Rotations are fitted in radians times this length (m), the claw's size, to be weighed
+/// against translations.
+const TURN_SCALE_M: f64 = 0.05;
+
+/// The claw's rotation is drawn toward its model as if each reading also held it there at this
+/// lever (m) from the turn's axis: a claw seen on faces that spread 2 cm (rms) around an axis is
+/// turned about it by 93 % of what they say, about an axis only its edges tell (its top face's
+/// normal) hardly at all, and a turn is never left out the way an unconstrained translation is
+/// (its prior alone weighs more than `MIN_CONSTRAINT_SHARE`).
+const TURN_PRIOR_LEVER_M: f64 = 0.0055;
+
+/// Where the claw was found in a depth image, against where it was expected: the rigid motion
+/// (camera frame) that takes the expected claw onto the readings, a rotation about `pivot`
+/// and then `offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClawSighting {
-    /// The claw's offset (camera frame, m): where it is seen less where it was expected.
+    /// The claw's offset at `pivot` (camera frame, m): where it is seen less where it was expected.
     pub offset: Vector3<f64>,
+    /// The claw's rotation from where it was expected (camera frame), about `pivot`: a camera
+    /// turned against the arm, or the arm's wrist turned against its model.
+    pub rotation: UnitQuaternion<f64>,
+    /// The point the rotation turns about: the middle of the readings, on the expected claw
+    /// (camera frame, m).
+    pub pivot: Point3<f64>,
     /// Depth readings on the registered claw.
     pub points: usize,
     /// Their RMS distance to its surface (m).
     pub rms_m: f64,
+}
+
+impl ClawSighting {
+    /// Where a point seen at `seen` that moved with the claw would be with the claw where it
+    /// was expected: the rung seen beside the claw, as the arm's model has to reach it.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, UnitQuaternion, Vector3};
+    /// // The claw seen turned 1 deg about x around its middle and 2 mm to the right.
+    /// let rotation = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 1f64.to_radians());
+    /// let pivot = Point3::new(0.0, 0.0, 0.5);
+    /// let seen = rung_hook::ClawSighting { offset: Vector3::new(0.002, 0.0, 0.0), rotation, pivot, points: 5000, rms_m: 0.001 };
+    /// // A rung 9 cm beyond the claw's middle in depth, seen 1.6 mm higher in the image (-y):
+    /// // for the arm's model it lies 9 cm straight beyond the claw's expected middle.
+    /// let rung = Point3::new(0.002, -0.09 * 1f64.to_radians().sin(), 0.5 + 0.09 * 1f64.to_radians().cos());
+    /// let for_the_arm = seen.as_expected(&rung);
+    /// assert!((for_the_arm - Point3::new(0.0, 0.0, 0.59)).norm() < 1e-9, "{for_the_arm}");
+    /// ```
+    pub fn as_expected(&self, seen: &Point3<f64>) -> Point3<f64> {
+        self.pivot + self.rotation.inverse() * (seen - self.pivot - self.offset)
+    }
 }
 
 /// The nearest part's surface point and normal to `p`, the distance, and whether that part is
@@ -343,10 +386,11 @@ fn nearest(parts: &[ClawPart], p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>, f
         .fold((Point3::origin(), Vector3::z(), f64::INFINITY, false), |a, b| if b.2 < a.2 { b } else { a })
 }
 
-/// Registers the claw whose parts (camera frame) are `expected` in `depth`: the translation that
-/// brings the readings near the parts onto their surfaces (point-to-plane, the search shrinking
-/// from `search_m` to `inlier_m`). Readings `excluded` (the rung's) are left out. Refused with a
-/// reason when too few readings fit or the offset is beyond `max_offset_m`.
+/// Registers the claw whose parts (camera frame) are `expected` in `depth`: the rigid motion (a
+/// rotation about the readings' middle, then a translation) that brings the readings near the
+/// parts onto their surfaces (point-to-plane, the search shrinking from `search_m` to
+/// `inlier_m`). Readings `excluded` (the rung's) are left out. Refused with a reason when too
+/// few readings fit or the motion is beyond `max_offset_m` or `max_rotation_deg`.
 ///
 /// ```
 /// use nalgebra::{Isometry3, Translation3, Vector3};
@@ -406,25 +450,36 @@ pub fn register_claw(
             }
         }
     }
-    let mut offset = Vector3::zeros();
+    if points.len() < settings.min_points {
+        return Err(format!(
+            "{} depth readings near the claw, fewer than claw_look.min_points {}",
+            points.len(),
+            settings.min_points
+        ));
+    }
+    let pivot = Point3::from(points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / points.len() as f64);
+    let (mut rotation, mut offset) = (UnitQuaternion::identity(), Vector3::zeros());
     let rounds = 12;
     let mut fitted = (0, f64::INFINITY);
     for round in 0..rounds {
         let gate = settings.search_m + (settings.inlier_m - settings.search_m) * round as f64 / (rounds - 1) as f64;
         let gate = gate.max(settings.inlier_m);
-        // Point to plane: sum n n^T t = sum n n^T (p - c).
-        let mut a = Matrix3::zeros();
-        let mut b = Vector3::zeros();
+        // Point to plane, linearised about the motion so far: the expected claw turned by w
+        // about the pivot and moved by t meets a reading q (brought back by that motion) along
+        // the surface's normal n when w . ((on - pivot) x n) + t . n = n . (q - on).
+        let mut a = Matrix6::zeros();
+        let mut b = Vector6::zeros();
         let (mut n_in, mut sq) = (0usize, 0.0);
         for p in &points {
-            let moved = p - offset;
-            let (on, n, d, fitted) = nearest(expected, &moved);
+            let q = pivot + rotation.inverse() * (p - pivot - offset);
+            let (on, n, d, fitted) = nearest(expected, &q);
             if d > gate || !fitted {
                 continue;
             }
-            let nn = n * n.transpose();
-            a += nn;
-            b += nn * (p - on);
+            let turn = (on - pivot).cross(&n) / TURN_SCALE_M;
+            let j = Vector6::new(turn.x, turn.y, turn.z, n.x, n.y, n.z);
+            a += j * j.transpose();
+            b += j * n.dot(&(q - on));
             n_in += 1;
             sq += d * d;
         }
@@ -435,17 +490,29 @@ pub fn register_claw(
                 settings.min_points
             ));
         }
-        // Only the directions that enough of the readings' normals constrain are fitted; the
-        // others keep the offset they had (the arm's model at first): a claw seen on one face
-        // slides along it otherwise, and an edge that fitted a direction is no longer an edge
-        // once fitted.
-        let eigen = a.symmetric_eigen();
-        let mut next = Vector3::zeros();
-        for (i, value) in eigen.eigenvalues.iter().enumerate() {
-            let e = eigen.eigenvectors.column(i);
-            next += e * if *value >= MIN_CONSTRAINT_SHARE * n_in as f64 { e.dot(&b) / value } else { e.dot(&offset) };
+        // The turn's prior: no turn.
+        let prior = n_in as f64 * (TURN_PRIOR_LEVER_M / TURN_SCALE_M).powi(2);
+        let turned = rotation.scaled_axis() * TURN_SCALE_M;
+        for i in 0..3 {
+            a[(i, i)] += prior;
+            b[i] -= prior * turned[i];
         }
-        offset = next;
+        // Only the directions that enough of the readings constrain are moved; the others keep
+        // the motion they had (the arm's model at first): a claw seen on one face slides along it
+        // otherwise, and an edge that fitted a direction is no longer an edge once fitted. The
+        // prior keeps every turn among them.
+        let eigen = a.symmetric_eigen();
+        let mut step = Vector6::zeros();
+        for (i, value) in eigen.eigenvalues.iter().enumerate() {
+            if *value >= MIN_CONSTRAINT_SHARE * n_in as f64 {
+                let e = eigen.eigenvectors.column(i);
+                step += e * (e.dot(&b) / value);
+            }
+        }
+        let turn = UnitQuaternion::from_scaled_axis(step.fixed_rows::<3>(0) / TURN_SCALE_M);
+        // Seen = motion(step(expected)): the step turns about the pivot, then moves.
+        offset += rotation * step.fixed_rows::<3>(3);
+        rotation *= turn;
         fitted = (n_in, (sq / n_in as f64).sqrt());
     }
     if offset.norm() > settings.max_offset_m {
@@ -455,5 +522,12 @@ pub fn register_claw(
             settings.max_offset_m * 1e3
         ));
     }
-    Ok(ClawSighting { offset, points: fitted.0, rms_m: fitted.1 })
+    if rotation.angle() > settings.max_rotation_deg.to_radians() {
+        return Err(format!(
+            "the claw seen turned {:.1} deg from where the arm puts it, beyond claw_look.max_rotation_deg {:.1} deg",
+            rotation.angle().to_degrees(),
+            settings.max_rotation_deg
+        ));
+    }
+    Ok(ClawSighting { offset, rotation, pivot, points: fitted.0, rms_m: fitted.1 })
 }

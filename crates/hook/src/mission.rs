@@ -242,8 +242,12 @@ pub struct MissionRecord {
 pub struct ClawView {
     /// How high above its pre-insert pose the claw was held (m).
     pub rise_m: f64,
-    /// The claw's mean offset from where the arm's model puts it (odom, m), when registered.
+    /// The claw's mean offset from where the arm's model puts it (odom, m), at the rung beside
+    /// it, when registered.
     pub offset: Option<Vector3<f64>>,
+    /// The claw's mean rotation from where the arm's model puts it (odom, axis times angle,
+    /// rad), when registered.
+    pub rotation: Option<Vector3<f64>>,
     /// Frames in which the claw was registered.
     pub claw_frames: usize,
     /// Frames in which the rung was seen beside it.
@@ -835,6 +839,7 @@ impl<'a> Mission<'a> {
         let axis = estimate.axis.into_inner();
         let keep_out = 0.5 * estimate.diameter_m + settings.search_m;
         let mut offsets = Vec::new();
+        let mut rotations = Vec::new();
         let mut rung_frames = 0;
         for frame in frames {
             let to_camera = frame.camera_odom.inverse() * base;
@@ -846,6 +851,18 @@ impl<'a> Mission<'a> {
                 (d - rung_axis * rung_axis.dot(&d)).norm() < keep_out
             };
             let times = &mut self.record.times;
+            // Where the claw will cross the rung at the hook, on the rung as this frame sees it
+            // (else as it was known): the claw's offset is taken there, since a turn of the claw
+            // against its model moves what is beside it by its lever.
+            let mut crossing = rung_centre;
+            if let Ok((_, Some(s))) =
+                Self::timed(|t| &mut t.detect_ms, times, || perception.sight(frame, Some(&estimate.centre)))
+            {
+                self.claw_look.rungs.push(s.centre_odom);
+                let seen = frame.camera_odom.inverse_transform_point(&s.centre_odom);
+                crossing = seen + rung_axis * rung_axis.dot(&(rung_centre - seen));
+                rung_frames += 1;
+            }
             let seen = Self::timed(
                 |t| &mut t.detect_ms,
                 times,
@@ -854,27 +871,24 @@ impl<'a> Mission<'a> {
             match seen {
                 Ok(s) => {
                     tracing::debug!(
-                        "mission: claw registered {:.1} {:.1} {:.1} mm off (camera) on {} readings, rms {:.1} mm",
+                        "mission: claw registered {:.1} {:.1} {:.1} mm off and {:.2} deg turned (camera) on {} readings, rms {:.1} mm",
                         s.offset.x * 1e3,
                         s.offset.y * 1e3,
                         s.offset.z * 1e3,
+                        s.rotation.angle().to_degrees(),
                         s.points,
                         s.rms_m * 1e3
                     );
-                    offsets.push(frame.camera_odom.rotation * s.offset)
+                    offsets.push(frame.camera_odom.rotation * (crossing - s.as_expected(&crossing)));
+                    rotations.push(frame.camera_odom.rotation * s.rotation.scaled_axis());
                 }
                 Err(e) => self.claw_look.failure = Some(e),
             }
-            if let Ok((_, Some(s))) =
-                Self::timed(|t| &mut t.detect_ms, times, || perception.sight(frame, Some(&estimate.centre)))
-            {
-                self.claw_look.rungs.push(s.centre_odom);
-                rung_frames += 1;
-            }
         }
         let rise = self.claw_look.rise_m;
-        let offset = (!offsets.is_empty()).then(|| offsets.iter().sum::<Vector3<f64>>() / offsets.len() as f64);
-        self.claw_look.views.push(ClawView { rise_m: rise, offset, claw_frames: offsets.len(), rung_frames });
+        let mean = |v: &[Vector3<f64>]| (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64);
+        let (offset, rotation) = (mean(&offsets), mean(&rotations));
+        self.claw_look.views.push(ClawView { rise_m: rise, offset, rotation, claw_frames: offsets.len(), rung_frames });
         if offset.is_none() {
             // Not registered here (the claw cut off by the image's edge, say): the next height up.
             if let Some(command) = self.to_claw_view(|r| r > rise) {

@@ -192,8 +192,11 @@ pub struct TargetTruth {
 pub struct ClawViewOutcome {
     /// The claw's height above its pre-insert pose (mm).
     pub rise_mm: f64,
-    /// The claw's offset from the arm's model (odom, mm), when registered.
+    /// The claw's offset from the arm's model (odom, mm), at the rung beside it, when registered.
     pub offset_mm: Option<[f64; 3]>,
+    /// The claw's rotation from the arm's model (odom, axis times angle, deg), when registered.
+    #[serde(default)]
+    pub rotation_deg: Option<[f64; 3]>,
     /// Frames in which the claw was registered.
     pub claw_frames: usize,
     /// Frames in which the rung was seen beside it.
@@ -221,6 +224,7 @@ impl From<&rung_hook::ClawLook> for ClawLookOutcome {
                 .map(|v| ClawViewOutcome {
                     rise_mm: v.rise_m * 1e3,
                     offset_mm: v.offset.map(mm),
+                    rotation_deg: v.rotation.map(|r| r.map(f64::to_degrees).into()),
                     claw_frames: v.claw_frames,
                     rung_frames: v.rung_frames,
                 })
