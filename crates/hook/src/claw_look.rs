@@ -1,17 +1,18 @@
 //! The last look before the hook: the claw held above the rung, where the camera sees the claw
 //! and the rung in one image. The claw's known shape (the URDF's boxes and cylinders near the
-//! TCP) is registered in the depth image, and the rung is moved by the claw's offset from where
-//! the arm's model puts it: what lies between the camera and the claw (the camera's place on its
-//! mast, the intrinsics, the arm's joint zeros) cancels, since the rung and the claw are seen
-//! through the same camera at nearly the same range.
+//! TCP) is registered in the depth image, turned and moved, and the rung seen beside it is brought
+//! back by the claw's motion from where the arm's model puts it, taken where the claw will cross
+//! the rung: what lies between the camera and the claw (the camera's place and turn on its mast,
+//! a floor slope the mounting estimate took for the mount's, the principal point, the arm's
+//! joint zeros) cancels, since the rung and the claw are seen through the same camera at nearly
+//! the same range. (With the claw's offset alone, taken at the middle of its readings some 9 cm
+//! behind its TCP, a camera turned a degree about the rung's axis moved the claw 1.5 mm across
+//! the throat.)
 //!
-//! Held straight above its insert pose, the claw is seen nearly over the rung, and what the
-//! offset cannot tell (a rotation of the camera against the arm: a mount or floor error the scene
-//! did not tell, the principal point; a joint zero that moves the claw differently at another
-//! reach) turns the short lever between the claw and the rung, and between the view and the
-//! insert pose, into errors along that lever: vertical, a horizontal error along the insertion,
-//! which the throat's depth absorbs. Held above the pre-insert pose instead, 0.15-0.17 m in
-//! front, a degree of either would move the claw 3 mm across the throat.
+//! What the look cannot tell is a scale: a focal length or a depth scale off lengthens the lever
+//! from the claw down to the rung, about 13 cm, as much. Held straight above its insert pose, the
+//! claw's way down to the rung is short, and a joint zero that moves the claw differently at
+//! another reach acts over those 10 cm only.
 
 use nalgebra::{Isometry3, Matrix6, Point3, UnitQuaternion, Vector3, Vector6};
 use rung_rgbd::{CameraModel, DepthImage};

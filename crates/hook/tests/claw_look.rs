@@ -28,7 +28,10 @@ fn traced(pose: &Isometry3<f64>) -> DepthImage {
     for v in 0..camera.height {
         for u in 0..camera.width {
             let (x, y) = camera.normalized(u as f64, v as f64);
-            let (o, d) = (pose.inverse_transform_point(&Point3::origin()), pose.inverse_transform_vector(&Vector3::new(x, y, 1.0)));
+            let (o, d) = (
+                pose.inverse_transform_point(&Point3::origin()),
+                pose.inverse_transform_vector(&Vector3::new(x, y, 1.0)),
+            );
             let (mut enter, mut exit) = (0.0_f64, f64::INFINITY);
             for i in 0..3 {
                 let (t0, t1) = ((-HALF[i] - o[i]) / d[i], (HALF[i] - o[i]) / d[i]);
