@@ -56,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let click_pub = bus.publisher::<PointStamped>(&t.clicked_point, TopicKind::Command)?;
     let confirm_pub = bus.publisher::<Bool>(&t.confirm, TopicKind::Command)?;
     let estimates = bus.subscription::<RungEstimate>(&t.estimate, TopicKind::Command)?;
+    bus.start_spinner()?;
     let model = sim.camera();
     let period = Duration::from_secs_f64(1.0 / hz);
     let started = Instant::now();

@@ -260,6 +260,7 @@ pub fn run(
         FollowJointTrajectoryResult,
         FollowJointTrajectoryFeedback,
     > = GoalServer::new(&mut bus, &t.follow_joint_trajectory)?;
+    bus.start_spinner()?;
     let names = sim.joint_names.clone();
     let mut robot = Robot {
         body: sim.robot(&world, seed),

@@ -5,7 +5,8 @@
 use std::time::Duration;
 
 use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile, Subscription,
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile, Spinner,
+    Subscription,
 };
 use rung_msgs::RosMessage;
 
@@ -21,11 +22,14 @@ pub enum TopicKind {
     Command,
 }
 
-/// A node and its DDS participant, with its background tasks (parameter services, `/clock`)
-/// running on a thread of their own.
+/// A node and its DDS participant, with its background tasks (parameter services, `/clock`),
+/// which [`Bus::start_spinner`] runs on a thread of their own once the node's readers and
+/// writers are made.
 pub struct Bus {
     node: Node,
     qos: QosSettings,
+    /// The node's background tasks and the thread's name, until they are started.
+    spinner: Option<(Spinner, String)>,
     // The context owns the participant; it must outlive the node's readers and writers.
     _context: Context,
 }
@@ -106,6 +110,16 @@ impl Bus {
         crate::rosout::register(node.logging_handle());
         // The parameter services and the simulated clock run in the node's spinner.
         let spinner = node.spinner().map_err(dds(format!("starting the spinner of {name}")))?;
+        Ok(Bus { node, qos: qos.clone(), spinner: Some((spinner, name.to_string())), _context: context })
+    }
+
+    /// Starts the node's background tasks (the parameter services, the simulated clock) on a
+    /// thread of their own; a second call does nothing. Call it once the node's readers and
+    /// writers are made: RustDDS 0.15 can deadlock when one thread creates endpoints while
+    /// another queries discovery, as the spinner does (Atostek/RustDDS#440), and a node then
+    /// hangs at its start.
+    pub fn start_spinner(&mut self) -> Result<(), NodeError> {
+        let Some((spinner, name)) = self.spinner.take() else { return Ok(()) };
         std::thread::Builder::new()
             .name(format!("{name} spinner"))
             .spawn(move || {
@@ -113,8 +127,8 @@ impl Bus {
                     tracing::warn!("the node's background tasks stopped: {e:?}");
                 }
             })
-            .map_err(|e| NodeError::Dds { what: format!("starting the spinner of {name}"), message: e.to_string() })?;
-        Ok(Bus { node, qos: qos.clone(), _context: context })
+            .map(|_| ())
+            .map_err(|e| NodeError::Dds { what: format!("starting the spinner of {name}"), message: e.to_string() })
     }
 
     /// The node's clock (ns since the epoch): `/clock` with `use_sim_time`, else the wall

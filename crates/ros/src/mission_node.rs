@@ -170,6 +170,7 @@ pub fn run(
     let t = &config.topics;
     let arm = ArmController::new(&mut bus, &t.follow_joint_trajectory)?;
     let executor = Executor::new(arm, bus.publisher::<Twist>(&t.cmd_vel, TopicKind::Command)?, &t.cmd_vel);
+    bus.start_spinner()?;
     let camera = match camera {
         Some(c) => c,
         None => {

@@ -161,10 +161,21 @@ impl Nodes {
 }
 
 impl Drop for Nodes {
+    /// Stops every node and joins those that stop within 30 s; a node hung in its DDS
+    /// participant is left behind (the test has failed by then), so that the run goes on to its
+    /// end instead of waiting for it.
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
+        let started = Instant::now();
         for h in self.handles.drain(..) {
-            let _ = h.join();
+            while !h.is_finished() && started.elapsed() < Duration::from_secs(30) {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            if h.is_finished() {
+                let _ = h.join();
+            } else {
+                eprintln!("a node did not stop within 30 s; left running");
+            }
         }
     }
 }
