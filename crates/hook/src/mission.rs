@@ -267,8 +267,8 @@ pub struct ClawLook {
 }
 
 impl ClawLook {
-    /// The claw's offset from where the arm's model puts it (odom, m), from the view that
-    /// registered it; `None` when none did.
+    /// The claw's offset from where the arm's model puts it (odom, m), at the rung beside it,
+    /// from the view that registered it; `None` when none did.
     pub fn claw_offset(&self) -> Option<Vector3<f64>> {
         self.views.iter().find_map(|v| v.offset)
     }

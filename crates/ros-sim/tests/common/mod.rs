@@ -151,13 +151,18 @@ impl Nodes {
         self.stop.store(true, Ordering::Relaxed);
         let started = Instant::now();
         for h in self.handles.drain(..) {
-            while !h.is_finished() {
-                assert!(started.elapsed() < limit, "a node did not stop within {limit:?}: it hangs");
-                std::thread::sleep(Duration::from_millis(10));
-            }
+            assert!(finished_by(&h, started, limit), "a node did not stop within {limit:?}: it hangs");
             h.join().expect("a node thread panicked");
         }
     }
+}
+
+/// Waits until `h` has finished or `limit` has passed since `started`; whether it finished.
+fn finished_by(h: &JoinHandle<()>, started: Instant, limit: Duration) -> bool {
+    while !h.is_finished() && started.elapsed() < limit {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.is_finished()
 }
 
 impl Drop for Nodes {
@@ -168,10 +173,7 @@ impl Drop for Nodes {
         self.stop.store(true, Ordering::Relaxed);
         let started = Instant::now();
         for h in self.handles.drain(..) {
-            while !h.is_finished() && started.elapsed() < Duration::from_secs(30) {
-                std::thread::sleep(Duration::from_millis(10));
-            }
-            if h.is_finished() {
+            if finished_by(&h, started, Duration::from_secs(30)) {
                 let _ = h.join();
             } else {
                 eprintln!("a node did not stop within 30 s; left running");
