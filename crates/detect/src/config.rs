@@ -168,10 +168,12 @@ pub struct RungConfig {
     /// receding from the camera (a box's top, a table's side) lies farther.
     pub max_inclination_deg: f64,
     /// A rung is round: over the middle half of a candidate, its depth rises from the middle
-    /// of its image to its outline, by `0.736` of its half-width for a cylinder (readings spread
-    /// evenly across it, a fit `depth = a + b s^2`). A face seen edge-on (a table top or a
-    /// shelf level with the camera, a box's edge) is flat. A candidate whose rise lies below this
-    /// fraction of a cylinder's by more than 3 standard errors is refused; 0 turns it off.
+    /// of its image to both outlines, by `0.736` of its half-width for a cylinder (readings
+    /// spread evenly across it, a fit `depth = a + b s^2` on each side of the axis). A face seen
+    /// edge-on (a table top or a shelf level with the camera, a box's edge) is flat, or rises to
+    /// one side only where another face recedes behind it. A candidate whose rise on either side
+    /// lies below this fraction of a cylinder's by more than 3 standard errors is refused; 0
+    /// turns it off.
     pub min_roundness: f64,
 }
 

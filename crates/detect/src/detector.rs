@@ -4,8 +4,12 @@ use nalgebra::{Point3, Unit, Vector3};
 use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCountConfig, PointCounter, SensorLosses};
 use rung_rgbd::{CameraModel, DepthImage, PixelRays};
 
+use crate::backdrop::FRONT_SIGMAS;
 use crate::grid::analyse_cells;
-use crate::{euclidean_clusters, Cell, CellVerdict, DetectError, DetectionConfig, Moments, MountingConfig, TargetRule};
+use crate::{
+    euclidean_clusters, Backdrop, Cell, CellVerdict, DetectError, DetectionConfig, Moments, MountingConfig, PlaneSums,
+    TargetRule,
+};
 
 /// A rung found in a frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -154,6 +158,8 @@ impl Detector {
             &c.horizontality,
             c.cluster.sample_step_px,
             max_diameter_m,
+            // The line scans' shell and the point count's sphere reach no farther behind.
+            2.0 * self.counter.radius() + c.grid.gap_m,
             &down,
         );
 
@@ -200,7 +206,25 @@ impl Detector {
             cell_ids.iter().for_each(|&i| moments.merge(&cells[i].moments));
             let cluster_samples: Vec<[f32; 3]> =
                 cell_ids.iter().flat_map(|&i| cells[i].samples.iter().copied()).collect();
-            match self.candidate(depth, mounting, &down, &moments, cell_ids.len(), &cluster_samples) {
+            // The wall behind the cells kept in front of one: one plane for the cluster, the
+            // largest cell backdrop's with those of the others that are the same plane (their
+            // inliers within the noise they were taken in).
+            let max_rms = BACKDROP_MAX_RMS_SIGMAS * c.grid.depth_noise_at_1m_m;
+            let mut backdrops: Vec<PlaneSums> = cell_ids.iter().filter_map(|&i| cells[i].backdrop).collect();
+            backdrops.sort_by_key(|b| std::cmp::Reverse(b.count()));
+            let backdrop = backdrops.split_first().and_then(|(first, rest)| {
+                let mut wall = *first;
+                for other in rest {
+                    let mut merged = wall;
+                    merged.merge(other);
+                    if merged.single_plane(max_rms).is_some() {
+                        wall = merged;
+                    }
+                }
+                wall.single_plane(max_rms)
+            });
+            match self.candidate(depth, mounting, &down, &moments, cell_ids.len(), &cluster_samples, backdrop.as_ref())
+            {
                 Ok(candidate) => {
                     cluster_index[label] = Some(candidates.len());
                     candidates.push(candidate);
@@ -241,7 +265,10 @@ impl Detector {
         Ok(Detection { cells, cell_cluster, candidates, rejected, target })
     }
 
-    /// A cluster's geometry and diameter, or why it is not a rung.
+    /// A cluster's geometry and diameter, or why it is not a rung. With a `backdrop` (a wall
+    /// close behind it), the readings on that plane or behind it are left out of the line scans
+    /// and the point count: they are the free space behind the rung.
+    #[allow(clippy::too_many_arguments)]
     fn candidate(
         &self,
         depth: &DepthImage,
@@ -250,6 +277,7 @@ impl Detector {
         moments: &Moments,
         cells: usize,
         samples: &[[f32; 3]],
+        backdrop: Option<&Backdrop>,
     ) -> Result<Candidate, String> {
         let c = &self.config;
         if cells < c.cluster.min_cells {
@@ -270,7 +298,8 @@ impl Detector {
             s_lo = s_lo.min(t);
             s_hi = s_hi.max(t);
         }
-        let first = self.scan(depth, &centroid, &axis, (s_lo, s_hi), down).ok_or("its axis leaves the view")?;
+        let first =
+            self.scan(depth, &centroid, &axis, (s_lo, s_hi), down, backdrop).ok_or("its axis leaves the view")?;
         let (lo, hi) = first.extent();
         let fit = first.sum_within(&first.inliers, lo, hi);
         if fit.count < 3 {
@@ -278,8 +307,9 @@ impl Detector {
         }
         let shift = (fit.mean() - centroid).dot(&axis);
         let (centroid, (axis, _)) = (fit.mean(), self.fitted_axis(&fit, down)?);
-        let second =
-            self.scan(depth, &centroid, &axis, (lo - shift, hi - shift), down).ok_or("its axis leaves the view")?;
+        let second = self
+            .scan(depth, &centroid, &axis, (lo - shift, hi - shift), down, backdrop)
+            .ok_or("its axis leaves the view")?;
         let (lo, hi) = second.extent();
         let extent = hi - lo;
         if extent < c.cluster.min_extent_m {
@@ -289,18 +319,26 @@ impl Detector {
         // A wall close behind the rung (a ladder leaning on it) fills the shell straight behind
         // the axis above and below it alike; an edge's own faces continue on one side, or
         // beside it.
-        let backdrop = (above + below) as f64 >= BACKDROP_SHARE * shell as f64
+        let wall_behind = (above + below) as f64 >= BACKDROP_SHARE * shell as f64
             && above.min(below) as f64 >= c.cluster.min_backdrop_balance * above.max(below) as f64;
-        if shell as f64 > c.cluster.max_shell_fraction * near.max(1) as f64 && !backdrop {
+        if shell as f64 > c.cluster.max_shell_fraction * near.max(1) as f64 && !wall_behind {
             return Err(format!(
                 "not free-standing: {shell} readings just behind its {near} (a surface continues behind it: an edge, not a rung)"
             ));
         }
-        if let Some(x) = second.cross_section(lo + 0.25 * extent, hi - 0.25 * extent) {
+        // Each side of the axis on its own: a cylinder rises to both outlines, a face seen
+        // edge-on with another receding behind it (a table top's lip and its underside) to one.
+        let sides = if c.rung.min_roundness > 0.0 {
+            second.cross_section(lo + 0.25 * extent, hi - 0.25 * extent)
+        } else {
+            [None; 2]
+        };
+        for (side, x) in ["one", "the other"].into_iter().zip(sides) {
+            let Some(x) = x else { continue };
             let round = c.rung.min_roundness * CYLINDER_RISE * x.half_width_m;
             if x.rise_m + 3.0 * x.rise_error_m < round {
                 return Err(format!(
-                    "flat across its axis: its depth rises {:.1} +- {:.1} mm over its {:.0} mm half-width, a cylinder's {:.1} mm (a face seen edge-on, not a rung)",
+                    "flat across its axis on {side} side: its depth rises {:.1} +- {:.1} mm over its {:.0} mm half-width, a cylinder's {:.1} mm (a face seen edge-on, not a rung)",
                     x.rise_m * 1e3,
                     x.rise_error_m * 1e3,
                     x.half_width_m * 1e3,
@@ -339,7 +377,11 @@ impl Detector {
         if !ends.iter().all(inside) || v < border || v > self.camera.height as f64 - 1.0 - border {
             return Err("too near the image border for the point count".into());
         }
-        let measurement = self.counter.measure(depth, u, v).map_err(|e| format!("point count failed: {e}"))?;
+        let measurement = match backdrop {
+            None => self.counter.measure(depth, u, v),
+            Some(plane) => self.counter.measure(&self.without_backdrop(depth, &surface, plane), u, v),
+        }
+        .map_err(|e| format!("point count failed: {e}"))?;
         let diameter = self.model.diameter_m(&measurement);
         let r = &c.rung;
         if !(diameter * 1e3 >= r.min_diameter_mm && diameter * 1e3 <= r.max_diameter_mm) {
@@ -367,6 +409,32 @@ impl Detector {
             height_m: mounting.camera_height_m - along_down,
             horizontal_distance_m: (center.coords - down.as_ref() * along_down).norm(),
         })
+    }
+
+    /// `depth` with the readings of the sphere's window around `surface` that lie on `plane` or
+    /// behind it, near enough to be inside the sphere, moved just beyond its reach: the point
+    /// count then takes the wall for the background it is, not for readings of the rung (nor
+    /// for pixels without depth beside it).
+    fn without_backdrop(&self, depth: &DepthImage, surface: &Point3<f64>, plane: &Backdrop) -> DepthImage {
+        let mut masked = depth.clone();
+        let radius = self.counter.radius();
+        // The sphere is re-centred behind the surface by a fraction of the rung's radius: the
+        // window of one half again as large holds it, and nothing beyond two radii is inside.
+        let Some((u0, v0, u1, v1)) = rung_cylinder::sphere_window(&self.camera, surface, 1.5 * radius) else {
+            return masked;
+        };
+        let reach = (surface.z + 2.0 * radius) as f32;
+        let margin = (FRONT_SIGMAS * self.config.grid.depth_noise_at_1m_m) as f32;
+        for v in v0..=v1 {
+            for u in u0..=u1 {
+                let z = masked.get(u, v);
+                let (x, y) = self.rays.get(u, v);
+                if z > 0.0 && z < reach && !plane.in_front(x, y, z, margin) {
+                    masked.set(u, v, reach);
+                }
+            }
+        }
+        masked
     }
 
     /// The principal axis of a line scan's inliers, laid level when so configured (rungs are
@@ -399,6 +467,7 @@ impl Detector {
         axis: &Unit<Vector3<f64>>,
         span: (f64, f64),
         down: &Unit<Vector3<f64>>,
+        backdrop: Option<&Backdrop>,
     ) -> Option<LineScan> {
         const REACH_M: f64 = 0.15;
         let c = &self.config.cluster;
@@ -429,7 +498,7 @@ impl Detector {
             image: vec![Moments::default(); bins],
             shell: vec![0; bins],
             behind: vec![[0; 2]; bins],
-            profile: vec![[0.0; 6]; bins],
+            profile: vec![[[0.0; 6]; 2]; bins],
             max_gap_bins: (c.max_gap_m / BIN_M).round() as usize,
         };
         // Per pixel in f32, relative to the centroid (distances of centimetres, to well under
@@ -440,15 +509,21 @@ impl Detector {
         let (ax, ay, az) = (axis.x as f32, axis.y as f32, axis.z as f32);
         let view = centroid.coords.normalize();
         let (vx, vy, vz) = (view.x as f32, view.y as f32, view.z as f32);
+        let side_dir = axis.cross(&view);
+        let (ex, ey, ez) = (side_dir.x as f32, side_dir.y as f32, side_dir.z as f32);
         let (dx, dy, dz) = (down.x as f32, down.y as f32, down.z as f32);
+        let backdrop_margin = (FRONT_SIGMAS * g.depth_noise_at_1m_m) as f32;
         let (offset32, per_bin, bins32) = (offset as f32, (1.0 / BIN_M) as f32, bins as f32);
         let mut visit = |u: u32, v: u32| {
             let z = depth.data[(v * depth.width + u) as usize];
-            // 0 (no reading), negative and NaN readings are skipped.
+            // 0 (no reading), negative and NaN readings are skipped, and those of the backdrop.
             if z.is_nan() || z <= 0.0 {
                 return;
             }
             let (x, y) = self.rays.get(u, v);
+            if backdrop.is_some_and(|plane| !plane.in_front(x, y, z, backdrop_margin)) {
+                return;
+            }
             let (wx, wy, wz) = (x * z - cx, y * z - cy, z - cz);
             let t = wx * ax + wy * ay + wz * az;
             let k = (t - offset32) * per_bin;
@@ -459,11 +534,13 @@ impl Detector {
             if d2 <= inlier2 {
                 scan.inliers[k as usize].add(&Vector3::new((x * z) as f64, (y * z) as f64, z as f64));
                 scan.image[k as usize].add(&Vector3::new(x as f64, y as f64, 0.0));
-                // Across the axis: along the line of sight (depth behind the line) and across it.
+                // Across the axis: along the line of sight (depth behind the line) and across it,
+                // on one side of the axis or the other.
                 let (px, py, pz) = (wx - t * ax, wy - t * ay, wz - t * az);
                 let q = (px * vx + py * vy + pz * vz) as f64;
                 let s2 = ((d2 as f64) - q * q).max(0.0);
-                let p = &mut scan.profile[k as usize];
+                let side = usize::from(px * ex + py * ey + pz * ez > 0.0);
+                let p = &mut scan.profile[k as usize][side];
                 for (acc, term) in p.iter_mut().zip([1.0, s2, s2 * s2, q, q * s2, q * q]) {
                     *acc += term;
                 }
@@ -707,6 +784,11 @@ impl MountingConfig {
     }
 }
 
+/// The backdrops of a cluster's cells are one plane when their inliers lie about the plane
+/// fitted to them all within this many noise sigmas (rms; one plane's inliers, taken within 2.5
+/// sigmas, give about 0.8).
+const BACKDROP_MAX_RMS_SIGMAS: f64 = 1.5;
+
 /// A shell reading is straight behind the axis when its offset from the axis is within
 /// acos(0.7) = 46 deg of the line of sight.
 const BEHIND_COS: f32 = 0.7;
@@ -731,10 +813,11 @@ struct LineScan {
     /// Of the shell, the readings straight behind the axis along the line of sight, above and
     /// below it, per bin.
     behind: Vec<[usize; 2]>,
-    /// The inliers' cross-section per bin: sums of `1, s^2, s^4, q, q s^2, q^2` with `s` a
-    /// reading's offset across the axis and the line of sight and `q` its depth behind the
-    /// axis line along the line of sight (see [`LineScan::cross_section`]).
-    profile: Vec<[f64; 6]>,
+    /// The inliers' cross-section per bin, each side of the axis apart: sums of `1, s^2, s^4,
+    /// q, q s^2, q^2` with `s` a reading's offset across the axis and the line of sight and `q`
+    /// its depth behind the axis line along the line of sight (see
+    /// [`LineScan::cross_section`]).
+    profile: Vec<[[f64; 6]; 2]>,
     max_gap_bins: usize,
 }
 
@@ -803,26 +886,28 @@ impl LineScan {
 
     /// The inliers' cross-section over `[lo, hi]`: `None` with fewer than 8 readings or no
     /// spread across the axis.
-    fn cross_section(&self, lo: f64, hi: f64) -> Option<CrossSection> {
-        if hi <= lo {
-            return None;
-        }
-        let mut s = [0f64; 6];
-        for k in self.bins_within(lo, hi) {
-            s.iter_mut().zip(&self.profile[k]).for_each(|(a, b)| *a += b);
-        }
-        let [n, s2, s4, q, qs2, qq] = s;
-        let det = n * s4 - s2 * s2;
-        if n < 8.0 || det <= 1e-18 * n * n {
-            return None;
-        }
-        let b = (n * qs2 - s2 * q) / det;
-        let a = (q - b * s2) / n;
-        let residual = (qq - 2.0 * a * q - 2.0 * b * qs2 + n * a * a + 2.0 * a * b * s2 + b * b * s4).max(0.0);
-        let sigma2 = residual / (n - 2.0);
-        let b_error = (sigma2 * n / det).sqrt();
-        let r2 = 3.0 * s2 / n;
-        Some(CrossSection { rise_m: b * r2, rise_error_m: b_error * r2, half_width_m: r2.sqrt() })
+    fn cross_section(&self, lo: f64, hi: f64) -> [Option<CrossSection>; 2] {
+        [0, 1].map(|side| {
+            if hi <= lo {
+                return None;
+            }
+            let mut s = [0f64; 6];
+            for k in self.bins_within(lo, hi) {
+                s.iter_mut().zip(&self.profile[k][side]).for_each(|(a, b)| *a += b);
+            }
+            let [n, s2, s4, q, qs2, qq] = s;
+            let det = n * s4 - s2 * s2;
+            if n < 8.0 || det <= 1e-18 * n * n {
+                return None;
+            }
+            let b = (n * qs2 - s2 * q) / det;
+            let a = (q - b * s2) / n;
+            let residual = (qq - 2.0 * a * q - 2.0 * b * qs2 + n * a * a + 2.0 * a * b * s2 + b * b * s4).max(0.0);
+            let sigma2 = residual / (n - 2.0);
+            let b_error = (sigma2 * n / det).sqrt();
+            let r2 = 3.0 * s2 / n;
+            Some(CrossSection { rise_m: b * r2, rise_error_m: b_error * r2, half_width_m: r2.sqrt() })
+        })
     }
 
     /// Inlier and shell counts of the bins within `[lo, hi]`, and of the shell the readings
@@ -855,6 +940,44 @@ mod tests {
         let stt: f64 = (0..10).map(|i| (i as f64 - 4.5).powi(2)).sum();
         assert!(error > 0.5 / stt.sqrt() && error < 2.0 / stt.sqrt(), "{error}");
         assert!(weighted_slope(&line[..3]).is_none());
+    }
+
+    /// A line scan of one bin whose inliers' cross-section is `q(s)` on each side of the axis.
+    fn scan_of(profile: impl Fn(f64) -> f64) -> LineScan {
+        let mut sums = [[0.0; 6]; 2];
+        for (side, sign) in [(0, -1.0), (1, 1.0)] {
+            for i in 0..200 {
+                let s = sign * 0.015 * (i as f64 + 0.5) / 200.0;
+                let (q, s2) = (profile(s), s * s);
+                for (acc, term) in sums[side].iter_mut().zip([1.0, s2, s2 * s2, q, q * s2, q * q]) {
+                    *acc += term;
+                }
+            }
+        }
+        LineScan {
+            offset: 0.0,
+            inliers: vec![Moments::default()],
+            image: vec![Moments::default()],
+            shell: vec![0],
+            behind: vec![[0; 2]],
+            profile: vec![sums],
+            max_gap_bins: 0,
+        }
+    }
+
+    #[test]
+    fn a_cylinder_rises_to_both_outlines_and_an_edge_to_one() {
+        let r = 0.015;
+        let cylinder = |s: f64| -(r * r - s * s).max(0.0).sqrt();
+        let [a, b] = scan_of(cylinder).cross_section(0.0, 0.01).map(Option::unwrap);
+        for x in [a, b] {
+            assert!((x.half_width_m - r).abs() < 1e-4, "{x:?}");
+            assert!((x.rise_m - CYLINDER_RISE * r).abs() < 0.05 * CYLINDER_RISE * r, "{x:?}");
+        }
+        // A face seen edge-on with its other face receding on one side: flat there.
+        let edge = |s: f64| if s < 0.0 { 0.0 } else { 0.8 * s };
+        let [flat, rising] = scan_of(edge).cross_section(0.0, 0.01).map(Option::unwrap);
+        assert!(flat.rise_m.abs() < 1e-6 && rising.rise_m > 0.5 * CYLINDER_RISE * r, "{flat:?} {rising:?}");
     }
 
     proptest! {

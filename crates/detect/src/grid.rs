@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Point3, Unit, Vector3};
 use rung_rgbd::{DepthImage, PixelRays};
 use wide::f32x4;
 
+use crate::backdrop::{self, BackdropSplit, PlaneSums};
 use crate::{GridConfig, HorizontalityConfig};
 
 /// Why a cell was kept or not.
@@ -125,10 +126,17 @@ pub struct Cell {
     /// For the clustering (kept cells only): the foreground points on a grid of
     /// `sample_step_px` (and the cell's last row read and last column).
     pub samples: Vec<[f32; 3]>,
+    /// A cell kept in front of a backdrop (a wall close behind, which fills its depth gap): the
+    /// backdrop plane's readings; its foreground is then what lies in front of that plane by
+    /// more than the noise.
+    pub backdrop: Option<PlaneSums>,
 }
 
 /// Cuts `depth` into cells and judges each; `down` is gravity in the optical frame.
-/// `max_rung_diameter_m` bounds a rung's height, above which a full foreground is a surface.
+/// `max_rung_diameter_m` bounds a rung's height, above which a full foreground is a surface; a
+/// kept cell's backdrop is kept when it lies within `backdrop_reach_m` behind the foreground
+/// (farther, nothing the cluster measures reaches it).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn analyse_cells(
     depth: &DepthImage,
     rays: &PixelRays,
@@ -136,6 +144,7 @@ pub(crate) fn analyse_cells(
     shape: &HorizontalityConfig,
     sample_step_px: u32,
     max_rung_diameter_m: f64,
+    backdrop_reach_m: f64,
     down: &Unit<Vector3<f64>>,
 ) -> Vec<Cell> {
     let (w, h) = (depth.width, depth.height);
@@ -176,6 +185,7 @@ pub(crate) fn analyse_cells(
                 thickness_m: 0.0,
                 verdict: CellVerdict::Empty,
                 samples: Vec::new(),
+                backdrop: None,
             };
             if nearest.is_finite() {
                 cell.nearest_m = nearest as f64;
@@ -215,12 +225,21 @@ pub(crate) fn analyse_cells(
                 judge(&mut cell, grid, shape, max_tilt, down);
                 if cell.verdict == CellVerdict::Kept {
                     cell.samples = samples.clone();
+                } else if matches!(cell.verdict, CellVerdict::NotFree | CellVerdict::Tilted | CellVerdict::Thick)
+                    // A foreground with an empty gap and readings beyond it stands apart from
+                    // what is behind: no backdrop plane changes it.
+                    && !(cell.gap_points == 0 && cell.readings > cell.moments.count)
+                {
+                    judge_before_backdrop(&mut cell, (depth, rays), (grid, shape), (max_tilt, down), step);
                 }
             }
             cells.push(cell);
         }
     }
     mark_surfaces(&mut cells, w.div_ceil(grid.cell_width_px) as usize, rays, grid, max_rung_diameter_m);
+    for cell in cells.iter_mut().filter(|c| c.verdict == CellVerdict::Kept && c.backdrop.is_none()) {
+        cell.backdrop = backdrop_behind(cell, depth, rays, grid, step, backdrop_reach_m);
+    }
     cells
 }
 
@@ -313,6 +332,95 @@ impl RowStats {
         self.foreground += counts[0].reduce_add() as u32;
         self.readings += counts[1].reduce_add() as u32;
         self.gap += counts[2].reduce_add() as u32;
+    }
+}
+
+/// The cell's readings split by a backdrop plane ([`backdrop::split`]), with those on the
+/// clustering's sample grid marked as [`analyse_cells`] takes its samples.
+fn split_by_backdrop(
+    cell: &Cell,
+    depth: &DepthImage,
+    rays: &PixelRays,
+    grid: &GridConfig,
+    sample_step: u32,
+) -> Option<BackdropSplit> {
+    let row_step = grid.row_step_px.max(1);
+    let readings = |column_step: usize| {
+        let mut out = Vec::with_capacity(cell.readings / column_step + 1);
+        for v in (cell.v0..=cell.v1).step_by(row_step as usize) {
+            let on_sample_row = (v - cell.v0) % sample_step.max(row_step) == 0 || v + row_step > cell.v1;
+            let row = &depth.data[(v * depth.width + cell.u0) as usize..=(v * depth.width + cell.u1) as usize];
+            let (xs, ys) = rays.row(v, cell.u0, cell.u1);
+            let last = row.len() - 1;
+            for (i, &z) in row.iter().enumerate().step_by(column_step) {
+                if z > 0.0 {
+                    let sample = on_sample_row && (i % sample_step as usize == 0 || i == last);
+                    out.push((xs[i], ys[i], 1.0 / z, sample));
+                }
+            }
+        }
+        out
+    };
+    let (noise, min_points) = (grid.depth_noise_at_1m_m, grid.min_cell_points.max(3));
+    // Most cells hold no backdrop with something in front (a floor, a wall alone, a rail):
+    // every second column tells so at half the cost.
+    backdrop::split(&readings(2), noise, min_points.div_ceil(2))?;
+    backdrop::split(&readings(1), noise, min_points)
+}
+
+/// A cell kept: the backdrop plane behind its foreground, if one fills the rest of the cell
+/// with the foreground in front of it, within `reach_m` behind (a wall a few centimetres behind
+/// a rung fills the shell around it, where a rung's end meets its rail).
+fn backdrop_behind(
+    cell: &Cell,
+    depth: &DepthImage,
+    rays: &PixelRays,
+    grid: &GridConfig,
+    sample_step: u32,
+    reach_m: f64,
+) -> Option<PlaneSums> {
+    let split = split_by_backdrop(cell, depth, rays, grid, sample_step)?;
+    let centre = cell.moments.mean();
+    let behind = split.sums.solve()?.depth_at(centre.x / centre.z, centre.y / centre.z) - centre.z;
+    // Most of the foreground in front of it: a plane through the rung's own front is not one.
+    (behind <= reach_m && 2 * split.foreground.len() >= cell.moments.count).then_some(split.sums)
+}
+
+/// A cell not kept for its gap, tilt or thickness may hold a rung in front of a wall close
+/// behind it, the wall filling its gap (not free) or its band (the wall's noisy readings tilt
+/// and thicken the foreground): what stands in front of the cell's backdrop plane is judged as a
+/// foreground of its own, the plane standing for the free space behind. The cell is kept so, or
+/// left as it was.
+fn judge_before_backdrop(
+    cell: &mut Cell,
+    (depth, rays): (&DepthImage, &PixelRays),
+    (grid, shape): (&GridConfig, &HorizontalityConfig),
+    (max_tilt, down): (f64, &Unit<Vector3<f64>>),
+    sample_step: u32,
+) {
+    let Some(split) = split_by_backdrop(cell, depth, rays, grid, sample_step) else { return };
+    // Of what stands in front of the plane, the band of its nearest reading and the gap behind
+    // the band, as for the whole cell: a floor or a box top in front of the wall still
+    // continues behind its nearest edge.
+    let nearest = split.foreground.iter().map(|(p, _)| p[2]).fold(f32::INFINITY, f32::min);
+    let band = (nearest as f64 + grid.band_m(nearest as f64)) as f32;
+    let gap = band + grid.gap_m as f32;
+    let mut moments = Moments::default();
+    let mut gap_points = 0;
+    for (p, _) in &split.foreground {
+        if p[2] <= band {
+            moments.add(&Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+        } else if p[2] <= gap {
+            gap_points += 1;
+        }
+    }
+    let mut trial = Cell { moments, gap_points, ..cell.clone() };
+    judge(&mut trial, grid, shape, max_tilt, down);
+    if trial.verdict == CellVerdict::Kept {
+        trial.samples =
+            split.foreground.iter().filter(|(p, sample)| *sample && p[2] <= band).map(|(p, _)| *p).collect();
+        trial.backdrop = Some(split.sums);
+        *cell = trial;
     }
 }
 

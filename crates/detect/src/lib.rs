@@ -11,11 +11,13 @@
 //! detections against the simulator's ground truth.
 //!
 //! Beyond the paper, for clutter: a kept cell's foreground must stand free (few readings in a
-//! depth gap just behind it), a cluster is extended pixel by pixel along its axis to the rails
+//! depth gap just behind it), or stand in front of a backdrop plane (a wall a few centimetres
+//! behind a rung fills that gap: [`Backdrop`], whose readings the cluster's line scans and point
+//! count then leave out), a cluster is extended pixel by pixel along its axis to the rails
 //! (where readings around the axis outnumber those on it) and its axis refitted to those pixels
 //! and laid level; it must be free-standing over its middle half (a table's or a box's edge has
-//! its top face behind), lie across the line of sight, keep its point-count sphere in the image,
-//! and measure 12-60 mm. Its centre is the visible surface's middle moved back along the ray by
+//! its top face behind) and round on both sides of its axis, lie across the line of sight, keep
+//! its point-count sphere in the image, and measure 12-60 mm. Its centre is the visible surface's middle moved back along the ray by
 //! `r pi / 4` (the visible surface's mean lies that far in front of the axis).
 //!
 //! **Subsampling** (the 3 ms budget of a 640x480 frame): a cell's statistics read every second
@@ -39,6 +41,7 @@
 //! assert!(target.axis.x > 0.99);
 //! ```
 
+mod backdrop;
 mod cluster;
 mod config;
 mod detector;
@@ -47,6 +50,7 @@ mod evaluate;
 mod grid;
 mod synthetic;
 
+pub use backdrop::{Backdrop, PlaneSums};
 pub use cluster::euclidean_clusters;
 pub use config::{
     ClusterConfig, DetectionConfig, GridConfig, HorizontalityConfig, MountingConfig, RungConfig, TargetConfig,

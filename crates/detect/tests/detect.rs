@@ -260,3 +260,21 @@ fn a_flat_face_seen_edge_on_is_refused_for_its_flatness_and_a_pipe_of_its_size_i
     let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
     assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
 }
+
+#[test]
+fn a_rung_a_few_centimetres_in_front_of_a_wall_is_found_and_measured_against_the_wall() {
+    // A ladder resting on a wall: a 30 mm rung 1.4 m ahead with the wall 50 mm behind its back.
+    // The wall fills the depth gap behind the rung's band, so the cells are kept in front of
+    // the wall's plane, and the point count takes the wall for the background.
+    let camera = camera();
+    let mut depth = DepthImage::new(640, 480);
+    let rung = Point3::new(-0.05, 0.1, 1.4);
+    paint_pipe(&camera, &mut depth, &rung, &Vector3::x(), 0.030, 0.5);
+    with_wall_and_floor(&camera, &mut depth, 1.4 + 0.015 + 0.05);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert!(found.cells.iter().any(|c| c.verdict == CellVerdict::Kept && c.backdrop.is_some()));
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
+    let c = &found.candidates[0];
+    assert!((c.center_m - rung).norm() < 0.01, "centre {:?}", c.center_m);
+    assert!((c.diameter_m - 0.030).abs() < 0.002, "diameter {} mm", c.diameter_m * 1e3);
+}

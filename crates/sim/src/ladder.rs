@@ -193,6 +193,10 @@ pub struct RungTruth {
     pub axis: [f64; 3],
     /// Height of the axis above the floor.
     pub height_m: f64,
+    /// The gap from the rung's back to the wall behind it, horizontally (m): a ladder leaning
+    /// on the wall has its top rungs centimetres from it.
+    #[serde(default)]
+    pub wall_gap_m: f64,
     /// Where the centre images (may lie outside the image; `[-1, -1]` behind the camera).
     pub center_px: [f64; 2],
     /// Pixels whose centre ray hits this rung first.
@@ -381,6 +385,7 @@ impl LadderScene {
                 center_m: c.coords.into(),
                 axis: axis.into(),
                 height_m: centre.z,
+                wall_gap_m: 0.0,
                 center_px: [-1.0; 2],
                 visible_pixels: 0,
                 center_visible: false,
@@ -395,6 +400,9 @@ impl LadderScene {
         let rung_clear = foot.x + s_top_rung * lean.sin() + diameter / 2.0 + protocol.rung_wall_clearance_m;
         let wall_x = if lean_deg > 0.0 { top_touch.max(rung_clear) } else { rung_clear + d.uniform((0.0, 0.35)) };
         scene.add(Shape::plane(Point3::new(wall_x, 0.0, 0.0), -Vector3::x())?, Material::matte(d.pick(&WALL_COLOURS)));
+        for r in &mut rungs {
+            r.wall_gap_m = wall_x - (foot + up * (s0 + spacing * r.index as f64)).x - diameter / 2.0;
+        }
         scene.add(Shape::plane(Point3::origin(), Vector3::z())?, Material::matte(d.pick(&FLOOR_COLOURS)));
 
         // Distractors beside the ladder, one side or the other.
