@@ -118,6 +118,10 @@ pub struct ClusterConfig {
     pub min_cells: usize,
     /// A cluster needs at least this length along its axis once extended to the rung's ends, m.
     pub min_extent_m: f64,
+    /// ... and at most this length when both its ends are in view, m: a rung spans a ladder's
+    /// width between its rails (280 mm at least by EN 131-1, about 0.3-0.5 m on common ladders,
+    /// 0.6 m on the widest); a shelf's or a table's edge runs on.
+    pub max_extent_m: f64,
     /// Pixels whose points lie within this distance of a cluster's axis line extend it pixel by
     /// pixel to the rung's ends, and the axis is refitted to them, m.
     pub axis_inlier_m: f64,
@@ -141,6 +145,7 @@ impl Default for ClusterConfig {
             sample_step_px: 4,
             min_cells: 1,
             min_extent_m: 0.12,
+            max_extent_m: 0.6,
             axis_inlier_m: 0.03,
             max_gap_m: 0.03,
             max_shell_fraction: 0.1,
@@ -251,6 +256,10 @@ pub struct TargetConfig {
     /// Reachable under [`TargetRule::NearestHeight`]: the centre at most this far from the
     /// camera horizontally, m.
     pub max_distance_m: f64,
+    /// Choose among the candidates on a ladder first, under either rule: those with another
+    /// candidate parallel to them, of about their diameter, a rung spacing away across their
+    /// axes (a shelf's or a table's edge has none). Without any, among all.
+    pub prefer_ladder_rungs: bool,
 }
 
 impl Default for TargetConfig {
@@ -261,6 +270,7 @@ impl Default for TargetConfig {
             min_height_m: 0.15,
             max_height_m: 1.4,
             max_distance_m: 2.0,
+            prefer_ladder_rungs: true,
         }
     }
 }
@@ -334,6 +344,12 @@ impl DetectionConfig {
         if self.cluster.sample_step_px == 0 || self.cluster.min_cells == 0 {
             return Err("[cluster] sample_step_px and min_cells must be at least 1".into());
         }
+        if !(self.cluster.min_extent_m >= 0.0 && self.cluster.min_extent_m < self.cluster.max_extent_m) {
+            return Err(format!(
+                "[cluster] needs 0 <= min_extent_m < max_extent_m (found {} and {})",
+                self.cluster.min_extent_m, self.cluster.max_extent_m
+            ));
+        }
         if !(self.rung.min_diameter_mm >= 0.0 && self.rung.min_diameter_mm < self.rung.max_diameter_mm) {
             return Err("[rung] needs 0 <= min_diameter_mm < max_diameter_mm".into());
         }
@@ -381,6 +397,7 @@ mod tests {
             ("[grid]\ncell_width_px = 2\n", "at least 4x4"),
             ("[target]\nrule = \"highest\"\n", "unknown variant"),
             ("[rung]\nmin_roundness = 1.5\n", "min_roundness is 1.5"),
+            ("[cluster]\nmax_extent_m = 0.1\n", "min_extent_m < max_extent_m"),
         ] {
             std::fs::write(&path, text).unwrap();
             let e = DetectionConfig::load(&path).unwrap_err().to_string();

@@ -223,8 +223,18 @@ impl Detector {
                 }
                 wall.single_plane(max_rms)
             });
-            match self.candidate(depth, mounting, &down, &moments, cell_ids.len(), &cluster_samples, backdrop.as_ref())
-            {
+            let found = |plane: Option<&Backdrop>| {
+                self.candidate(depth, mounting, &down, &moments, cell_ids.len(), &cluster_samples, plane)
+            };
+            let mut outcome = found(backdrop.as_ref());
+            // A surface behind it that no cell told: the plane of the readings around the
+            // cluster, if one, in front of which it may stand free.
+            if backdrop.is_none() && outcome.as_ref().is_err_and(|reason| reason.starts_with(NOT_FREE)) {
+                if let Some(plane) = self.backdrop_around(depth, &cells, cell_ids) {
+                    outcome = found(Some(&plane)).or(outcome);
+                }
+            }
+            match outcome {
                 Ok(candidate) => {
                     cluster_index[label] = Some(candidates.len());
                     candidates.push(candidate);
@@ -315,6 +325,26 @@ impl Detector {
         if extent < c.cluster.min_extent_m {
             return Err(format!("{:.0} mm long, at least {:.0} mm needed", extent * 1e3, c.cluster.min_extent_m * 1e3));
         }
+        // Its length is known when both its ends are seen: one cut by the image's border may
+        // run on beyond it (a pipe across the whole view).
+        let seen = |t: f64| {
+            let end = centroid + axis.as_ref() * t;
+            self.camera.project(&end).is_some_and(|(u, v)| {
+                let m = END_BORDER_PX;
+                end.z > 0.0
+                    && u >= m
+                    && v >= m
+                    && u <= self.camera.width as f64 - 1.0 - m
+                    && v <= self.camera.height as f64 - 1.0 - m
+            })
+        };
+        if extent > c.cluster.max_extent_m && seen(lo) && seen(hi) {
+            return Err(format!(
+                "{:.0} mm long, longer than a ladder is wide ({:.0} mm, cluster.max_extent_m): a shelf's or a table's edge",
+                extent * 1e3,
+                c.cluster.max_extent_m * 1e3
+            ));
+        }
         let (near, shell, [above, below]) = second.counts_within(lo + 0.25 * extent, hi - 0.25 * extent);
         // A wall close behind the rung (a ladder leaning on it) fills the shell straight behind
         // the axis above and below it alike; an edge's own faces continue on one side, or
@@ -323,7 +353,7 @@ impl Detector {
             && above.min(below) as f64 >= c.cluster.min_backdrop_balance * above.max(below) as f64;
         if shell as f64 > c.cluster.max_shell_fraction * near.max(1) as f64 && !wall_behind {
             return Err(format!(
-                "not free-standing: {shell} readings just behind its {near} (a surface continues behind it: an edge, not a rung)"
+                "{NOT_FREE}: {shell} readings just behind its {near} (a surface continues behind it: an edge, not a rung)"
             ));
         }
         // Each side of the axis on its own: a cylinder rises to both outlines, a face seen
@@ -409,6 +439,31 @@ impl Detector {
             height_m: mounting.camera_height_m - along_down,
             horizontal_distance_m: (center.coords - down.as_ref() * along_down).norm(),
         })
+    }
+
+    /// The backdrop plane of the readings around a cluster's cells (their rectangle and a cell
+    /// above and below, every second pixel of every second row), if one holds most of them with
+    /// the cluster's in front of it.
+    fn backdrop_around(&self, depth: &DepthImage, cells: &[Cell], cell_ids: &[usize]) -> Option<Backdrop> {
+        let g = &self.config.grid;
+        let (mut u0, mut v0, mut u1, mut v1) = (u32::MAX, u32::MAX, 0, 0);
+        for &i in cell_ids {
+            let c = &cells[i];
+            (u0, v0, u1, v1) = (u0.min(c.u0), v0.min(c.v0), u1.max(c.u1), v1.max(c.v1));
+        }
+        let (v0, v1) = (v0.saturating_sub(g.cell_height_px), (v1 + g.cell_height_px).min(depth.height - 1));
+        let mut readings = Vec::new();
+        for v in (v0..=v1).step_by(2 * g.row_step_px.max(1) as usize) {
+            for u in (u0..=u1).step_by(2) {
+                let z = depth.get(u, v);
+                if z > 0.0 {
+                    let (x, y) = self.rays.get(u, v);
+                    readings.push((x, y, 1.0 / z, false));
+                }
+            }
+        }
+        let split = crate::backdrop::split(&readings, g.depth_noise_at_1m_m, g.min_cell_points.max(3))?;
+        split.sums.single_plane(BACKDROP_MAX_RMS_SIGMAS * g.depth_noise_at_1m_m)
     }
 
     /// `depth` with the readings of the sphere's window around `surface` that lie on `plane` or
@@ -596,25 +651,35 @@ impl Detector {
         Some(scan)
     }
 
-    /// The target under the configured rule.
+    /// The target under the configured rule, among the candidates on a ladder when
+    /// [`TargetConfig::prefer_ladder_rungs`](crate::TargetConfig) says so and there are any.
     fn choose(&self, candidates: &[Candidate]) -> Option<Target> {
         let t = &self.config.target;
+        let siblings: Vec<usize> = (0..candidates.len())
+            .map(|i| candidates.iter().filter(|c| ladder_siblings(&candidates[i], c)).count())
+            .collect();
+        let on_ladder = t.prefer_ladder_rungs && siblings.iter().any(|&n| n > 0);
+        let eligible = |i: usize| !on_ladder || siblings[i] > 0;
+        let among = if on_ladder { ", on a ladder (a rung parallel to it a spacing away)" } else { "" };
         match t.rule {
             TargetRule::MostPoints => {
-                candidates.iter().enumerate().max_by_key(|(_, c)| c.points).map(|(index, c)| Target {
-                    index,
-                    reason: format!(
-                        "most points ({}) of {} candidate(s): the paper's rule",
-                        c.points,
-                        candidates.len()
-                    ),
-                })
+                candidates.iter().enumerate().filter(|&(i, _)| eligible(i)).max_by_key(|(_, c)| c.points).map(
+                    |(index, c)| Target {
+                        index,
+                        reason: format!(
+                            "most points ({}) of {} candidate(s){among}: the paper's rule",
+                            c.points,
+                            candidates.len()
+                        ),
+                    },
+                )
             }
             TargetRule::NearestHeight => candidates
                 .iter()
                 .enumerate()
-                .filter(|(_, c)| {
-                    c.height_m >= t.min_height_m
+                .filter(|&(i, c)| {
+                    eligible(i)
+                        && c.height_m >= t.min_height_m
                         && c.height_m <= t.max_height_m
                         && c.horizontal_distance_m <= t.max_distance_m
                 })
@@ -622,7 +687,7 @@ impl Detector {
                 .map(|(index, c)| Target {
                     index,
                     reason: format!(
-                        "reachable and nearest {:.2} m high (axis at {:.2} m, {:.2} m away)",
+                        "reachable and nearest {:.2} m high (axis at {:.2} m, {:.2} m away){among}",
                         t.height_m, c.height_m, c.horizontal_distance_m
                     ),
                 }),
@@ -720,6 +785,20 @@ fn fused_level_axis(
     }
 }
 
+/// True when `a` and `b` are two rungs of one ladder: parallel within 5 deg, diameters within
+/// 5 mm or a fifth of the larger, side by side along their axes (each centre within the other's
+/// half-length) and 0.15-0.75 m apart across them (a rung spacing, or two with one missed).
+fn ladder_siblings(a: &Candidate, b: &Candidate) -> bool {
+    let d = b.center_m - a.center_m;
+    let along = d.dot(&a.axis);
+    let across = (d - a.axis.as_ref() * along).norm();
+    let diameters = (a.diameter_m - b.diameter_m).abs() <= 0.005f64.max(0.2 * a.diameter_m.max(b.diameter_m));
+    a.axis.dot(&b.axis).abs() >= 5f64.to_radians().cos()
+        && diameters
+        && along.abs() <= 0.5 * a.extent_m.min(b.extent_m)
+        && (0.15..=0.75).contains(&across)
+}
+
 /// True when `b`'s centre lies on `a` (within 30 mm of its axis, inside its extent) and their
 /// axes are within 10 deg.
 fn same_rung(a: &Candidate, b: &Candidate) -> bool {
@@ -784,6 +863,9 @@ impl MountingConfig {
     }
 }
 
+/// How a cluster with a surface continuing behind it is refused.
+const NOT_FREE: &str = "not free-standing";
+
 /// The backdrops of a cluster's cells are one plane when their inliers lie about the plane
 /// fitted to them all within this many noise sigmas (rms; one plane's inliers, taken within 2.5
 /// sigmas, give about 0.8).
@@ -795,6 +877,9 @@ const BEHIND_COS: f32 = 0.7;
 
 /// A shell whose readings are at least this share straight behind the axis may be a wall.
 const BACKDROP_SHARE: f64 = 0.8;
+
+/// A candidate's end this near the image's border may be cut by it, px.
+const END_BORDER_PX: f64 = 8.0;
 
 /// The line scans read every this many pixels along and across the line.
 const SCAN_STEP: usize = 2;

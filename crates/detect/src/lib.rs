@@ -31,10 +31,10 @@
 //! use rung_rgbd::{CameraModel, DepthImage};
 //! let camera = CameraModel::pinhole(640, 480, 570.3, 570.3, 319.5, 239.5);
 //! let detector = rung_detect::Detector::with_defaults(camera.clone()).unwrap();
-//! // A 30 mm pipe across the view 1.2 m ahead (its front surface), with nothing behind it.
+//! // A 30 mm pipe 0.4 m long across the view 1.2 m ahead (its front surface), nothing behind it.
 //! let mut depth = DepthImage::new(640, 480);
 //! let level = rung_detect::MountingConfig { camera_pitch_down_deg: 0.0, camera_roll_deg: 0.0, camera_height_m: 1.0 };
-//! rung_detect::paint_pipe(&camera, &mut depth, &nalgebra::Point3::new(0.0, 0.0, 1.2), &nalgebra::Vector3::x(), 0.03, 0.6);
+//! rung_detect::paint_pipe(&camera, &mut depth, &nalgebra::Point3::new(0.0, 0.0, 1.2), &nalgebra::Vector3::x(), 0.03, 0.4);
 //! let found = detector.detect(&depth, &level).unwrap();
 //! let target = found.target_candidate().unwrap();
 //! assert!((target.diameter_m - 0.03).abs() < 0.004);

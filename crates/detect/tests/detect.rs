@@ -278,3 +278,41 @@ fn a_rung_a_few_centimetres_in_front_of_a_wall_is_found_and_measured_against_the
     assert!((c.center_m - rung).norm() < 0.01, "centre {:?}", c.center_m);
     assert!((c.diameter_m - 0.030).abs() < 0.002, "diameter {} mm", c.diameter_m * 1e3);
 }
+
+#[test]
+fn the_target_is_a_rung_of_the_ladder_before_a_lone_bar_and_a_bar_wider_than_a_ladder_is_none() {
+    let camera = camera();
+    let mut depth = DepthImage::new(640, 480);
+    // Two 26 mm rungs of one ladder, 0.28 m apart, on the left; on the right a lone 40 mm bar,
+    // longer and nearer (more points), say a shelf's front; a wall 0.5 m behind.
+    for y in [0.1, -0.18] {
+        paint_pipe(&camera, &mut depth, &Point3::new(-0.3, y, 1.3), &Vector3::x(), 0.026, 0.3);
+    }
+    paint_pipe(&camera, &mut depth, &Point3::new(0.3, 0.0, 1.1), &Vector3::x(), 0.040, 0.45);
+    with_wall_and_floor(&camera, &mut depth, 1.8);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 3, "{:#?}", found.rejected);
+    let t = found.target_candidate().unwrap();
+    assert!(t.center_m.x < 0.0 && (t.diameter_m - 0.026).abs() < 0.002, "{t:?}");
+    assert!(found.target.as_ref().unwrap().reason.contains("on a ladder"));
+    // The paper's rule alone takes the bar.
+    let mut paper = DetectionConfig::default();
+    paper.target.prefer_ladder_rungs = false;
+    let found = ideal_detector(paper).detect(&depth, &LEVEL).unwrap();
+    assert!(found.target_candidate().unwrap().center_m.x > 0.0);
+
+    // A bar 0.9 m long is no rung: no ladder is that wide.
+    let mut depth = DepthImage::new(640, 480);
+    paint_pipe(&camera, &mut depth, &Point3::new(0.0, 0.0, 1.3), &Vector3::x(), 0.030, 0.9);
+    with_wall_and_floor(&camera, &mut depth, 1.8);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert!(found.candidates.is_empty(), "{:#?}", found.candidates);
+    assert!(found.rejected.iter().any(|r| r.reason.contains("longer than a ladder is wide")), "{:#?}", found.rejected);
+    // A pipe across the whole view, its ends cut by the image's border, may be as long as it
+    // likes (the paper's pipes).
+    let mut depth = DepthImage::new(640, 480);
+    paint_pipe(&camera, &mut depth, &Point3::new(0.0, 0.0, 1.3), &Vector3::x(), 0.030, 2.0);
+    with_wall_and_floor(&camera, &mut depth, 1.8);
+    let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
+}
