@@ -227,9 +227,9 @@ impl Detector {
                 self.candidate(depth, mounting, &down, &moments, cell_ids.len(), &cluster_samples, plane)
             };
             let mut outcome = found(backdrop.as_ref());
-            // A surface behind it that no cell told: the plane of the readings around the
-            // cluster, if one, in front of which it may stand free.
-            if backdrop.is_none() && outcome.as_ref().is_err_and(|reason| reason.starts_with(NOT_FREE)) {
+            // A surface behind it that no cell's backdrop told: the plane of the readings around
+            // the cluster, if one, in front of which it may stand free.
+            if outcome.as_ref().is_err_and(|reason| reason.starts_with(NOT_FREE)) {
                 if let Some(plane) = self.backdrop_around(depth, &cells, cell_ids) {
                     outcome = found(Some(&plane)).or(outcome);
                 }
