@@ -442,8 +442,8 @@ impl Detector {
     }
 
     /// The backdrop plane of the readings around a cluster's cells (their rectangle and a cell
-    /// above and below, every second pixel of every second row), if one holds most of them with
-    /// the cluster's in front of it.
+    /// above and below, every second pixel of every second row), if one holds as large a share
+    /// of them as a cell's must (40 %) with some in front of it, and is one plane.
     fn backdrop_around(&self, depth: &DepthImage, cells: &[Cell], cell_ids: &[usize]) -> Option<Backdrop> {
         let g = &self.config.grid;
         let (mut u0, mut v0, mut u1, mut v1) = (u32::MAX, u32::MAX, 0, 0);

@@ -126,9 +126,10 @@ pub struct Cell {
     /// For the clustering (kept cells only): the foreground points on a grid of
     /// `sample_step_px` (and the cell's last row read and last column).
     pub samples: Vec<[f32; 3]>,
-    /// A cell kept in front of a backdrop (a wall close behind, which fills its depth gap): the
-    /// backdrop plane's readings; its foreground is then what lies in front of that plane by
-    /// more than the noise.
+    /// A kept cell's backdrop: the sums of the readings of the plane behind its foreground (a
+    /// wall close behind a rung), from which the cluster takes its wall. A cell kept only in
+    /// front of that plane (the wall filling its gap or its band) has as its foreground what
+    /// lies more than the noise in front of it.
     pub backdrop: Option<PlaneSums>,
 }
 
