@@ -5,7 +5,7 @@ use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCountConfig, PointCount
 use rung_rgbd::{CameraModel, DepthImage, PixelRays};
 
 use crate::backdrop::FRONT_SIGMAS;
-use crate::grid::analyse_cells;
+use crate::grid::{analyse_cells, inverse_depth_readings};
 use crate::{
     euclidean_clusters, Backdrop, Cell, CellVerdict, DetectError, DetectionConfig, Moments, MountingConfig, PlaneSums,
     TargetRule,
@@ -452,16 +452,8 @@ impl Detector {
             (u0, v0, u1, v1) = (u0.min(c.u0), v0.min(c.v0), u1.max(c.u1), v1.max(c.v1));
         }
         let (v0, v1) = (v0.saturating_sub(g.cell_height_px), (v1 + g.cell_height_px).min(depth.height - 1));
-        let mut readings = Vec::new();
-        for v in (v0..=v1).step_by(2 * g.row_step_px.max(1) as usize) {
-            for u in (u0..=u1).step_by(2) {
-                let z = depth.get(u, v);
-                if z > 0.0 {
-                    let (x, y) = self.rays.get(u, v);
-                    readings.push((x, y, 1.0 / z, false));
-                }
-            }
-        }
+        let readings =
+            inverse_depth_readings((depth, &self.rays), (u0, u1, v0, v1), (2 * g.row_step_px.max(1), 2), None);
         let split = crate::backdrop::split(&readings, g.depth_noise_at_1m_m, g.min_cell_points.max(3))?;
         split.sums.single_plane(BACKDROP_MAX_RMS_SIGMAS * g.depth_noise_at_1m_m)
     }

@@ -199,10 +199,7 @@ pub(crate) fn analyse_cells(
                     let row = &depth.data[(v * w + u0) as usize..=(v * w + u1) as usize];
                     let (xs, ys) = rays.row(v, u0, u1);
                     stats.add_row(row, xs, ys, band, gap);
-                    // Samples on a grid that includes the cell's last row and column, so that
-                    // neighbouring cells' samples are a pixel or two apart: every `step` pixel
-                    // rows (at least every row read), and the last.
-                    if (v - v0) % step.max(row_step) == 0 || v + row_step > v1 {
+                    if on_sample_row(v, (v0, v1), row_step, step) {
                         let last = row.len() - 1;
                         for i in (0..row.len())
                             .step_by(step as usize)
@@ -336,6 +333,40 @@ impl RowStats {
     }
 }
 
+/// Whether row `v` of a cell spanning rows `v0..=v1`, read every `row_step` rows, holds
+/// clustering samples: the sample grid includes the cell's last row and column, so that
+/// neighbouring cells' samples are a pixel or two apart: every `sample_step` pixel rows (at
+/// least every row read), and the last.
+fn on_sample_row(v: u32, (v0, v1): (u32, u32), row_step: u32, sample_step: u32) -> bool {
+    (v - v0).is_multiple_of(sample_step.max(row_step)) || v + row_step > v1
+}
+
+/// The readings of the pixels `u0..=u1` x `v0..=v1`, every `row_step`-th row from `v0` and
+/// every `column_step`-th column from `u0`, as `(x, y, 1 / z, on the sample grid)` for
+/// [`backdrop::split`]: the grid of [`analyse_cells`]'s samples for a cell of that rectangle
+/// with `sample_step`, or none marked.
+pub(crate) fn inverse_depth_readings(
+    (depth, rays): (&DepthImage, &PixelRays),
+    (u0, u1, v0, v1): (u32, u32, u32, u32),
+    (row_step, column_step): (u32, usize),
+    sample_step: Option<u32>,
+) -> Vec<(f32, f32, f32, bool)> {
+    let mut out = Vec::new();
+    for v in (v0..=v1).step_by(row_step as usize) {
+        let sampled = sample_step.filter(|&step| on_sample_row(v, (v0, v1), row_step, step));
+        let row = &depth.data[(v * depth.width + u0) as usize..=(v * depth.width + u1) as usize];
+        let (xs, ys) = rays.row(v, u0, u1);
+        let last = row.len() - 1;
+        for (i, &z) in row.iter().enumerate().step_by(column_step) {
+            if z > 0.0 {
+                let sample = sampled.is_some_and(|step| i % step as usize == 0 || i == last);
+                out.push((xs[i], ys[i], 1.0 / z, sample));
+            }
+        }
+    }
+    out
+}
+
 /// The cell's readings split by a backdrop plane ([`backdrop::split`]), with those on the
 /// clustering's sample grid marked as [`analyse_cells`] takes its samples.
 fn split_by_backdrop(
@@ -345,22 +376,9 @@ fn split_by_backdrop(
     grid: &GridConfig,
     sample_step: u32,
 ) -> Option<BackdropSplit> {
-    let row_step = grid.row_step_px.max(1);
     let readings = |column_step: usize| {
-        let mut out = Vec::with_capacity(cell.readings / column_step + 1);
-        for v in (cell.v0..=cell.v1).step_by(row_step as usize) {
-            let on_sample_row = (v - cell.v0) % sample_step.max(row_step) == 0 || v + row_step > cell.v1;
-            let row = &depth.data[(v * depth.width + cell.u0) as usize..=(v * depth.width + cell.u1) as usize];
-            let (xs, ys) = rays.row(v, cell.u0, cell.u1);
-            let last = row.len() - 1;
-            for (i, &z) in row.iter().enumerate().step_by(column_step) {
-                if z > 0.0 {
-                    let sample = on_sample_row && (i % sample_step as usize == 0 || i == last);
-                    out.push((xs[i], ys[i], 1.0 / z, sample));
-                }
-            }
-        }
-        out
+        let rect = (cell.u0, cell.u1, cell.v0, cell.v1);
+        inverse_depth_readings((depth, rays), rect, (grid.row_step_px.max(1), column_step), Some(sample_step))
     };
     let (noise, min_points) = (grid.depth_noise_at_1m_m, grid.min_cell_points.max(3));
     // Most cells hold no backdrop with something in front (a floor, a wall alone, a rail):
