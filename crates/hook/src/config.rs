@@ -197,6 +197,7 @@ impl HookConfig {
         let m = &self.mounting;
         for (name, v, max) in [
             ("mounting.prior_deg", m.prior_deg, 10.0),
+            ("mounting.roll_prior_deg", m.roll_prior_deg.unwrap_or(m.prior_deg), 10.0),
             ("mounting.max_range_m", m.max_range_m, 20.0),
             ("mounting.inlier_at_1m_m", m.inlier_at_1m_m, 0.2),
             ("mounting.min_plane_share", m.min_plane_share, 1.0),

@@ -31,6 +31,12 @@ pub struct MountingSettings {
     pub estimate: bool,
     /// The mount's angle error the robot expects before it looks (deg, one std per axis).
     pub prior_deg: f64,
+    /// The mount's roll error expected (deg, one std) when it differs from `prior_deg`: a
+    /// camera aimed at a scene by pitching it is still levelled in roll. A nearly parallel pair
+    /// of planes (a leaning ladder before its wall) then cannot roll the estimate: the roll
+    /// their disagreement asks for is out of the prior's reach and the second one is left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll_prior_deg: Option<f64>,
     /// The floor's slope against gravity the robot expects (deg, one std per axis): what is
     /// built to gravity tells the mount only to within it (0: the floor is level).
     pub floor_slope_deg: f64,
@@ -239,10 +245,16 @@ pub fn estimate_mounting(
     // Taken in turn, each only when it agrees with what the others so far say within three
     // standard deviations (a leaning ladder's plane is not vertical, a table edge may not be
     // level): the first against the priors alone.
-    let prior = settings.prior_deg.to_radians();
+    // x1 turns gravity about the optical x axis (pitch), x2 about the forward one (roll).
+    let pitch_prior = settings.prior_deg.to_radians();
+    let roll_prior = settings.roll_prior_deg.unwrap_or(settings.prior_deg).to_radians();
     let slope = settings.floor_slope_deg.to_radians().max(MIN_SLOPE_RAD);
-    let mut information =
-        Matrix4::from_diagonal(&Vector4::new(prior.powi(-2), prior.powi(-2), slope.powi(-2), slope.powi(-2)));
+    let mut information = Matrix4::from_diagonal(&Vector4::new(
+        pitch_prior.powi(-2),
+        roll_prior.powi(-2),
+        slope.powi(-2),
+        slope.powi(-2),
+    ));
     let mut evidence = Vector4::zeros();
     let mut counts = [0usize; 3];
     let mut floor_distance_m: Option<f64> = None;
@@ -311,6 +323,16 @@ pub fn mounting_from_scene(
             camera_height_m: height,
             ..rung_detect::MountingConfig::from_camera_pose(&m.apply(&pose))
         };
+        tracing::debug!(
+            "mounting from the scene: pitch {:.2} deg down, roll {:.2} deg, {:.3} m high (std {:.2} deg; {} vertical and {} horizontal planes, {} rung axes)",
+            mounting.camera_pitch_down_deg,
+            mounting.camera_roll_deg,
+            mounting.camera_height_m,
+            m.std_rad.to_degrees(),
+            m.vertical_planes,
+            m.horizontal_planes,
+            m.rung_axes
+        );
     }
     mounting
 }
@@ -456,6 +478,54 @@ mod tests {
         assert_eq!(w.horizontal_planes, 0);
         let share = s.prior_deg.powi(2) / (s.prior_deg.powi(2) + s.floor_slope_deg.powi(2));
         assert!((w.angle_deg() - 2.0 * share).abs() < 0.1, "{} deg from the wall alone", w.angle_deg());
+    }
+
+    /// A wall `d` m ahead of a level-rolled camera truly pitched down by `pitch` (rad), and in the
+    /// middle third of the image a ladder's plane 0.2 m in front of it, its top leaning back by
+    /// `lean` and turned `yaw` about the vertical against the wall (rad).
+    fn wall_and_ladder_plane(camera: &CameraModel, pitch: f64, d: f64, lean: f64, yaw: f64) -> DepthImage {
+        let down = Vector3::new(0.0, pitch.cos(), pitch.sin());
+        let forward = Vector3::new(0.0, -pitch.sin(), pitch.cos());
+        let ladder = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(down), yaw)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -lean)
+            * forward;
+        let mut depth = DepthImage::new(camera.width, camera.height);
+        for v in 0..camera.height {
+            for u in 0..camera.width {
+                let ray = camera.ray(u as f64, v as f64);
+                let t_wall = d / ray.dot(&forward);
+                let t_ladder = (d - 0.2) * forward.dot(&ladder) / ray.dot(&ladder);
+                let middle = (camera.width / 3..2 * camera.width / 3).contains(&u);
+                let t = if middle { t_ladder.min(t_wall) } else { t_wall };
+                depth.set(u, v, (ray * t).z as f32);
+            }
+        }
+        depth
+    }
+
+    #[test]
+    fn a_ladder_plane_turned_against_its_wall_does_not_roll_a_camera_levelled_in_roll() {
+        // Two vertical-looking planes 10 deg apart fix gravity as their normals' cross product:
+        // a ladder leaning 6 deg and turned 8 deg against the wall asks for a 40 deg roll. Under
+        // `rung detect`'s wide prior for an unknown camera (20 deg) that roll was taken; a
+        // camera is aimed by pitching it and levelled in roll, and the roll's own prior leaves
+        // the ladder's plane out.
+        let camera = CameraModel::pinhole(160, 120, 142.6, 142.6, 79.5, 59.5);
+        let frame = believed_frame(wall_and_ladder_plane(&camera, 0.2, 1.8, 6f64.to_radians(), 8f64.to_radians()));
+        let unknown = MountingSettings {
+            prior_deg: 20.0,
+            class_tolerance_deg: 30.0,
+            floor_slope_deg: 0.0,
+            pixel_step: 2,
+            ..settings()
+        };
+        let rolled = estimate_mounting(&frame, &camera, None, &unknown).unwrap();
+        assert_eq!(rolled.vertical_planes, 2, "{rolled:?}");
+        assert!(rolled.angle_deg() > 10.0, "the pair of planes alone: {} deg", rolled.angle_deg());
+        let levelled = MountingSettings { roll_prior_deg: Some(5.0), ..unknown };
+        let m = estimate_mounting(&frame, &camera, None, &levelled).unwrap();
+        assert_eq!(m.vertical_planes, 1, "{m:?}");
+        assert!(m.angle_deg() < 0.5, "{} deg with the roll's prior", m.angle_deg());
     }
 
     #[test]

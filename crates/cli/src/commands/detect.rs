@@ -57,6 +57,10 @@ pub struct DetectArgs {
     /// (deg). 0: take the config's mounting as it is.
     #[arg(long, default_value_t = 20.0)]
     pub mounting_prior_deg: f64,
+    /// ... and this far in roll (deg, at most --mounting-prior-deg): a camera is aimed by
+    /// pitching it, and levelled in roll by eye or with a bubble.
+    #[arg(long, default_value_t = 5.0)]
+    pub mounting_roll_prior_deg: f64,
 }
 
 /// The columns of a frame's true mounting in frames.csv.
@@ -68,9 +72,11 @@ fn frame_mountings<'a>(
     dataset: &'a Dataset,
     detector: &'a Detector,
     prior_deg: f64,
+    roll_prior_deg: f64,
 ) -> impl Fn(&FrameRow, &DepthImage) -> MountingConfig + Sync + 'a {
     let mut settings = rung_hook::HookConfig::default().mounting;
     settings.prior_deg = prior_deg.max(1e-3);
+    settings.roll_prior_deg = Some(roll_prior_deg.clamp(1e-3, settings.prior_deg));
     // A folder of frames has no robot on a floor: its mounting is the camera's against gravity.
     settings.floor_slope_deg = 0.0;
     settings.class_tolerance_deg = (1.5 * prior_deg).clamp(settings.class_tolerance_deg, 40.0);
@@ -108,7 +114,10 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
     if !(args.mounting_prior_deg.is_finite() && (0.0..=45.0).contains(&args.mounting_prior_deg)) {
         anyhow::bail!("--mounting-prior-deg {}: give 0 to 45 deg", args.mounting_prior_deg);
     }
-    let mounting_of = frame_mountings(dataset, &detector, args.mounting_prior_deg);
+    if !(args.mounting_roll_prior_deg.is_finite() && (0.0..=45.0).contains(&args.mounting_roll_prior_deg)) {
+        anyhow::bail!("--mounting-roll-prior-deg {}: give 0 to 45 deg", args.mounting_roll_prior_deg);
+    }
+    let mounting_of = frame_mountings(dataset, &detector, args.mounting_prior_deg, args.mounting_roll_prior_deg);
     if args.report {
         let report =
             evaluate(dataset, &detector, &mounting_of).with_context(|| format!("evaluating {}", input.label))?;
