@@ -7,6 +7,8 @@ SEED_CALIBRATION ?= 1
 SEED_EVALUATION ?= 2
 TRIALS ?= 200
 SEED_TRIALS ?= 1
+# The faults the world draws per trial and hides from the robot (none, realistic, harsh).
+FAULTS ?= realistic
 # Seconds each fuzz target runs in `make fuzz`.
 FUZZ_SECONDS ?= 600
 # The binary is built first by `build` (cargo's progress shows on the first, slow build), then run
@@ -34,11 +36,12 @@ install: build
 	@echo "installed $(PREFIX)/bin/rung and $(PREFIX)/share/rung; ros2 launch $(PREFIX)/share/rung/launch/rung_sim_loop.launch.xml"
 
 ## The main job: autonomous ladder hooking trials in simulation (detect, estimate, plan,
-## execute, judge), with the report under $(OUT)/trials (open index.html).
+## execute, judge) under the realistic faults, with the report under $(OUT)/trials (open
+## index.html).
 run: trials
 
 trials: build
-	$(RUNG) trials --count $(TRIALS) --seed $(SEED_TRIALS) --report $(OUT)/trials
+	$(RUNG) trials --count $(TRIALS) --seed $(SEED_TRIALS) --faults $(FAULTS) --report $(OUT)/trials
 
 ## Teleop assist in a browser against the simulated world (in process, no DDS): prints the
 ## URL with its token; open it, click a rung, confirm while holding the deadman. Ctrl-C stops.
