@@ -180,6 +180,13 @@ pub struct RungConfig {
     /// lies below this fraction of a cylinder's by more than 3 standard errors is refused; 0
     /// turns it off.
     pub min_roundness: f64,
+    /// A rung has nothing beside it but what stands behind it. A board's or a table top's
+    /// front edge, seen from above or below, shows its top or underside beside it: a surface
+    /// from its outline away from the camera. A candidate with, over its middle half and within
+    /// 5 cm beyond its outline on one side, readings whose depth rises across it by more than
+    /// this angle from facing the camera (deg; a wall behind a rung faces it) and that reach
+    /// within 3 diameters behind its axis at its outline is refused; 0 turns it off.
+    pub receding_surface_deg: f64,
 }
 
 impl Default for RungConfig {
@@ -190,6 +197,7 @@ impl Default for RungConfig {
             border_px: 16.0,
             max_inclination_deg: 40.0,
             min_roundness: 0.3,
+            receding_surface_deg: 63.0,
         }
     }
 }
@@ -359,6 +367,12 @@ impl DetectionConfig {
                 self.rung.min_roundness
             ));
         }
+        if !(0.0..90.0).contains(&self.rung.receding_surface_deg) {
+            return Err(format!(
+                "[rung] receding_surface_deg is {}; give an angle from facing the camera within [0, 90) deg (0: off)",
+                self.rung.receding_surface_deg
+            ));
+        }
         let t = &self.target;
         if !(t.min_height_m < t.max_height_m && t.max_distance_m > 0.0) {
             return Err("[target] needs min_height_m < max_height_m and a positive max_distance_m".into());
@@ -397,6 +411,7 @@ mod tests {
             ("[grid]\ncell_width_px = 2\n", "at least 4x4"),
             ("[target]\nrule = \"highest\"\n", "unknown variant"),
             ("[rung]\nmin_roundness = 1.5\n", "min_roundness is 1.5"),
+            ("[rung]\nreceding_surface_deg = 90\n", "receding_surface_deg is 90"),
             ("[cluster]\nmax_extent_m = 0.1\n", "min_extent_m < max_extent_m"),
         ] {
             std::fs::write(&path, text).unwrap();

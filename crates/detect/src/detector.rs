@@ -5,6 +5,7 @@ use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCountConfig, PointCount
 use rung_rgbd::{CameraModel, DepthImage, PixelRays};
 
 use crate::backdrop::FRONT_SIGMAS;
+use crate::beside::Beside;
 use crate::grid::{analyse_cells, inverse_depth_readings};
 use crate::{
     euclidean_clusters, Backdrop, Cell, CellVerdict, DetectError, DetectionConfig, Moments, MountingConfig, PlaneSums,
@@ -424,6 +425,25 @@ impl Detector {
         }
         let ray = self.camera.ray(u, v);
         let center = measurement.sphere.center + ray * (0.5 * diameter * std::f64::consts::FRAC_PI_4);
+        if r.receding_surface_deg > 0.0 {
+            let beside = Beside {
+                camera: &self.camera,
+                rays: &self.rays,
+                center,
+                axis,
+                half_length: 0.25 * extent,
+                diameter,
+                sigma: c.grid.depth_noise_at_1m_m * center.z * center.z,
+            };
+            if let Some(s) = beside.receding_surface(depth, r.receding_surface_deg) {
+                return Err(format!(
+                    "a surface recedes beside it: {} readings turning {:.0} deg from facing the camera, {:.0} mm behind its axis at its outline (a board's or a table's edge seen with its top or underside, not a rung)",
+                    s.readings,
+                    s.angle_deg,
+                    s.behind_m * 1e3
+                ));
+            }
+        }
         let along_down = center.coords.dot(down);
         Ok(Candidate {
             center_m: center,

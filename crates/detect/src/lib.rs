@@ -16,7 +16,8 @@
 //! count then leave out), a cluster is extended pixel by pixel along its axis to the rails
 //! (where readings around the axis outnumber those on it) and its axis refitted to those pixels
 //! and laid level; it must be free-standing over its middle half (a table's or a box's edge has
-//! its top face behind) and round on both sides of its axis, lie across the line of sight, keep
+//! its top face behind) and round on both sides of its axis, have no surface receding from its
+//! outline beside it (a board's top or underside), lie across the line of sight, keep
 //! its point-count sphere in the image, and measure 12-60 mm. Its centre is the visible surface's middle moved back along the ray by
 //! `r pi / 4` (the visible surface's mean lies that far in front of the axis).
 //!
@@ -42,6 +43,7 @@
 //! ```
 
 mod backdrop;
+mod beside;
 mod cluster;
 mod config;
 mod detector;

@@ -316,3 +316,51 @@ fn the_target_is_a_rung_of_the_ladder_before_a_lone_bar_and_a_bar_wider_than_a_l
     let found = ideal_detector(DetectionConfig::default()).detect(&depth, &LEVEL).unwrap();
     assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
 }
+
+#[test]
+fn a_board_seen_from_above_is_refused_for_its_top_receding_beside_it() {
+    // A shelf 25 mm thick and 0.3 m deep, its front 1.2 m ahead and its top 0.25 m below a
+    // level camera: the top face runs back from the front edge to the wall, seen 12 deg from
+    // its plane. At that grazing incidence a structured-light sensor reads one pixel of it in
+    // ten, too few to fill the shell around the edge's axis that a free-standing rung keeps.
+    let camera = camera();
+    let (front, top, thickness, wall) = (1.2, 0.25, 0.025, 1.5);
+    let mut depth = DepthImage::new(640, 480);
+    with_wall_and_floor(&camera, &mut depth, wall);
+    for v in 0..depth.height {
+        for u in 0..depth.width {
+            let (x, y) = camera.normalized(u as f64, v as f64);
+            let on_front = (top..=top + thickness).contains(&(y * front)) && (-0.3..=0.2).contains(&(x * front));
+            let to_top = if y > 0.0 { top / y } else { f64::INFINITY };
+            let on_top = to_top > front && to_top < wall && (-0.3..=0.2).contains(&(x * to_top));
+            if on_front {
+                depth.set(u, v, front as f32);
+            } else if on_top {
+                let read = (7 * u + 13 * v) % 10 == 0;
+                depth.set(u, v, if read { to_top as f32 } else { 0.0 });
+            }
+        }
+    }
+    // Noise-free, the front face is flat; a real sensor's noise may leave that unseen (the
+    // roundness test is off here), and the surface beside it still tells.
+    let mut config = DetectionConfig::default();
+    config.rung.min_roundness = 0.0;
+    let found = ideal_detector(config.clone()).detect(&depth, &LEVEL).unwrap();
+    assert!(found.candidates.is_empty(), "{:#?}", found.candidates);
+    assert!(
+        found.rejected.iter().any(|r| r.reason.starts_with("a surface recedes beside it")),
+        "{:#?}",
+        found.rejected
+    );
+    // Without the test the board's edge passes for a rung.
+    let mut off = config.clone();
+    off.rung.receding_surface_deg = 0.0;
+    let found = ideal_detector(off).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
+    // A 25 mm pipe where the edge was, the wall behind it, is kept.
+    let mut depth = DepthImage::new(640, 480);
+    paint_pipe(&camera, &mut depth, &Point3::new(-0.05, top + thickness / 2.0, front), &Vector3::x(), thickness, 0.5);
+    with_wall_and_floor(&camera, &mut depth, wall);
+    let found = ideal_detector(config).detect(&depth, &LEVEL).unwrap();
+    assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
+}

@@ -130,6 +130,20 @@ impl Perception {
                     .map(|(c, _)| c)
             }
         };
+        if let (Some(k), None) = (known, chosen) {
+            let local = frame.camera_odom.inverse_transform_point(k);
+            if let Some(r) = found
+                .rejected
+                .iter()
+                .min_by(|a, b| (a.centroid_m - local).norm().total_cmp(&(b.centroid_m - local).norm()))
+            {
+                tracing::debug!(
+                    "perception: the rung not seen; the nearest refused cluster, {:.0} mm from it: {}",
+                    (r.centroid_m - local).norm() * 1e3,
+                    r.reason
+                );
+            }
+        }
         let sighting = chosen.map(|c| Sighting {
             candidate: c.clone(),
             centre_odom: frame.camera_odom * c.center_m,
