@@ -33,6 +33,9 @@ const DEPTH_WINDOW_M: f64 = 0.4;
 const MIN_READINGS: usize = 20;
 /// ... and this many just beyond the outline.
 const MIN_INNER_READINGS: usize = 10;
+/// The band's outer half is judged on its own with at least this many readings there (fewer:
+/// the surface's far part is lost, and the whole band's line stands).
+const MIN_OUTER_READINGS: usize = 10;
 /// The readings just beyond the outline reach the candidate when their median lies within this
 /// many diameters (and three depth sigmas) behind its axis.
 const REACH_DIAMETERS: f64 = 3.0;
@@ -49,7 +52,7 @@ pub(crate) struct RecedingSurface {
 }
 
 /// Least-squares sums of the line `q = a + b x`.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 struct LineSums {
     n: f64,
     x: f64,
@@ -146,7 +149,7 @@ impl Beside<'_> {
             }
             let slope = line.slope()?;
             let outer_steep =
-                outer[side].n < MIN_INNER_READINGS as f64 || outer[side].slope().is_some_and(|b| b >= min_slope);
+                outer[side].n < MIN_OUTER_READINGS as f64 || outer[side].slope().is_some_and(|b| b >= min_slope);
             near.sort_by(f64::total_cmp);
             let behind_m = near[near.len() / 2];
             (slope >= min_slope && outer_steep && behind_m <= reach).then_some(RecedingSurface {

@@ -114,24 +114,22 @@ impl Perception {
     ) -> Result<(Detection, Option<Sighting>), HookError> {
         let mounting = MountingConfig::from_camera_pose(&frame.camera_odom);
         let found = self.detector.detect(&frame.depth, &mounting)?;
-        let chosen = match known {
+        // The known rung in this frame's optical frame.
+        let local = known.map(|k| frame.camera_odom.inverse_transform_point(k));
+        let chosen = match local {
             None => found.target_candidate(),
-            Some(k) => {
-                let local = frame.camera_odom.inverse_transform_point(k);
-                found
-                    .candidates
-                    .iter()
-                    .map(|c| {
-                        let d = local - c.center_m;
-                        (c, (d - c.axis.into_inner() * c.axis.dot(&d)).norm())
-                    })
-                    .filter(|(_, d)| *d <= self.config.sighting_gate_m)
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(c, _)| c)
-            }
+            Some(local) => found
+                .candidates
+                .iter()
+                .map(|c| {
+                    let d = local - c.center_m;
+                    (c, (d - c.axis.into_inner() * c.axis.dot(&d)).norm())
+                })
+                .filter(|(_, d)| *d <= self.config.sighting_gate_m)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(c, _)| c),
         };
-        if let (Some(k), None) = (known, chosen) {
-            let local = frame.camera_odom.inverse_transform_point(k);
+        if let (Some(local), None) = (local, chosen) {
             if let Some(r) = found
                 .rejected
                 .iter()
