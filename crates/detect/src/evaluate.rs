@@ -41,6 +41,24 @@ pub struct TruthRung {
     /// The rung is to be found: enough pixels of it seen, its axis' middle imaged on the rung
     /// itself and away from the image's top and bottom, its point-count strip in view.
     pub visible: bool,
+    /// What the rung is made of (`plastic`, `dark`, `shiny`), when the truth says.
+    #[serde(default)]
+    pub surface: Option<String>,
+    /// Which ladder it belongs to (0 the first, 1 a second beside it), when the truth says.
+    #[serde(default)]
+    pub ladder: usize,
+}
+
+impl TruthRung {
+    /// The kind the report counts it under: its surface, and `second ladder` for the second's.
+    pub fn kind(&self) -> String {
+        let surface = self.surface.as_deref().unwrap_or("plastic");
+        if self.ladder > 0 {
+            format!("{surface}, second ladder")
+        } else {
+            surface.to_string()
+        }
+    }
 }
 
 /// A truth sidecar.
@@ -60,6 +78,9 @@ pub struct FrameTruth {
     /// The distractors in the scene, when given.
     #[serde(default)]
     pub distractors: Vec<TruthDistractor>,
+    /// A second ladder stands beside the first.
+    #[serde(default)]
+    pub second_ladder: bool,
 }
 
 /// A distractor of a truth sidecar.
@@ -86,6 +107,8 @@ pub struct Coverage {
     pub rung_diameter_mm: Option<(f64, f64)>,
     /// Frames holding each kind of distractor.
     pub distractors: std::collections::BTreeMap<String, usize>,
+    /// Frames with a second ladder beside the first.
+    pub second_ladder: usize,
 }
 
 fn widen(range: &mut Option<(f64, f64)>, v: f64) {
@@ -111,6 +134,7 @@ impl Coverage {
         for r in &t.rungs {
             widen(&mut self.rung_diameter_mm, r.diameter_mm);
         }
+        self.second_ladder += usize::from(t.second_ladder);
         let kinds: std::collections::BTreeSet<&str> = t.distractors.iter().map(|d| d.kind.as_str()).collect();
         for k in kinds {
             *self.distractors.entry(k.to_string()).or_default() += 1;
@@ -133,6 +157,9 @@ impl fmt::Display for Coverage {
             range(self.lean_deg, 1),
             range(self.rung_diameter_mm, 0)
         )?;
+        if self.second_ladder > 0 {
+            write!(f, "; a second ladder in {} frames", self.second_ladder)?;
+        }
         if !self.distractors.is_empty() {
             let kinds: Vec<String> = self.distractors.iter().map(|(k, n)| format!("{k} {n}")).collect();
             write!(f, "; frames with each distractor: {}", kinds.join(", "))?;
@@ -187,6 +214,8 @@ pub struct FrameOutcome {
     pub diameter_errors_m: Vec<f64>,
     /// Indices (into the truth's rungs) of the visible rungs not found.
     pub missed: Vec<usize>,
+    /// Per visible rung: its [`TruthRung::kind`], and its diameter error (m) when found.
+    pub by_kind: Vec<(String, Option<f64>)>,
 }
 
 fn segment_distance(p: &Point3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
@@ -221,8 +250,10 @@ pub fn match_frame(detection: &Detection, truth: &FrameTruth) -> FrameOutcome {
             .min_by(|a, b| (a.center_m - centre).norm().total_cmp(&(b.center_m - centre).norm()));
         let Some(c) = best else {
             out.missed.push(index);
+            out.by_kind.push((r.kind(), None));
             continue;
         };
+        out.by_kind.push((r.kind(), Some(c.diameter_m - 1e-3 * r.diameter_mm)));
         out.found_rungs += 1;
         let axis = Vector3::from(r.axis).normalize();
         out.axis_errors_deg.push(axis_angle_deg(&c.axis, &axis));
@@ -271,6 +302,9 @@ pub struct DetectionReport {
     pub missed_rungs: Vec<(u64, usize)>,
     /// The scenes the frames hold.
     pub coverage: Coverage,
+    /// Per rung kind ([`TruthRung::kind`]): visible rungs, and the diameter errors (m) of those
+    /// found.
+    pub by_kind: std::collections::BTreeMap<String, (usize, Vec<f64>)>,
 }
 
 /// Mean, 95th percentile and maximum.
@@ -295,6 +329,11 @@ impl DetectionReport {
             }
         }
         self.missed_rungs.extend(o.missed.iter().map(|&i| (line, i)));
+        for (kind, error) in o.by_kind {
+            let entry = self.by_kind.entry(kind).or_default();
+            entry.0 += 1;
+            entry.1.extend(error);
+        }
         if o.false_candidates > 0 {
             self.distractor_lines.push(line);
         }
@@ -393,6 +432,22 @@ impl fmt::Display for DetectionReport {
         let median = if t.is_empty() { f64::NAN } else { t[t.len() / 2] };
         writeln!(f, "detection time per frame:   median {median:.2} ms")?;
         writeln!(f, "{}", self.coverage)?;
+        if self.by_kind.len() > 1 {
+            writeln!(f, "by rung kind:")?;
+            for (kind, (visible, errors)) in &self.by_kind {
+                let n = errors.len().max(1) as f64;
+                let mae = errors.iter().map(|e| e.abs()).sum::<f64>() / n;
+                writeln!(
+                    f,
+                    "  {kind:<24} found {:6.2}% ({} of {}), diameter MAE {:.2} mm, bias {:+.2} mm",
+                    100.0 * errors.len() as f64 / (*visible).max(1) as f64,
+                    errors.len(),
+                    visible,
+                    mae * 1e3,
+                    errors.iter().sum::<f64>() / n * 1e3
+                )?;
+            }
+        }
         let lines = |v: &[u64]| v.iter().take(20).map(|l| l.to_string()).collect::<Vec<_>>().join(" ");
         writeln!(f, "frames.csv lines with a distractor reported: {}", lines(&self.distractor_lines))?;
         writeln!(f, "frames.csv lines whose target is not a rung: {}", lines(&self.wrong_target_lines))?;

@@ -213,10 +213,17 @@ fn matching_against_the_truth_counts_rungs_and_distractors() {
         axis: [1.0, 0.0, 0.0],
         ends_in_view: true,
         visible,
+        surface: None,
+        ladder: 0,
     };
-    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.0, true), rung(0.3, true)], ..Default::default() });
+    let second_dark = TruthRung { surface: Some("dark".into()), ladder: 1, ..rung(0.3, true) };
+    let o = match_frame(&found, &FrameTruth { rungs: vec![rung(0.0, true), second_dark], ..Default::default() });
     assert_eq!((o.visible_rungs, o.found_rungs, o.false_candidates, o.target_true), (2, 1, 0, Some(true)));
     assert_eq!(o.missed, vec![1]);
+    // The report counts each visible rung under its kind, with the found one's diameter error.
+    assert_eq!(o.by_kind.len(), 2);
+    assert_eq!((o.by_kind[0].0.as_str(), o.by_kind[0].1), ("plastic", Some(o.diameter_errors_m[0])));
+    assert_eq!((o.by_kind[1].0.as_str(), o.by_kind[1].1), ("dark, second ladder", None));
     assert!(
         o.axis_errors_deg[0] < 0.5 && o.center_errors_m[0] < 0.01 && o.diameter_errors_m[0].abs() < 0.0015,
         "{o:?}"

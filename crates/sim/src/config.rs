@@ -219,6 +219,16 @@ pub struct DepthConfig {
     /// In a frame whose depth fails (the projector's pattern not decoded, `rung simulate
     /// --depth-failure-every`), the share of pixels that still read: stray speckle.
     pub failed_frame_survival_fraction: f64,
+    /// The projector's light returned (albedo x cos(incidence) / range^2 plus sheen, against a
+    /// white matte wall facing the sensor at 1 m) at which half the pixels still read: below
+    /// it the dots sink into the noise (dark, far or oblique surfaces). 0: never.
+    pub dark_return_half: f64,
+    /// The returned light at which half the pixels read no more: above it the pattern is washed
+    /// out by saturation (a mirror highlight). 0: never.
+    pub saturated_return_half: f64,
+    /// How sharply both happen: a pixel reads with probability `1 / (1 + (half / ret)^k)`
+    /// (dark) and `1 / (1 + (ret / half)^k)` (saturated).
+    pub return_steepness: f64,
 }
 
 /// The colour camera.
@@ -265,6 +275,9 @@ impl Default for DepthConfig {
             edge_dropout_probability: 0.25,
             edge_mixed_probability: 0.1,
             failed_frame_survival_fraction: 0.003,
+            dark_return_half: 0.008,
+            saturated_return_half: 50.0,
+            return_steepness: 9.0,
         }
     }
 }
@@ -358,6 +371,9 @@ impl SensorConfig {
             }
         }
         let non_negative = [
+            ("depth.dark_return_half", d.dark_return_half, 1.0),
+            ("depth.saturated_return_half", d.saturated_return_half, 1e6),
+            ("depth.return_steepness", d.return_steepness, 100.0),
             ("depth.disparity_noise_px", d.disparity_noise_px, 5.0),
             ("depth.noise_correlation_px", d.noise_correlation_px, 10.0),
             ("color.noise_std_levels", self.color.noise_std_levels, 100.0),

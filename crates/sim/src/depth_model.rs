@@ -2,7 +2,9 @@
 //!
 //! Per pixel and frame, in this order: a depth-edge pixel reads nothing, a mixed depth, the
 //! foreground or the background (config `edge_*`); a point the projector does not light reads
-//! nothing (occlusion shadow); grazing incidence and random dropouts remove readings; the depth
+//! nothing (occlusion shadow); grazing incidence and random dropouts remove readings, and so
+//! does too little or too much of the projector's light returned (dark surfaces, far ones,
+//! oblique ones; a mirror highlight: `dark_return_half`, `saturated_return_half`); the depth
 //! is turned into disparity `fx * baseline / z`, the frame's spatially correlated disparity
 //! noise is added, the disparity is quantised to `disparity_step_px` and turned back into depth;
 //! depths outside `[min_range_m, max_range_m]` read nothing. In a frame whose depth fails, only
@@ -74,17 +76,22 @@ fn reading(trace: &Trace, i: usize, config: &DepthConfig, cos_start: f32, rng: &
         if r < config.edge_dropout_probability {
             return None;
         } else if r < config.edge_dropout_probability + config.edge_mixed_probability {
-            (edge.mixed_z > 0.0).then_some(Layer { z: edge.mixed_z, cos: 1.0 })?
+            (edge.mixed_z > 0.0).then_some(Layer { z: edge.mixed_z, cos: 1.0, ret: edge.mixed_ret })?
         } else if rng.random::<f32>() < edge.foreground_share {
             edge.foreground?
         } else {
             edge.background?
         }
     } else if g.z > 0.0 && g.lit {
-        Layer { z: g.z, cos: g.cos }
+        Layer { z: g.z, cos: g.cos, ret: g.ret }
     } else {
         return None;
     };
+    let p_return = return_read_probability(layer.ret as f64, config);
+    // Drawn only where the light matters, so that other pixels keep their random streams.
+    if p_return < 1.0 - 1e-6 && rng.random::<f64>() >= p_return {
+        return None;
+    }
     if layer.cos < cos_start {
         let p_grazing = grazing_dropout_probability(layer.cos as f64, config);
         if rng.random::<f64>() < p_grazing {
@@ -110,6 +117,38 @@ pub fn grazing_dropout_probability(cos: f64, config: &DepthConfig) -> f64 {
     let start = config.grazing_dropout_start_deg;
     let angle = cos.clamp(0.0, 1.0).acos().to_degrees();
     ((angle - start) / (90.0 - start)).clamp(0.0, 1.0).powf(config.grazing_dropout_exponent)
+}
+
+/// Probability that a pixel reads, from the projector's light `ret` it returns (see
+/// `DepthConfig::dark_return_half`): the dots sink into the noise on a dark, far or oblique
+/// surface and wash out in a mirror highlight. The defaults are the speckle model's own
+/// thresholds (a matte wall rendered by it: half its pixels read at albedo 0.005 at 0.8 m and
+/// 0.02 at 1.6 m, and again at a return of about 50, where the dark gaps between the dots fill).
+///
+/// ```
+/// use rung_sim::{return_read_probability, SensorConfig};
+/// let depth = SensorConfig::default().depth;
+/// assert!(return_read_probability(0.37, &depth) > 0.999_999); // blue PVC facing at 1 m
+/// assert!((return_read_probability(0.008, &depth) - 0.5).abs() < 1e-9);
+/// assert!(return_read_probability(0.04 * 0.5 / 2.0f64.powi(2), &depth) < 0.1); // black rubber, 2 m, 60 deg
+/// assert!(return_read_probability(200.0, &depth) < 0.01);
+/// ```
+pub fn return_read_probability(ret: f64, config: &DepthConfig) -> f64 {
+    let k = config.return_steepness;
+    let dark = if config.dark_return_half > 0.0 {
+        if ret <= 0.0 {
+            return 0.0;
+        }
+        1.0 / (1.0 + (config.dark_return_half / ret).powf(k))
+    } else {
+        1.0
+    };
+    let saturated = if config.saturated_return_half > 0.0 {
+        1.0 / (1.0 + (ret / config.saturated_return_half).powf(k))
+    } else {
+        1.0
+    };
+    dark * saturated
 }
 
 /// A zero-mean, unit-variance noise field: white Gaussian noise smoothed by a Gaussian of

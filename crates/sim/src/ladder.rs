@@ -38,6 +38,10 @@ const VISIBLE_STRIP_HALF_M: f64 = 0.08;
 const LADDER_ROW: u64 = 0x1add;
 /// The random row of the wall clutter (`LadderProtocol::wall_clutter`).
 const CLUTTER_ROW: u64 = 0xc1a7;
+/// The random row of the second ladder (`LadderProtocol::second_ladder_fraction`).
+const SECOND_LADDER_ROW: u64 = 0x2add;
+/// The random row of the ladders' surfaces (`LadderProtocol::dark_or_shiny_fraction`).
+const SURFACE_ROW: u64 = 0x5afe;
 /// The camera's pitch in `urdf/rung_robot.urdf` (`camera_joint`, rpy 0 0.2 0), radians.
 pub const URDF_CAMERA_PITCH_DOWN_RAD: f64 = 0.2;
 /// The camera's height above the floor in `urdf/rung_robot.urdf` (mast 0.175 m + 0.825 m).
@@ -78,6 +82,11 @@ pub struct LadderProtocol {
     pub rung_wall_clearance_m: f64,
     /// Cables along the wall and shelves on it beside the ladder.
     pub wall_clutter: bool,
+    /// The share of scenes with a second ladder beside the first, resting on the same wall.
+    pub second_ladder_fraction: f64,
+    /// The share of ladders whose rails and rungs are dark (black rubber or paint) or shiny
+    /// (polished metal), half each: surfaces where a structured-light sensor loses depth.
+    pub dark_or_shiny_fraction: f64,
     /// Whether `frames.csv` gets the camera's true mounting (height, pitch, roll) per frame.
     pub record_mounting: bool,
 }
@@ -109,6 +118,8 @@ impl Default for LadderProtocol {
             distractor_clearance_m: 0.0,
             rung_wall_clearance_m: 0.15,
             wall_clutter: false,
+            second_ladder_fraction: 0.0,
+            dark_or_shiny_fraction: 0.0,
             record_mounting: true,
         }
     }
@@ -118,7 +129,8 @@ impl LadderProtocol {
     /// The scenes of the world rather than of the robot's own mast: cameras 0.5-1.2 m high
     /// pitched from 15 deg up to 20 deg down and rolled up to 2 deg, leaning ladders resting on
     /// the wall (their top rungs centimetres from it), cables along the wall and shelves
-    /// beside the ladder, and no mounting in `frames.csv`: the detector must find it.
+    /// beside the ladder, a second ladder beside the first in 30 % of the scenes, dark or shiny
+    /// ladders in 30 %, and no mounting in `frames.csv`: the detector must find it.
     pub fn world() -> LadderProtocol {
         LadderProtocol {
             camera_height_m: (0.5, 1.2),
@@ -127,6 +139,8 @@ impl LadderProtocol {
             lean_deg: (5.0, 15.0),
             rung_wall_clearance_m: 0.0,
             wall_clutter: true,
+            second_ladder_fraction: 0.3,
+            dark_or_shiny_fraction: 0.3,
             record_mounting: false,
             ..LadderProtocol::default()
         }
@@ -160,8 +174,14 @@ impl LadderProtocol {
         if !(self.rungs.0 >= 1 && self.rungs.0 <= self.rungs.1 && self.rungs.1 <= 30) {
             return fail("rung count", format!("{}..{}", self.rungs.0, self.rungs.1), "give 1 <= min <= max <= 30");
         }
-        if !(0.0..=1.0).contains(&self.leaning_fraction) {
-            return fail("leaning fraction", self.leaning_fraction.to_string(), "give a fraction in [0, 1]");
+        for (what, fraction) in [
+            ("leaning fraction", self.leaning_fraction),
+            ("second ladder fraction", self.second_ladder_fraction),
+            ("dark or shiny fraction", self.dark_or_shiny_fraction),
+        ] {
+            if !(0.0..=1.0).contains(&fraction) {
+                return fail(what, fraction.to_string(), "give a fraction in [0, 1]");
+            }
         }
         for (what, v, max) in [
             ("lateral offset", self.lateral_m, 2.0),
@@ -181,8 +201,14 @@ impl LadderProtocol {
 /// One rung's ground truth, in the camera's optical frame (metres).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RungTruth {
-    /// The rung's index from the bottom.
+    /// The rung's index from the bottom of its ladder.
     pub index: usize,
+    /// Which ladder: 0 the first, 1 the second beside it.
+    #[serde(default)]
+    pub ladder: usize,
+    /// The rung's surface: `plastic` (PVC), `dark` or `shiny` ([`Surface`]).
+    #[serde(default = "plastic")]
+    pub surface: String,
     pub diameter_mm: f64,
     /// End points of the axis between the rails' inner faces.
     pub end_a_m: [f64; 3],
@@ -226,6 +252,9 @@ pub struct LadderTruth {
     pub camera_roll_deg: f64,
     pub ladder_distance_m: f64,
     pub lean_deg: f64,
+    /// A second ladder stands beside the first (its rungs follow the first's in `rungs`).
+    #[serde(default)]
+    pub second_ladder: bool,
     /// Index (into `rungs`) of the visible rung with the most pixels, whose centre pixel is the
     /// frame's `u,v`.
     pub target: Option<usize>,
@@ -250,6 +279,180 @@ const PIPE_COLOURS: [[f64; 3]; 5] =
 const WALL_COLOURS: [[f64; 3]; 4] = [[0.78, 0.75, 0.68], [0.62, 0.64, 0.66], [0.86, 0.85, 0.82], [0.55, 0.50, 0.44]];
 const FLOOR_COLOURS: [[f64; 3]; 3] = [[0.35, 0.33, 0.30], [0.50, 0.45, 0.38], [0.24, 0.25, 0.27]];
 const THING_COLOURS: [[f64; 3]; 4] = [[0.55, 0.40, 0.25], [0.30, 0.30, 0.32], [0.70, 0.68, 0.60], [0.45, 0.20, 0.18]];
+
+/// Dark surfaces: black rubber and carbon-black paint reflect 2-5 % in the near infrared.
+const DARK_COLOURS: [[f64; 3]; 3] = [[0.02, 0.02, 0.022], [0.035, 0.033, 0.03], [0.05, 0.045, 0.04]];
+/// Polished metal's diffuse part (stainless steel, chrome, polished aluminium): little light
+/// leaves it but in the mirror direction.
+const METAL_COLOURS: [[f64; 3]; 3] = [[0.015, 0.015, 0.017], [0.025, 0.025, 0.024], [0.04, 0.04, 0.04]];
+
+fn plastic() -> String {
+    Surface::Plastic.name().to_string()
+}
+
+/// What a ladder's rails and rungs are made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Surface {
+    /// PVC or painted wood, with a soft sheen.
+    Plastic,
+    /// Black rubber or paint: little light returns to the sensor from far or oblique parts.
+    Dark([f64; 3]),
+    /// Polished metal: a dark diffuse part and a narrow, bright mirror highlight.
+    Shiny([f64; 3]),
+}
+
+impl Surface {
+    /// The name the truth gives: `plastic`, `dark` or `shiny`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Surface::Plastic => "plastic",
+            Surface::Dark(_) => "dark",
+            Surface::Shiny(_) => "shiny",
+        }
+    }
+
+    /// The material of a part whose plastic colour would be `colour`.
+    fn material(self, colour: [f64; 3]) -> Material {
+        match self {
+            Surface::Plastic => Material::pvc(colour),
+            Surface::Dark(albedo) => Material::matte(albedo),
+            Surface::Shiny(albedo) => Material::polished_metal(albedo),
+        }
+    }
+}
+
+/// One ladder's random shape, drawn before it is placed.
+struct LadderDraw {
+    lean_deg: f64,
+    width: f64,
+    rung_count: usize,
+    diameter: f64,
+    spacing: f64,
+    lowest: f64,
+    pipe_rails: bool,
+    rail_depth: f64,
+    rail_width: f64,
+    rail_length: f64,
+    rail_colour: [f64; 3],
+    rung_colour: [f64; 3],
+}
+
+/// A placed ladder's primitives and its rungs' truth.
+struct PlacedLadder {
+    rails: Vec<usize>,
+    rung_primitives: Vec<usize>,
+    rungs: Vec<RungTruth>,
+    /// Each rung's axis' world x (its gap to the wall follows once the wall stands).
+    rung_world_x: Vec<f64>,
+}
+
+impl LadderDraw {
+    fn draw(d: &mut Draw, protocol: &LadderProtocol) -> LadderDraw {
+        let lean_deg = if d.chance(protocol.leaning_fraction) { d.uniform(protocol.lean_deg) } else { 0.0 };
+        let width = d.uniform(protocol.ladder_width_m);
+        let rung_count = d.rng.random_range(protocol.rungs.0..=protocol.rungs.1);
+        let diameter = d.uniform(protocol.rung_diameter_m);
+        let spacing = d.uniform(protocol.rung_spacing_m);
+        let lowest = d.uniform(protocol.lowest_rung_m);
+        let pipe_rails = d.chance(0.4);
+        let (rail_depth, rail_width) = if pipe_rails {
+            (d.uniform((0.035, 0.05)), 0.0)
+        } else {
+            (d.uniform((0.05, 0.08)), d.uniform((0.025, 0.04)))
+        };
+        let rail_width = if pipe_rails { rail_depth } else { rail_width };
+        let s_top_rung = lowest / lean_deg.to_radians().cos() + spacing * (rung_count - 1) as f64;
+        let rail_length = s_top_rung + d.uniform((0.2, 0.5));
+        let rail_colour = d.pick(&PIPE_COLOURS);
+        let rung_colour = d.pick(&PIPE_COLOURS);
+        LadderDraw {
+            lean_deg,
+            width,
+            rung_count,
+            diameter,
+            spacing,
+            lowest,
+            pipe_rails,
+            rail_depth,
+            rail_width,
+            rail_length,
+            rail_colour,
+            rung_colour,
+        }
+    }
+
+    /// The rails' direction from the foot (leaning back toward +x).
+    fn up(&self) -> Vector3<f64> {
+        let lean = self.lean_deg.to_radians();
+        Vector3::new(lean.sin(), 0.0, lean.cos())
+    }
+
+    /// How far along the rails rung `k` is.
+    fn rung_along(&self, k: usize) -> f64 {
+        self.lowest / self.lean_deg.to_radians().cos() + self.spacing * k as f64
+    }
+
+    /// The top rung's axis' x ahead of the foot.
+    fn top_rung_x(&self) -> f64 {
+        self.rung_along(self.rung_count - 1) * self.lean_deg.to_radians().sin()
+    }
+
+    /// Adds the rails and rungs with their feet about `foot`.
+    fn place(
+        &self,
+        scene: &mut Scene,
+        foot: Point3<f64>,
+        ladder: usize,
+        surface: Surface,
+        world_to_optical: &Isometry3<f64>,
+    ) -> Result<PlacedLadder, SimError> {
+        let up = self.up();
+        let mut rails = Vec::new();
+        for side in [-1.0, 1.0] {
+            let centre = foot + Vector3::new(0.0, side * self.width / 2.0, 0.0) + up * (self.rail_length / 2.0);
+            let shape = if self.pipe_rails {
+                Shape::pipe(centre, up, self.rail_depth, self.rail_length)?
+            } else {
+                let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), self.lean_deg.to_radians());
+                Shape::cuboid(
+                    Isometry3::from_parts(Translation3::from(centre.coords), rotation),
+                    Vector3::new(self.rail_depth, self.rail_width, self.rail_length),
+                )?
+            };
+            rails.push(scene.add(shape, surface.material(self.rail_colour)));
+        }
+        let mut placed =
+            PlacedLadder { rails, rung_primitives: Vec::new(), rungs: Vec::new(), rung_world_x: Vec::new() };
+        for k in 0..self.rung_count {
+            let centre = foot + up * self.rung_along(k);
+            let shape = Shape::pipe(centre, Vector3::y(), self.diameter, self.width)?;
+            placed.rung_primitives.push(scene.add(shape, surface.material(self.rung_colour)));
+            let half_visible = self.width / 2.0 - self.rail_width / 2.0;
+            let a = world_to_optical * (centre - Vector3::y() * half_visible);
+            let b = world_to_optical * (centre + Vector3::y() * half_visible);
+            let c = world_to_optical * centre;
+            placed.rung_world_x.push(centre.x);
+            placed.rungs.push(RungTruth {
+                index: k,
+                ladder,
+                surface: surface.name().to_string(),
+                diameter_mm: self.diameter * 1e3,
+                end_a_m: a.coords.into(),
+                end_b_m: b.coords.into(),
+                center_m: c.coords.into(),
+                axis: (b - a).normalize().into(),
+                height_m: centre.z,
+                wall_gap_m: 0.0,
+                center_px: [-1.0; 2],
+                visible_pixels: 0,
+                center_visible: false,
+                ends_in_view: false,
+                visible: false,
+            });
+        }
+        Ok(placed)
+    }
+}
 
 /// The camera's optical frame in the world: at `position`, heading `heading` about world z,
 /// pitched down by `pitch_down`, rolled by `roll` about its forward axis (radians).
@@ -298,6 +501,16 @@ impl Draw {
             -1.0
         }
     }
+    /// A ladder's surface: dark or shiny (half each) with probability `fraction`, else plastic.
+    fn surface(&mut self, fraction: f64) -> Surface {
+        if !self.chance(fraction) {
+            Surface::Plastic
+        } else if self.chance(0.5) {
+            Surface::Dark(self.pick(&DARK_COLOURS))
+        } else {
+            Surface::Shiny(self.pick(&METAL_COLOURS))
+        }
+    }
 }
 
 impl LadderScene {
@@ -327,88 +540,77 @@ impl LadderScene {
         let mut scene = Scene::new(pose);
 
         // The ladder: rails leaning back (toward +x) by `lean`, rungs along world y.
-        let lean_deg = if d.chance(protocol.leaning_fraction) { d.uniform(protocol.lean_deg) } else { 0.0 };
-        let lean = lean_deg.to_radians();
-        let up = Vector3::new(lean.sin(), 0.0, lean.cos());
+        let first = LadderDraw::draw(&mut d, protocol);
+        let (lean_deg, lean, width, rail_width) =
+            (first.lean_deg, first.lean_deg.to_radians(), first.width, first.rail_width);
         let foot = Point3::new(distance, lateral, 0.0);
-        let width = d.uniform(protocol.ladder_width_m);
-        let rung_count = d.rng.random_range(protocol.rungs.0..=protocol.rungs.1);
-        let diameter = d.uniform(protocol.rung_diameter_m);
-        let spacing = d.uniform(protocol.rung_spacing_m);
-        let lowest = d.uniform(protocol.lowest_rung_m);
-        let pipe_rails = d.chance(0.4);
-        let (rail_depth, rail_width) = if pipe_rails {
-            (d.uniform((0.035, 0.05)), 0.0)
-        } else {
-            (d.uniform((0.05, 0.08)), d.uniform((0.025, 0.04)))
-        };
-        let rail_width = if pipe_rails { rail_depth } else { rail_width };
-        let s0 = lowest / lean.cos();
-        let s_top_rung = s0 + spacing * (rung_count - 1) as f64;
-        let rail_length = s_top_rung + d.uniform((0.2, 0.5));
-        let rail_colour = d.pick(&PIPE_COLOURS);
-        let rung_colour = d.pick(&PIPE_COLOURS);
-        let mut distractors: Vec<(String, Vec<usize>)> = Vec::new();
-        let mut rails = Vec::new();
-        for side in [-1.0, 1.0] {
-            let centre = foot + Vector3::new(0.0, side * width / 2.0, 0.0) + up * (rail_length / 2.0);
-            let shape = if pipe_rails {
-                Shape::pipe(centre, up, rail_depth, rail_length)?
-            } else {
-                let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), lean);
-                Shape::cuboid(
-                    Isometry3::from_parts(Translation3::from(centre.coords), rotation),
-                    Vector3::new(rail_depth, rail_width, rail_length),
-                )?
-            };
-            rails.push(scene.add(shape, Material::pvc(rail_colour)));
-        }
-        distractors.push(("rail".into(), rails));
         let world_to_optical = pose.inverse();
-        let mut rung_primitives = Vec::new();
-        let mut rungs = Vec::new();
-        for k in 0..rung_count {
-            let s = s0 + spacing * k as f64;
-            let centre = foot + up * s;
-            let id = scene.add(Shape::pipe(centre, Vector3::y(), diameter, width)?, Material::pvc(rung_colour));
-            rung_primitives.push(id);
-            let half_visible = width / 2.0 - rail_width / 2.0;
-            let a = world_to_optical * (centre - Vector3::y() * half_visible);
-            let b = world_to_optical * (centre + Vector3::y() * half_visible);
-            let c = world_to_optical * centre;
-            let axis = (b - a).normalize();
-            rungs.push(RungTruth {
-                index: k,
-                diameter_mm: diameter * 1e3,
-                end_a_m: a.coords.into(),
-                end_b_m: b.coords.into(),
-                center_m: c.coords.into(),
-                axis: axis.into(),
-                height_m: centre.z,
-                wall_gap_m: 0.0,
-                center_px: [-1.0; 2],
-                visible_pixels: 0,
-                center_visible: false,
-                ends_in_view: false,
-                visible: false,
-            });
-        }
+        let mut distractors: Vec<(String, Vec<usize>)> = Vec::new();
+        let mut surfaces = Draw { rng: row_rng(seed, index as u64, Stream::Placement, SURFACE_ROW) };
+        let placed =
+            first.place(&mut scene, foot, 0, surfaces.surface(protocol.dark_or_shiny_fraction), &world_to_optical)?;
+        distractors.push(("rail".into(), placed.rails));
+        let (mut rungs, mut rung_primitives, mut rung_world_x) =
+            (placed.rungs, placed.rung_primitives, placed.rung_world_x);
 
         // The wall: touching the rails' top when leaning, never nearer than the clearance behind
         // a rung.
-        let top_touch = foot.x + rail_length * lean.sin() + rail_depth / 2.0;
-        let rung_clear = foot.x + s_top_rung * lean.sin() + diameter / 2.0 + protocol.rung_wall_clearance_m;
+        let top_touch = foot.x + first.rail_length * lean.sin() + first.rail_depth / 2.0;
+        let rung_clear = foot.x + first.top_rung_x() + first.diameter / 2.0 + protocol.rung_wall_clearance_m;
         let wall_x = if lean_deg > 0.0 { top_touch.max(rung_clear) } else { rung_clear + d.uniform((0.0, 0.35)) };
         scene.add(Shape::plane(Point3::new(wall_x, 0.0, 0.0), -Vector3::x())?, Material::matte(d.pick(&WALL_COLOURS)));
-        for r in &mut rungs {
-            r.wall_gap_m = wall_x - (foot + up * (s0 + spacing * r.index as f64)).x - diameter / 2.0;
-        }
         scene.add(Shape::plane(Point3::origin(), Vector3::z())?, Material::matte(d.pick(&FLOOR_COLOURS)));
 
+        // A second ladder beside the first, resting on the same wall (its own stream, so that the
+        // rest of a scene stays as it was); the distractors on its side stand beyond it.
+        let mut beyond_second = (0.0, 0.0);
+        let mut second_ladder = false;
+        let mut s = Draw { rng: row_rng(seed, index as u64, Stream::Placement, SECOND_LADDER_ROW) };
+        if s.chance(protocol.second_ladder_fraction) {
+            let side = s.sign();
+            let gap = s.uniform((0.2, 0.6));
+            let other = LadderDraw::draw(&mut s, protocol);
+            let y =
+                lateral + side * (width / 2.0 + rail_width / 2.0 + gap + other.rail_width / 2.0 + other.width / 2.0);
+            let lean2 = other.lean_deg.to_radians();
+            let x = if other.lean_deg > 0.0 {
+                wall_x - other.rail_length * lean2.sin() - other.rail_depth / 2.0
+            } else {
+                wall_x - other.diameter / 2.0 - protocol.rung_wall_clearance_m - s.uniform((0.0, 0.3))
+            };
+            let foot2 = Point3::new(
+                x.min(wall_x - other.top_rung_x() - other.diameter / 2.0 - protocol.rung_wall_clearance_m),
+                y,
+                0.0,
+            );
+            if foot2.x > 0.5 {
+                let placed = other.place(
+                    &mut scene,
+                    foot2,
+                    1,
+                    surfaces.surface(protocol.dark_or_shiny_fraction),
+                    &world_to_optical,
+                )?;
+                distractors.push(("rail".into(), placed.rails));
+                rungs.extend(placed.rungs);
+                rung_primitives.extend(placed.rung_primitives);
+                rung_world_x.extend(placed.rung_world_x);
+                beyond_second = (side, gap + other.width + other.rail_width);
+                second_ladder = true;
+            }
+        }
+        for (r, x) in rungs.iter_mut().zip(&rung_world_x) {
+            r.wall_gap_m = wall_x - x - r.diameter_mm * 0.5e-3;
+        }
+
         // Distractors beside the ladder, one side or the other.
+        let (second_side, second_extent) = beyond_second;
+        let past_second = |side: f64| if side == second_side { second_extent } else { 0.0 };
         let beside = |d: &mut Draw, clearance: f64| {
             let side = d.sign();
-            (side, lateral + side * (width / 2.0 + rail_width / 2.0 + protocol.distractor_clearance_m + clearance))
+            let reach =
+                width / 2.0 + rail_width / 2.0 + protocol.distractor_clearance_m + clearance + past_second(side);
+            (side, lateral + side * reach)
         };
         if d.chance(0.75) {
             let dia = d.uniform((0.02, 0.06));
@@ -503,7 +705,8 @@ impl LadderScene {
                 // A shelf on the wall beside the ladder: a board 0.25-0.35 m deep.
                 let size = Vector3::new(c.uniform((0.25, 0.35)), c.uniform((0.6, 1.2)), c.uniform((0.018, 0.03)));
                 let side = c.sign();
-                let y = lateral + side * (width / 2.0 + rail_width / 2.0 + c.uniform((0.1, 0.3)) + size.y / 2.0);
+                let reach = width / 2.0 + rail_width / 2.0 + c.uniform((0.1, 0.3)) + size.y / 2.0 + past_second(side);
+                let y = lateral + side * reach;
                 let pose = Isometry3::from_parts(
                     Translation3::new(wall_x - size.x / 2.0, y, c.uniform((0.4, 1.4))),
                     UnitQuaternion::identity(),
@@ -520,6 +723,7 @@ impl LadderScene {
             camera_roll_deg: roll_deg,
             ladder_distance_m: distance,
             lean_deg,
+            second_ladder,
             target: None,
             rungs,
             distractors: kinds.into_iter().map(|kind| DistractorTruth { kind, visible_pixels: 0 }).collect(),
@@ -726,6 +930,53 @@ mod tests {
             LadderScene::generate(&protocol, 11, 2).unwrap().truth,
             LadderScene::generate(&protocol, 11, 2).unwrap().truth
         );
+    }
+
+    #[test]
+    fn world_scenes_hold_a_second_ladder_on_the_wall_and_dark_or_shiny_ladders() {
+        let protocol = LadderProtocol::world();
+        let (mut seconds, mut surfaces) = (0, std::collections::BTreeSet::new());
+        for index in 0..40 {
+            let ladder = LadderScene::generate(&protocol, 21, index).unwrap();
+            let t = &ladder.truth;
+            let first = t.rungs.iter().filter(|r| r.ladder == 0).count();
+            assert_eq!(t.second_ladder, first < t.rungs.len(), "frame {index}");
+            for r in &t.rungs {
+                // Every rung stands in front of the wall, the rungs of the first ladder first.
+                assert!(r.wall_gap_m > -1e-9, "frame {index}: a rung {:.3} m into the wall", r.wall_gap_m);
+                assert!(r.ladder <= 1 && (r.ladder == 1) == (t.rungs.iter().position(|q| q == r).unwrap() >= first));
+                // Its material is what the truth says.
+                let m = &ladder.scene.primitives[ladder.rung_primitives[t.rungs.iter().position(|q| q == r).unwrap()]];
+                let albedo = m.material.albedo.iter().sum::<f64>() / 3.0;
+                match r.surface.as_str() {
+                    "plastic" => assert!(albedo > 0.15 && m.material.specular < 1.0),
+                    "dark" => assert!(albedo <= 0.05 && m.material.specular == 0.0),
+                    "shiny" => assert!(albedo <= 0.05 && m.material.specular > 1.0),
+                    other => panic!("surface {other}"),
+                }
+                surfaces.insert(r.surface.clone());
+            }
+            // The second ladder stands beside the first, apart by at least the gap drawn.
+            if t.second_ladder {
+                seconds += 1;
+                let centre_y = |which: usize| {
+                    let ys: Vec<f64> = t
+                        .rungs
+                        .iter()
+                        .filter(|r| r.ladder == which)
+                        .map(|r| (ladder.scene.camera_pose * Point3::from(r.center_m)).y)
+                        .collect();
+                    ys.iter().sum::<f64>() / ys.len() as f64
+                };
+                // Half of each ladder's width (0.35 m at least) and a gap of 0.2 m at least.
+                assert!((centre_y(0) - centre_y(1)).abs() > 0.55 - 1e-9, "frame {index}");
+            }
+        }
+        assert!((5..=20).contains(&seconds), "{seconds} of 40 with a second ladder");
+        assert_eq!(surfaces.len(), 3, "{surfaces:?}");
+        // The robot's own scenes are unchanged: one plastic ladder.
+        let own = LadderScene::generate(&LadderProtocol::default(), 21, 0).unwrap();
+        assert!(!own.truth.second_ladder && own.truth.rungs.iter().all(|r| r.surface == "plastic"));
     }
 
     #[test]

@@ -46,7 +46,7 @@ mod true_camera;
 mod world;
 
 pub use config::{CameraConfig, ColorConfig, DepthConfig, DepthModel, ProjectorSide, SensorConfig, SpeckleConfig};
-pub use depth_model::grazing_dropout_probability;
+pub use depth_model::{grazing_dropout_probability, return_read_probability};
 pub use error::SimError;
 pub use faults::{FaultConfig, FaultGroup, FaultPreset, FaultSizes, TrialFaults};
 pub use judge::{
@@ -54,7 +54,7 @@ pub use judge::{
 };
 pub use ladder::{
     mast_camera_pose, write_ladder_dataset, DistractorTruth, LadderProtocol, LadderScene, LadderSummary, LadderTruth,
-    RungTruth, LADDER_COLUMNS, URDF_CAMERA_HEIGHT_M, URDF_CAMERA_PITCH_DOWN_RAD, VISIBLE_BORDER_PX,
+    RungTruth, Surface, LADDER_COLUMNS, URDF_CAMERA_HEIGHT_M, URDF_CAMERA_PITCH_DOWN_RAD, VISIBLE_BORDER_PX,
 };
 pub use noise_report::{noise_report, NoiseReportRow, PAPER_REPEATABILITY};
 pub use presets::{

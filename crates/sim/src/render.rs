@@ -44,6 +44,9 @@ pub(crate) struct PixelGeometry {
     pub cos: f32,
     /// The projector lights the point (no occlusion shadow).
     pub lit: bool,
+    /// The projector's light the point returns to the camera, relative to a white matte wall
+    /// facing both at 1 m: albedo x cos(incidence) / range^2, plus its sheen.
+    pub ret: f32,
     pub primitive: u32,
     /// Index into [`Trace::edges`] when the pixel straddles a depth edge.
     pub edge: u32,
@@ -54,6 +57,8 @@ pub(crate) struct PixelGeometry {
 pub(crate) struct Layer {
     pub z: f32,
     pub cos: f32,
+    /// The projector's light returned (as [`PixelGeometry::ret`]).
+    pub ret: f32,
 }
 
 /// A pixel whose window straddles a depth discontinuity.
@@ -67,6 +72,8 @@ pub(crate) struct EdgePixel {
     pub foreground_share: f32,
     /// Mean depth of every sub-ray with a reading (0: none).
     pub mixed_z: f32,
+    /// Mean projector's light returned by those sub-rays.
+    pub mixed_ret: f32,
 }
 
 /// The noise-free geometry and radiance of every pixel of a scene, ready to be sensed.
@@ -129,7 +136,7 @@ pub fn trace(scene: &Scene, sensor: &SensorConfig) -> Result<Trace, SimError> {
     let prepared = Prepared::new(scene, sensor, &camera)?;
     let (width, height) = (camera.width as usize, camera.height as usize);
 
-    let empty = PixelGeometry { z: 0.0, cos: 0.0, lit: false, primitive: NO_PRIMITIVE, edge: NO_EDGE };
+    let empty = PixelGeometry { z: 0.0, cos: 0.0, lit: false, ret: 0.0, primitive: NO_PRIMITIVE, edge: NO_EDGE };
     let (mut pixels, mut radiance) = SPARE_BUFFERS.with(|spare| spare.borrow_mut().take()).unwrap_or_default();
     pixels.clear();
     pixels.resize(width * height, empty);
@@ -443,6 +450,8 @@ struct Sample {
     z: f64,
     lit: bool,
     cos: f64,
+    /// The projector's light returned (as [`PixelGeometry::ret`]).
+    ret: f64,
 }
 
 /// One primitive a row's rays may hit: the columns of the row it may cover (widened by
@@ -515,6 +524,8 @@ struct Prepared<'a> {
     cylinders: Vec<Option<CylinderFrom>>,
     /// Pixel to normalised coordinates without lens distortion: `(1/fx, 1/fy)`.
     pinhole: Option<(f64, f64)>,
+    /// A point light of intensity 1 at the projector (irradiance `cos / r^2`).
+    projector_light: Lighting,
     /// The speckle model's projector light.
     infrared: Option<InfraredSetup>,
 }
@@ -522,8 +533,6 @@ struct Prepared<'a> {
 /// The projector as a light: its pattern, position and brightness, for the infrared image.
 struct InfraredSetup {
     projector: Arc<Projector>,
-    /// A point light of intensity 1 at the projector (irradiance `cos / r^2`).
-    light: Lighting,
     /// The projector's x in the optical frame.
     projector_x: f64,
     dot_electrons: f64,
@@ -605,13 +614,13 @@ impl<'a> Prepared<'a> {
             inv_far,
             planes,
             pinhole: (!camera.is_distorted()).then(|| (1.0 / camera.fx, 1.0 / camera.fy)),
+            projector_light: Lighting {
+                ambient: 0.0,
+                lights: vec![Light::Point { position: projector, intensity: 1.0 }],
+                cast_shadows: false,
+            },
             infrared: (sensor.depth.model == DepthModel::Speckle).then(|| InfraredSetup {
                 projector: Projector::of(sensor),
-                light: Lighting {
-                    ambient: 0.0,
-                    lights: vec![Light::Point { position: projector, intensity: 1.0 }],
-                    cast_shadows: false,
-                },
                 projector_x: projector.x,
                 dot_electrons: sensor.speckle.dot_electrons_at_1m,
                 ambient_electrons: sensor.speckle.ambient_electrons,
@@ -720,12 +729,13 @@ impl<'a> Prepared<'a> {
     /// [`Prepared::sample`] without the projector's shadow test (`lit` false).
     fn unshadowed_sample(&self, x: f64, y: f64, pu: usize, pv: usize) -> (Sample, Option<SurfaceHit>) {
         match self.cast(x, y, pu, pv) {
-            None => (Sample { z: f64::INFINITY, lit: false, cos: 0.0 }, None),
+            None => (Sample { z: f64::INFINITY, lit: false, cos: 0.0, ret: 0.0 }, None),
             Some((t, i, normal, dir)) => {
                 let point = Point3::from(dir * t);
                 let facing = if normal.dot(&dir) > 0.0 { -normal } else { normal };
                 let cos = (-facing.dot(&dir) / dir.norm()).clamp(0.0, 1.0);
-                (Sample { z: t, lit: false, cos }, Some((i, point, facing)))
+                let ret = self.projector_return(i, &point, &facing);
+                (Sample { z: t, lit: false, cos, ret }, Some((i, point, facing)))
             }
         }
     }
@@ -769,19 +779,26 @@ impl<'a> Prepared<'a> {
         })
     }
 
-    /// The infrared light, `[pattern, ambient]` electrons, from what a ray hit (`lit`: the
-    /// projector reaches it): the dot at the point's projector coordinates times the
+    /// The projector's light that primitive `i` returns from `point` (unit `normal` facing the
+    /// camera) toward the camera: the mean over the colour channels of its shading under a
+    /// point light of intensity 1 at the projector (see [`PixelGeometry::ret`]).
+    fn projector_return(&self, i: u32, point: &Point3<f64>, normal: &Vector3<f64>) -> f64 {
+        let shade = self.projector_light.shade(&self.materials[i as usize], point, normal, &Point3::origin());
+        shade.iter().sum::<f64>() / 3.0
+    }
+
+    /// The infrared light, `[pattern, ambient]` electrons, from what a ray hit (`sample.lit`:
+    /// the projector reaches it): the dot at the point's projector coordinates times the
     /// projector's irradiance and the surface's reflectance (the mean of its colour channels,
     /// with its sheen toward the camera), and the ambient infrared times the albedo.
-    fn infrared(&self, hit: &Option<SurfaceHit>, lit: bool) -> [f32; 2] {
-        let (Some(setup), Some((i, point, normal))) = (&self.infrared, hit) else { return [0.0; 2] };
+    fn infrared(&self, hit: &Option<SurfaceHit>, sample: &Sample) -> [f32; 2] {
+        let (Some(setup), Some((i, point, _))) = (&self.infrared, hit) else { return [0.0; 2] };
         let material = &self.materials[*i as usize];
         let ambient = setup.ambient_electrons * material.albedo.iter().sum::<f64>() / 3.0;
-        if !lit || point.z <= 1e-9 {
+        if !sample.lit || point.z <= 1e-9 {
             return [0.0, ambient as f32];
         }
-        let shade = setup.light.shade(material, point, normal, &Point3::origin());
-        let irradiance = shade.iter().sum::<f64>() / 3.0;
+        let irradiance = sample.ret;
         let x = self.camera.cx + self.camera.fx * (point.x - setup.projector_x) / point.z;
         let y = self.camera.cy + self.camera.fy * point.y / point.z;
         let dots = setup.projector.pattern.at(x, y) as f64;
@@ -794,10 +811,11 @@ impl<'a> Prepared<'a> {
             z: if hit.is_some() { s.z as f32 } else { 0.0 },
             cos: s.cos as f32,
             lit: s.lit,
+            ret: s.ret as f32,
             primitive: hit.map_or(NO_PRIMITIVE, |h| h.0),
             edge: NO_EDGE,
         };
-        let ir = self.infrared(&hit, s.lit);
+        let ir = self.infrared(&hit, &s);
         (g, self.radiance(hit).map(|c| c as f32), ir)
     }
 
@@ -806,7 +824,7 @@ impl<'a> Prepared<'a> {
         let mut sum = [0f64; 2];
         for (dx, dy) in sub_pixel_offsets(n, 1.0) {
             let (sample, hit) = self.sample(u as f64 + dx, v as f64 + dy, u, v, masks);
-            let ir = self.infrared(&hit, sample.lit);
+            let ir = self.infrared(&hit, &sample);
             sum[0] += ir[0] as f64;
             sum[1] += ir[1] as f64;
         }
@@ -822,7 +840,7 @@ impl<'a> Prepared<'a> {
         let edge = depth_jump
             .then(|| {
                 let n = depth.edge_samples_per_axis as usize;
-                let mut samples = [Sample { z: 0.0, lit: false, cos: 0.0 }; MAX_SUB_RAYS];
+                let mut samples = [Sample { z: 0.0, lit: false, cos: 0.0, ret: 0.0 }; MAX_SUB_RAYS];
                 let mut hits = [None; MAX_SUB_RAYS];
                 let mut depths = [0f64; MAX_SUB_RAYS];
                 let offsets = sub_pixel_offsets(n, depth.edge_window_px);
@@ -902,21 +920,25 @@ fn classify_edge(samples: &mut [Sample], jump_m: f64) -> Option<EdgePixel> {
     let split = depth_split(&depths[..samples.len()], jump_m)?;
     let readable = |x: &&Sample| x.lit && x.z.is_finite();
     let layer = |s: &[Sample]| {
-        let (count, z, cos) =
-            s.iter().filter(readable).fold((0usize, 0.0, 0.0), |(n, z, cos), x| (n + 1, z + x.z, cos + x.cos));
+        let (count, z, cos, ret) = s
+            .iter()
+            .filter(readable)
+            .fold((0usize, 0.0, 0.0, 0.0), |(n, z, cos, ret), x| (n + 1, z + x.z, cos + x.cos, ret + x.ret));
         if count == 0 || count * 2 < s.len() {
             return None;
         }
         let k = 1.0 / count as f64;
-        Some(Layer { z: (z * k) as f32, cos: (cos * k) as f32 })
+        Some(Layer { z: (z * k) as f32, cos: (cos * k) as f32, ret: (ret * k) as f32 })
     };
-    let (count, sum) = samples.iter().filter(readable).fold((0usize, 0.0), |(n, z), x| (n + 1, z + x.z));
-    let mixed_z = if count == 0 { 0.0 } else { sum / count as f64 };
+    let (count, sum, ret) =
+        samples.iter().filter(readable).fold((0usize, 0.0, 0.0), |(n, z, ret), x| (n + 1, z + x.z, ret + x.ret));
+    let (mixed_z, mixed_ret) = if count == 0 { (0.0, 0.0) } else { (sum / count as f64, ret / count as f64) };
     Some(EdgePixel {
         foreground: layer(&samples[..split]),
         background: layer(&samples[split..]),
         foreground_share: split as f32 / samples.len() as f32,
         mixed_z: mixed_z as f32,
+        mixed_ret: mixed_ret as f32,
     })
 }
 
@@ -931,6 +953,8 @@ mod tests {
         let mut s = SensorConfig::default();
         s.depth.disparity_noise_px = 0.0;
         s.depth.dropout_probability = 0.0;
+        s.depth.dark_return_half = 0.0;
+        s.depth.saturated_return_half = 0.0;
         s.depth.grazing_dropout_start_deg = 89.999;
         s.depth.edge_dropout_probability = 0.0;
         s.depth.edge_mixed_probability = 0.0;
@@ -1194,6 +1218,67 @@ mod tests {
             (230..250).flat_map(|v| (318..322).map(move |u| (u, v))).map(|(u, v)| frame.depth.get(u, v)).collect();
         let dropped = patch.iter().filter(|&&z| z == 0.0).count() as f64 / patch.len() as f64;
         assert!((dropped - 0.25).abs() < 0.1, "{dropped}");
+    }
+
+    #[test]
+    fn dark_and_shiny_pipes_lose_their_flanks_and_a_pvc_one_does_not() {
+        // A level 40 mm pipe `z` ahead before a white wall; the share of its own pixels (those
+        // its centre rays hit, edges aside) that read, in the middle third of its height and in
+        // the outer thirds.
+        let sensor = {
+            let mut s = SensorConfig::default();
+            s.depth.dropout_probability = 0.0;
+            s
+        };
+        let radius = 0.02;
+        let shares = |material: Material, z: f64| {
+            let mut scene = wall_scene(z + 0.5);
+            scene.add(Shape::pipe(Point3::new(0.0, 0.0, z), Vector3::x(), 2.0 * radius, 1.0).unwrap(), material);
+            let traced = trace(&scene, &sensor).unwrap();
+            let depth = traced.sense_depth(4, 0);
+            let half_px = radius * sensor.camera.fy_px / z;
+            let (mut middle, mut flanks) = ((0, 0), (0, 0));
+            for v in 180..300usize {
+                for u in 200..440usize {
+                    let g = &traced.pixels[v * traced.width + u];
+                    if g.primitive != 1 || g.edge != NO_EDGE {
+                        continue;
+                    }
+                    let across = (v as f64 - sensor.camera.cy_px).abs() / half_px;
+                    let tally = if across < 1.0 / 3.0 { &mut middle } else { &mut flanks };
+                    tally.0 += usize::from(depth.get(u as u32, v as u32) > 0.0);
+                    tally.1 += 1;
+                }
+            }
+            (middle.0 as f64 / middle.1 as f64, flanks.0 as f64 / flanks.1 as f64)
+        };
+        // What a matte pipe of `albedo` should read from `lo` to `hi` of its radius across its
+        // image: at a fraction x the surface turns by asin(x), its return is albedo cos / range^2.
+        let expected = |albedo: f64, z: f64, lo: f64, hi: f64| {
+            let n = 1000;
+            let xs = (0..n).map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64);
+            let p = |x: f64| {
+                let cos = (1.0 - x * x).sqrt();
+                crate::return_read_probability(albedo * cos / (z - radius * cos).powi(2), &sensor.depth)
+            };
+            xs.map(p).sum::<f64>() / n as f64
+        };
+        let pvc = shares(Material::pvc([0.4; 3]), 1.5);
+        assert!(pvc.0 > 0.99 && pvc.1 > 0.95, "pvc {pvc:?}");
+        // Black rubber, 3 %: facing at 1.5 m it returns 0.013, above the half point 0.008, so
+        // its middle reads and its flanks turned beyond about 53 deg do not; at 2 m it returns
+        // 0.0077 facing, and most of it is lost.
+        for z in [1.5, 2.0] {
+            let dark = shares(Material::matte([0.03; 3]), z);
+            let (middle, flanks) = (expected(0.03, z, 0.0, 1.0 / 3.0), expected(0.03, z, 1.0 / 3.0, 0.97));
+            assert!(
+                (dark.0 - middle).abs() < 0.08 && (dark.1 - flanks).abs() < 0.06,
+                "dark at {z} m {dark:?}, expected {middle:.2} and {flanks:.2}"
+            );
+        }
+        // Polished metal: 1.5 % diffuse; the mirror lobe about the normal facing the camera.
+        let shiny = shares(Material::polished_metal([0.015; 3]), 1.5);
+        assert!(shiny.0 > 0.9 && shiny.1 < 0.3, "shiny {shiny:?}");
     }
 
     #[test]

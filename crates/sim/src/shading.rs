@@ -29,6 +29,25 @@ impl Material {
     pub const fn pvc(albedo: [f64; 3]) -> Self {
         Material { albedo, specular: 0.12, shininess: 24.0 }
     }
+
+    /// Polished metal: a dark diffuse `albedo` and a narrow mirror lobe. Half the light goes
+    /// into the lobe; at its peak that is (n + 8) / 8 times what a white matte surface returns
+    /// (the normalised Blinn-Phong lobe of exponent n = 60), 4.25 times.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use rung_sim::{Light, Lighting, Material};
+    /// let light = Lighting { ambient: 0.0, lights: vec![Light::Point { position: Point3::origin(), intensity: 1.0 }], cast_shadows: false };
+    /// let (p, n) = (Point3::new(0.0, 0.0, 1.0), -Vector3::z());
+    /// let metal = Material::polished_metal([0.05; 3]);
+    /// // Facing the light and the eye: far brighter than white; turned 30 deg: the diffuse part.
+    /// assert!(light.shade(&metal, &p, &n, &Point3::origin())[0] > 4.0);
+    /// let turned = Vector3::new(30f64.to_radians().sin(), 0.0, -30f64.to_radians().cos());
+    /// assert!(light.shade(&metal, &p, &turned, &Point3::origin())[0] < 0.1);
+    /// ```
+    pub const fn polished_metal(albedo: [f64; 3]) -> Self {
+        Material { albedo, specular: 0.5 * (60.0 + 8.0) / 8.0, shininess: 60.0 }
+    }
 }
 
 /// A light source (white light; intensity 1 lights a surface facing it to its albedo).

@@ -117,6 +117,31 @@ fn black_surfaces_give_no_depth_and_grey_ones_do() {
 }
 
 #[test]
+fn the_parametric_model_loses_dark_surfaces_where_the_speckle_model_does() {
+    // The parametric model's `dark_return_half` is the speckle model's threshold: on matte walls
+    // about it (half read or less) and away from it, both read the same share of pixels.
+    let parametric = SensorConfig::default();
+    let speckle = speckle();
+    let valid = |sensor: &SensorConfig, z: f64, albedo: f64| {
+        centre(&trace(&wall(z, albedo), sensor).unwrap().sense_depth(5, 0)).0
+    };
+    // On the threshold a pixel's share read moves by 2.25 per unit of log return, so 0.2 is a
+    // return 9 % off (the distance 4.5 %); away from it both read all or nothing.
+    for (z, albedo) in [(0.8, 0.005), (1.2, 0.01), (1.6, 0.02), (2.0, 0.04), (2.5, 0.04)] {
+        let (p, s) = (valid(&parametric, z, albedo), valid(&speckle, z, albedo));
+        assert!((p - s).abs() < 0.2, "albedo {albedo} at {z} m: parametric {p:.2}, speckle {s:.2}");
+    }
+    for (z, albedo, share) in [(1.6, 0.16, 1.0), (2.5, 0.01, 0.0)] {
+        let (p, s) = (valid(&parametric, z, albedo), valid(&speckle, z, albedo));
+        assert!((p - share).abs() < 0.02 && (s - share).abs() < 0.02, "albedo {albedo} at {z} m: {p:.2}, {s:.2}");
+    }
+    // The half point moves with the square of the distance: a wall 4 times darker at half the
+    // distance reads as much.
+    let (far, near) = (valid(&parametric, 1.6, 0.02), valid(&parametric, 0.8, 0.005));
+    assert!((far - near).abs() < 0.1 && far > 0.3 && far < 0.6, "{far} {near}");
+}
+
+#[test]
 fn grazing_surfaces_lose_depth() {
     let sensor = speckle();
     let tilted = |deg: f64| {
