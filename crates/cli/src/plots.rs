@@ -180,8 +180,10 @@ pub fn weights(path: &Path, sequence: &str, fusion: &rung_cylinder::Fusion) -> a
 pub fn trial_diameter_errors(path: &Path, outcomes: &[rung_sim::TrialOutcome]) -> anyhow::Result<()> {
     register_font()?;
     let err = plot_error(path);
-    let points: Vec<(f64, f64, bool)> =
-        outcomes.iter().filter_map(|o| Some((o.target?.start_range_m, o.diameter_error_mm?, o.success))).collect();
+    let points: Vec<(f64, f64, bool)> = outcomes
+        .iter()
+        .filter_map(|o| Some((o.target.as_ref()?.start_range_m, o.diameter_error_mm?, o.success)))
+        .collect();
     let span = points.iter().map(|p| p.1.abs()).fold(1.0, f64::max) * 1.1;
     let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let (lo, hi) = if lo.is_finite() { (lo - 0.05, hi + 0.05) } else { (0.0, 2.0) };

@@ -69,9 +69,9 @@ pub use scene::Scene;
 pub use shading::{Light, Lighting, LightingPreset, Material};
 pub use stepped::{MotionStepper, StepOutcome};
 pub use trial::{
-    BudgetConfig, ClawLookOutcome, ClawViewOutcome, Evidence, Simulator, StageTimes, StartConfig, TargetTruth,
-    TrialConfig, TrialOutcome, TrialRunner,
+    BudgetConfig, ClawLookOutcome, ClawViewOutcome, Evidence, LadderConfig, Simulator, StageTimes, StartConfig,
+    TargetTruth, TrialConfig, TrialOutcome, TrialRunner,
 };
-pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, TrialSummary};
+pub use trial_summary::{wilson_interval, DiameterBin, ErrorStats, SurfaceStats, TrialSummary};
 pub use true_camera::{LensWarp, TrueCamera};
 pub use world::{RungGeometry, TrialWorld};

@@ -37,12 +37,35 @@ use crate::{
 pub struct TrialConfig {
     /// Where trials start.
     pub start: StartConfig,
+    /// What the ladders are made of.
+    #[serde(default)]
+    pub ladder: LadderConfig,
     /// How the robot's wheels and servos deviate from their commands.
     pub motion: MotionConfig,
     /// Errors injected into what the robot does not know.
     pub faults: FaultConfig,
     /// How long a trial may take.
     pub budget: BudgetConfig,
+}
+
+/// What the trials' ladders are made of (`[ladder]`).
+///
+/// ```
+/// use rung_sim::{LadderScene, TrialConfig};
+/// let mut config = TrialConfig::default();
+/// assert_eq!(config.ladder.dark_or_shiny_fraction, 0.0); // the robot's own ladders are PVC
+/// config.ladder.dark_or_shiny_fraction = 1.0;
+/// let scene = LadderScene::generate(&config.ladder_protocol(), 3, 0).unwrap();
+/// assert!(scene.truth.rungs.iter().all(|r| r.surface == "dark" || r.surface == "shiny"));
+/// config.ladder.dark_or_shiny_fraction = 1.5;
+/// assert!(config.validate().unwrap_err().to_string().contains("ladder.dark_or_shiny_fraction"));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LadderConfig {
+    /// The share of ladders whose rails and rungs are dark (black rubber or paint) or polished
+    /// metal, half each, where the sensor loses depth (`LadderProtocol::dark_or_shiny_fraction`).
+    pub dark_or_shiny_fraction: f64,
 }
 
 /// How long a trial may take before it fails (`[budget]`): a trial that hangs fails with a
@@ -129,6 +152,10 @@ impl TrialConfig {
         if !(s.distractor_clearance_m.is_finite() && (0.0..=3.0).contains(&s.distractor_clearance_m)) {
             return bad(format!("`start.distractor_clearance_m` = {}: give 0 to 3 m", s.distractor_clearance_m));
         }
+        let dark = self.ladder.dark_or_shiny_fraction;
+        if !(0.0..=1.0).contains(&dark) {
+            return bad(format!("`ladder.dark_or_shiny_fraction` = {dark}: give a fraction in [0, 1]"));
+        }
         if s.arm_rad.len() != 6 || !s.arm_rad.iter().all(|q| q.is_finite()) {
             return bad(format!("`start.arm_rad` has {} values: give 6 finite joint angles", s.arm_rad.len()));
         }
@@ -152,6 +179,7 @@ impl TrialConfig {
             lateral_m: self.start.lateral_m,
             heading_deg: self.start.heading_deg,
             distractor_clearance_m: self.start.distractor_clearance_m,
+            dark_or_shiny_fraction: self.ladder.dark_or_shiny_fraction,
             ..LadderProtocol::default()
         }
     }
@@ -175,7 +203,7 @@ pub struct StageTimes {
 }
 
 /// The true rung the robot went for (the one nearest its first estimate).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TargetTruth {
     /// Index of the rung from the bottom.
     pub index: usize,
@@ -185,6 +213,9 @@ pub struct TargetTruth {
     pub height_m: f64,
     /// Camera to its centre at the start (m).
     pub start_range_m: f64,
+    /// What it is made of (`plastic`, `dark`, `shiny`: [`crate::Surface`]).
+    #[serde(default)]
+    pub surface: Option<String>,
 }
 
 /// One view of the claw in the robot's last look (its own figures, not the truth).
@@ -773,6 +804,7 @@ impl Trial<'_> {
                     diameter_mm: rung.diameter_m * 1e3,
                     height_m: rung.centre.z,
                     start_range_m: camera.inverse_transform_point(&rung.centre).coords.norm(),
+                    surface: self.world.ladder.truth.rungs.get(rung.index).map(|r| r.surface.clone()),
                 });
                 self.outcome.start_centre_error_mm = Some(miss * 1e3);
                 if named.is_none() {

@@ -66,6 +66,15 @@ pub struct DiameterBin {
     pub successes: usize,
 }
 
+/// Success and diameter error among the trials whose target is of one surface.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SurfaceStats {
+    pub trials: usize,
+    pub successes: usize,
+    /// Final diameter estimate minus truth (mm).
+    pub diameter_error_mm: ErrorStats,
+}
+
 /// The summary of a batch of trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialSummary {
@@ -96,6 +105,9 @@ pub struct TrialSummary {
     pub seat_offset_mm: ErrorStats,
     /// Success per 6 mm of target diameter.
     pub by_diameter: Vec<DiameterBin>,
+    /// Success and diameter error per target surface (`plastic`, `dark`, `shiny`).
+    #[serde(default)]
+    pub by_surface: BTreeMap<String, SurfaceStats>,
     /// Mean wall time per stage (ms per trial).
     pub mean_times: StageTimes,
 }
@@ -140,6 +152,24 @@ impl TrialSummary {
                 by_diameter[k].successes += usize::from(o.success);
             }
         }
+        let mut surfaces: BTreeMap<String, Vec<&TrialOutcome>> = BTreeMap::new();
+        for o in outcomes {
+            if let Some(surface) = o.target.as_ref().and_then(|t| t.surface.clone()) {
+                surfaces.entry(surface).or_default().push(o);
+            }
+        }
+        let by_surface = surfaces
+            .into_iter()
+            .map(|(surface, of)| {
+                let errors: Vec<f64> = of.iter().filter_map(|o| o.diameter_error_mm).collect();
+                let stats = SurfaceStats {
+                    trials: of.len(),
+                    successes: of.iter().filter(|o| o.success).count(),
+                    diameter_error_mm: ErrorStats::of(&errors),
+                };
+                (surface, stats)
+            })
+            .collect();
         let mut mean_times = StageTimes::default();
         for o in outcomes {
             let t = &o.times;
@@ -176,6 +206,7 @@ impl TrialSummary {
             odometry_error_mm: ErrorStats::of(&values(|o| o.estimate.as_ref().map(|_| o.odometry_error_m * 1e3))),
             seat_offset_mm: ErrorStats::of(&values(|o| o.figures.map(|f| f.seat_offset_m() * 1e3))),
             by_diameter,
+            by_surface,
             mean_times,
         }
     }
@@ -233,11 +264,60 @@ impl std::fmt::Display for TrialSummary {
             }
         }
         writeln!(f)?;
+        if self.by_surface.keys().any(|s| s != "plastic") {
+            for (surface, s) in &self.by_surface {
+                writeln!(
+                    f,
+                    "  {surface:>7}: {}/{} hooked, diameter error (mm) {}",
+                    s.successes,
+                    s.trials,
+                    e(&s.diameter_error_mm)
+                )?;
+            }
+        }
         let t = &self.mean_times;
         write!(
             f,
             "time per trial (ms): render {:.0}, detect {:.1}, estimate {:.1}, plan {:.1}, execute {:.1}, judge {:.1}",
             t.render_ms, t.detect_ms, t.estimate_ms, t.plan_ms, t.execute_ms, t.judge_ms
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::TargetTruth;
+
+    fn outcome(seed: u64, surface: &str, success: bool, diameter_error_mm: f64) -> TrialOutcome {
+        let target = TargetTruth {
+            index: 0,
+            diameter_mm: 30.0,
+            height_m: 0.6,
+            start_range_m: 1.2,
+            surface: Some(surface.into()),
+        };
+        TrialOutcome {
+            success,
+            target: Some(target),
+            diameter_error_mm: Some(diameter_error_mm),
+            ..TrialOutcome::unfinished(seed)
+        }
+    }
+
+    #[test]
+    fn trials_are_counted_per_target_surface_and_shown_when_not_all_plastic() {
+        let outcomes =
+            [outcome(1, "plastic", true, 0.2), outcome(2, "dark", true, -1.0), outcome(3, "dark", false, -3.0)];
+        let summary = TrialSummary::of(&outcomes);
+        let dark = &summary.by_surface["dark"];
+        assert_eq!((dark.trials, dark.successes), (2, 1));
+        assert!((dark.diameter_error_mm.mean + 2.0).abs() < 1e-9, "{dark:?}");
+        assert_eq!(summary.by_surface["plastic"].trials, 1);
+        let text = summary.to_string();
+        assert!(text.contains("dark: 1/2 hooked") && text.contains("plastic: 1/1 hooked"), "{text}");
+        // The robot's own ladders alone: no such lines.
+        let plastic = TrialSummary::of(&outcomes[..1]);
+        assert!(!plastic.to_string().contains("hooked, diameter error"));
     }
 }

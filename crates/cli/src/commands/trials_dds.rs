@@ -143,6 +143,7 @@ fn trial(seed: u64, runner: &TrialRunner, stack: &rung_hook::StackConfig) -> any
             diameter_mm: rung.diameter_m * 1e3,
             height_m: rung.centre.z,
             start_range_m: camera.inverse_transform_point(&rung.centre).coords.norm(),
+            surface: world.ladder.truth.rungs.get(rung.index).map(|r| r.surface.clone()),
         });
     }
     Ok(outcome)

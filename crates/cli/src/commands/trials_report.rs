@@ -95,7 +95,8 @@ pub fn write(
             .filter(|(file, _)| sub.join(file).is_file())
             .map(|(file, label)| format!("<a href=\"failures/{}/{file}\">{label}</a>", o.seed))
             .collect();
-        let target = o.target.map_or("-".into(), |t| format!("{:.1} mm at {:.2} m", t.diameter_mm, t.height_m));
+        let target =
+            o.target.as_ref().map_or("-".into(), |t| format!("{:.1} mm at {:.2} m", t.diameter_mm, t.height_m));
         let _ = writeln!(
             rows,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><code>{}</code></td></tr>",
