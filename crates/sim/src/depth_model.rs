@@ -41,6 +41,7 @@ pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64, failed: bool) ->
         for (k, row) in band.chunks_exact_mut(width).enumerate() {
             let v = b * BAND_ROWS + k;
             let mut rng = row_rng(seed, frame, Stream::DepthEvents, v as u64);
+            let mut returns = row_rng(seed, frame, Stream::DepthReturn, v as u64);
             let mut failure = failed.then(|| row_rng(seed, frame, Stream::DepthFailure, v as u64));
             for (u, out) in row.iter_mut().enumerate() {
                 if let Some(failure) = &mut failure {
@@ -48,7 +49,9 @@ pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64, failed: bool) ->
                         continue;
                     }
                 }
-                let Some(z) = reading(trace, v * width + u, config, cos_start, &mut rng) else { continue };
+                let Some(z) = reading(trace, v * width + u, config, cos_start, &mut rng, &mut returns) else {
+                    continue;
+                };
                 let mut disparity = fb / z;
                 if let Some(noise) = &band_noise {
                     disparity += sigma * noise[k * width + u] as f64;
@@ -67,8 +70,16 @@ pub(crate) fn sense_depth(trace: &Trace, seed: u64, frame: u64, failed: bool) ->
     DepthImage { width: width as u32, height: height as u32, data }
 }
 
-/// The noise-free depth pixel `i` reads this frame, or `None`.
-fn reading(trace: &Trace, i: usize, config: &DepthConfig, cos_start: f32, rng: &mut impl Rng) -> Option<f64> {
+/// The noise-free depth pixel `i` reads this frame, or `None`; `returns` draws whether its light
+/// returned is enough.
+fn reading(
+    trace: &Trace,
+    i: usize,
+    config: &DepthConfig,
+    cos_start: f32,
+    rng: &mut impl Rng,
+    returns: &mut impl Rng,
+) -> Option<f64> {
     let g = &trace.pixels[i];
     let layer = if g.edge != NO_EDGE {
         let edge = &trace.edges[g.edge as usize];
@@ -87,11 +98,6 @@ fn reading(trace: &Trace, i: usize, config: &DepthConfig, cos_start: f32, rng: &
     } else {
         return None;
     };
-    let p_return = return_read_probability(layer.ret as f64, config);
-    // Drawn only where the light matters, so that other pixels keep their random streams.
-    if p_return < 1.0 - 1e-6 && rng.random::<f64>() >= p_return {
-        return None;
-    }
     if layer.cos < cos_start {
         let p_grazing = grazing_dropout_probability(layer.cos as f64, config);
         if rng.random::<f64>() < p_grazing {
@@ -99,6 +105,11 @@ fn reading(trace: &Trace, i: usize, config: &DepthConfig, cos_start: f32, rng: &
         }
     }
     if config.dropout_probability > 0.0 && rng.random::<f64>() < config.dropout_probability {
+        return None;
+    }
+    // Last, from a stream of its own: a surface's reflectance never moves the other events.
+    let p_return = return_read_probability(layer.ret as f64, config);
+    if p_return < 1.0 && returns.random::<f64>() >= p_return {
         return None;
     }
     Some(layer.z as f64)

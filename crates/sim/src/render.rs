@@ -1282,6 +1282,31 @@ mod tests {
     }
 
     #[test]
+    fn a_dark_surface_in_view_leaves_every_other_reading_as_it_was() {
+        // The light returned is drawn from a stream of its own: losing a dark pipe's pixels
+        // moves no other pixel's noise, edge or dropout.
+        let mut scene = wall_scene(2.0);
+        scene
+            .add(Shape::pipe(Point3::new(0.0, 0.0, 1.8), Vector3::x(), 0.04, 1.0).unwrap(), Material::matte([0.02; 3]));
+        let with_loss = SensorConfig::default();
+        let mut without = SensorConfig::default();
+        without.depth.dark_return_half = 0.0;
+        let traced = trace(&scene, &with_loss).unwrap();
+        let (a, b) = (traced.sense_depth(6, 0), trace(&scene, &without).unwrap().sense_depth(6, 0));
+        let (mut lost, mut other) = (0, 0);
+        for (i, g) in traced.pixels.iter().enumerate() {
+            if g.primitive == 1 {
+                lost += usize::from(a.data[i] == 0.0 && b.data[i] > 0.0);
+            } else if g.edge == NO_EDGE {
+                // (An edge pixel beside the pipe may read the pipe's side of its window.)
+                assert_eq!(a.data[i], b.data[i], "pixel {i}");
+                other += 1;
+            }
+        }
+        assert!(lost > 500 && other > 250_000, "{lost} lost, {other} others");
+    }
+
+    #[test]
     fn edge_pixels_drop_or_mix_by_their_probabilities() {
         let scene = {
             let mut s = wall_scene(2.0);

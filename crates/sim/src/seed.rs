@@ -22,6 +22,9 @@ pub(crate) enum Stream {
     Placement = 4,
     DepthFailure = 5,
     Infrared = 6,
+    /// Whether a pixel's light returned is enough to read (drawn apart from the other depth
+    /// events, so that a surface's reflectance never moves where the others fall).
+    DepthReturn = 7,
 }
 
 fn splitmix64(mut x: u64) -> u64 {
