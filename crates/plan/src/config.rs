@@ -79,6 +79,10 @@ pub struct ArmPathConfig {
     pub cartesian_step_m: f64,
     /// Largest joint change between consecutive Cartesian waypoints (rad).
     pub max_joint_step_rad: f64,
+    /// Distance every waypoint of the insertion and lift lines keeps from each joint's limits
+    /// (rad): a command that near a limit puts the joint past it under the arm's joint-zero
+    /// error and backlash.
+    pub limit_margin_rad: f64,
     /// Largest joint change between checked configurations (rad).
     pub collision_joint_resolution_rad: f64,
     /// Largest TCP travel between checked configurations (m).
@@ -242,6 +246,7 @@ impl PlannerConfig {
         non_negative("goal.base_clearance_m", self.goal.base_clearance_m)?;
         positive("arm.cartesian_step_m", self.arm.cartesian_step_m)?;
         positive("arm.max_joint_step_rad", self.arm.max_joint_step_rad)?;
+        non_negative("arm.limit_margin_rad", self.arm.limit_margin_rad)?;
         positive("arm.collision_joint_resolution_rad", self.arm.collision_joint_resolution_rad)?;
         positive("arm.collision_tcp_resolution_m", self.arm.collision_tcp_resolution_m)?;
         positive("timing.max_joint_acceleration_rad_per_s2", self.timing.max_joint_acceleration_rad_per_s2)?;

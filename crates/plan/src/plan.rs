@@ -14,7 +14,7 @@ use rung_robot::{Chain, ClosedFormIk, CollisionModel, DiffDrive, IkSolver, Obsta
 use serde::{Deserialize, Serialize};
 
 use crate::approach;
-use crate::arm_path::{cartesian_line, joint_line};
+use crate::arm_path::{cartesian_line, joint_line, LineRules};
 use crate::claw::ClawGeometry;
 use crate::collision_check::{Checker, Scene, StartContacts, TargetRules};
 use crate::config::{ClawConfig, PlannerConfig};
@@ -724,6 +724,16 @@ impl HookPlanner {
         Some(path)
     }
 
+    /// The Cartesian lines' step, continuity and limit margin from `arm` of the config.
+    fn line_rules(&self) -> LineRules {
+        let arm = &self.config.arm;
+        LineRules {
+            step_m: arm.cartesian_step_m,
+            max_joint_step_rad: arm.max_joint_step_rad,
+            limit_margin_rad: arm.limit_margin_rad,
+        }
+    }
+
     /// The TCP's straight line from `from` to `to`, the arm starting at `q`; where the line
     /// jumps between IK branches (across the wrist's singularity, where the claw is held level
     /// at the shoulder's height), a joint line to the solution for `to` nearest `q`, whose TCP
@@ -731,16 +741,7 @@ impl HookPlanner {
     /// of reach.
     fn leg(&self, from: &Isometry3<f64>, to: &Isometry3<f64>, q: &[f64]) -> Option<Vec<Vec<f64>>> {
         let arm = &self.config.arm;
-        let line = cartesian_line(
-            &self.ik,
-            &self.chain,
-            from,
-            to,
-            q,
-            arm.cartesian_step_m,
-            arm.max_joint_step_rad,
-            Phase::ToPreInsert,
-        );
+        let line = cartesian_line(&self.ik, &self.chain, from, to, q, self.line_rules(), Phase::ToPreInsert);
         match line {
             Ok(path) => Some(path),
             Err(_) => {
@@ -793,15 +794,14 @@ impl HookPlanner {
         checked += checker.check_path(&to_pre, &goal_iso, scene, Phase::ToPreInsert, &mut leaving)?;
         let q_pre = to_pre.last().unwrap_or(&cand.q[0]);
         // Insertion and lift: straight TCP lines.
-        let step = c.arm.cartesian_step_m;
-        let jump = c.arm.max_joint_step_rad;
+        let rules = self.line_rules();
         let p = &cand.poses;
         let insertion =
-            cartesian_line(&self.ik, &self.chain, &p.pre_insert, &p.insert, q_pre, step, jump, Phase::Insertion)?;
+            cartesian_line(&self.ik, &self.chain, &p.pre_insert, &p.insert, q_pre, rules, Phase::Insertion)?;
         // A contact the arm has not left by pre-insert is refused at the insertion's start.
         checked += checker.check_path(&insertion, &goal_iso, scene, Phase::Insertion, &mut StartContacts::default())?;
         let q_insert = insertion.last().unwrap_or(q_pre).clone();
-        let lift = cartesian_line(&self.ik, &self.chain, &p.insert, &p.lift, &q_insert, step, jump, Phase::Lift)?;
+        let lift = cartesian_line(&self.ik, &self.chain, &p.insert, &p.lift, &q_insert, rules, Phase::Lift)?;
         checked += checker.check_path(&lift, &goal_iso, scene, Phase::Lift, &mut StartContacts::default())?;
         // Timing.
         let (v, a) = (&self.velocity_limits, c.timing.max_joint_acceleration_rad_per_s2);
