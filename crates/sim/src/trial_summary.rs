@@ -11,10 +11,15 @@ use crate::{FailureReason, StageTimes, TrialOutcome};
 /// Mean, standard deviation, mean absolute value and 95th percentile of the absolute value.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct ErrorStats {
+    /// Values summed up.
     pub count: usize,
+    /// Their mean.
     pub mean: f64,
+    /// Their sample standard deviation.
     pub std: f64,
+    /// The mean of their absolute values.
     pub mean_abs: f64,
+    /// The 95th percentile of their absolute values.
     pub p95_abs: f64,
 }
 
@@ -60,16 +65,22 @@ pub fn wilson_interval(successes: usize, trials: usize) -> (f64, f64) {
 /// Success among the trials whose target lies in one diameter bin.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiameterBin {
+    /// The bin's smallest diameter (mm).
     pub from_mm: f64,
+    /// Its largest diameter (mm).
     pub to_mm: f64,
+    /// Trials whose target's diameter lies in it.
     pub trials: usize,
+    /// Those that hooked it.
     pub successes: usize,
 }
 
 /// Success and diameter error among the trials whose target is of one surface.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SurfaceStats {
+    /// Trials whose target is of this surface.
     pub trials: usize,
+    /// Those that hooked it.
     pub successes: usize,
     /// Final diameter estimate minus truth (mm).
     pub diameter_error_mm: ErrorStats,
@@ -78,8 +89,11 @@ pub struct SurfaceStats {
 /// The summary of a batch of trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialSummary {
+    /// Trials run.
     pub trials: usize,
+    /// Trials that hooked their target.
     pub successes: usize,
+    /// `successes / trials`.
     pub success_rate: f64,
     /// Wilson 95 % interval of the success rate.
     pub success_interval_95: (f64, f64),
@@ -88,8 +102,9 @@ pub struct TrialSummary {
     /// Trials in which a link touched something it must not (collision, self-collision, tine).
     pub collisions: usize,
     /// Trials whose plan was refused as too uncertain, so that the robot measured again at
-    /// rest, and how many of them then hooked.
+    /// rest.
     pub remeasured: usize,
+    /// How many of those then hooked.
     pub remeasured_successes: usize,
     /// Final diameter estimate minus truth (mm).
     pub diameter_error_mm: ErrorStats,
