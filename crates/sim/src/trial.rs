@@ -26,8 +26,8 @@ use serde::{Deserialize, Serialize};
 use crate::judge::{Failure, FailureReason, HookFigures, Judge, JudgeCriteria};
 use crate::robot::{MotionConfig, MotionSample, SimRobot};
 use crate::{
-    trace, FaultConfig, Frame, LadderProtocol, RobotBody, Scene, SensorConfig, SimError, Trace, TrialFaults,
-    TrialWorld, TrueCamera,
+    trace, FaultConfig, Frame, LadderProtocol, RobotBody, RungGeometry, Scene, SensorConfig, SimError, Trace,
+    TrialFaults, TrialWorld, TrueCamera,
 };
 
 /// What only the simulator has (`config/trials.toml`): where trials start, how the robot's
@@ -216,6 +216,21 @@ pub struct TargetTruth {
     /// What it is made of (`plastic`, `dark`, `shiny`: [`crate::Surface`]).
     #[serde(default)]
     pub surface: Option<String>,
+}
+
+impl TargetTruth {
+    /// The truth of `rung` of `world`, its range taken from the camera at the trial's start
+    /// (`camera_in_base`, [`Simulator::camera_in_base`]).
+    pub fn of(world: &TrialWorld, rung: &RungGeometry, camera_in_base: &Isometry3<f64>) -> Self {
+        let camera = world.start.isometry() * camera_in_base;
+        TargetTruth {
+            index: rung.index,
+            diameter_mm: rung.diameter_m * 1e3,
+            height_m: rung.centre.z,
+            start_range_m: camera.inverse_transform_point(&rung.centre).coords.norm(),
+            surface: world.ladder.truth.rungs.get(rung.index).map(|r| r.surface.clone()),
+        }
+    }
 }
 
 /// One view of the claw in the robot's last look (its own figures, not the truth).
@@ -798,14 +813,7 @@ impl Trial<'_> {
                     Some(r) => (r, r.distance_to_axis(&e.centre)),
                     None => self.world.nearest_rung(&e.centre).expect("a ladder has rungs"),
                 };
-                let camera = self.world.start.isometry() * self.sim.camera_in_base;
-                self.outcome.target = Some(TargetTruth {
-                    index: rung.index,
-                    diameter_mm: rung.diameter_m * 1e3,
-                    height_m: rung.centre.z,
-                    start_range_m: camera.inverse_transform_point(&rung.centre).coords.norm(),
-                    surface: self.world.ladder.truth.rungs.get(rung.index).map(|r| r.surface.clone()),
-                });
+                self.outcome.target = Some(TargetTruth::of(&self.world, rung, &self.sim.camera_in_base));
                 self.outcome.start_centre_error_mm = Some(miss * 1e3);
                 if named.is_none() {
                     return Err(failure(

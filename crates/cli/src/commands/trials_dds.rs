@@ -136,15 +136,7 @@ fn trial(seed: u64, runner: &TrialRunner, stack: &rung_hook::StackConfig) -> any
     })?;
     // The rung the claw went for, when it reached one.
     if let Some(f) = &outcome.figures {
-        let rung = &world.rungs[f.rung];
-        let camera = world.start.isometry() * runner.sim.camera_in_base;
-        outcome.target = Some(rung_sim::TargetTruth {
-            index: rung.index,
-            diameter_mm: rung.diameter_m * 1e3,
-            height_m: rung.centre.z,
-            start_range_m: camera.inverse_transform_point(&rung.centre).coords.norm(),
-            surface: world.ladder.truth.rungs.get(rung.index).map(|r| r.surface.clone()),
-        });
+        outcome.target = Some(rung_sim::TargetTruth::of(&world, &world.rungs[f.rung], &runner.sim.camera_in_base));
     }
     Ok(outcome)
 }
