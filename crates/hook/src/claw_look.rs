@@ -375,16 +375,38 @@ impl ClawSighting {
     }
 }
 
-/// The nearest part's surface point and normal to `p`, the distance, and whether that part is
-/// fitted.
-fn nearest(parts: &[ClawPart], p: &Point3<f64>) -> (Point3<f64>, Vector3<f64>, f64, bool) {
-    parts
-        .iter()
-        .map(|part| {
-            let (on, n) = part.closest(p);
-            (on, n, (p - on).norm(), part.fitted)
-        })
-        .fold((Point3::origin(), Vector3::z(), f64::INFINITY, false), |a, b| if b.2 < a.2 { b } else { a })
+/// The nearest part's surface point and normal to `p`, the distance, whether that part is
+/// fitted, and its index (the first such part when several are as near).
+///
+/// Part `hint` is tested first (the part nearest a neighbouring reading, or nearest this one a
+/// round before); a part whose bounding sphere (about its frame's origin, where every shape is
+/// centred) lies farther than the nearest surface found so far is then not tested: its surface
+/// cannot be nearer.
+fn nearest(parts: &[ClawPart], p: &Point3<f64>, hint: usize) -> Nearest {
+    let mut best =
+        Nearest { on: Point3::origin(), normal: Vector3::z(), distance: f64::INFINITY, fitted: false, part: 0 };
+    let order = parts.get(hint).map(|part| (hint, part)).into_iter().chain(parts.iter().enumerate());
+    for (i, part) in order {
+        let centre = Point3::from(part.pose.translation.vector);
+        if (p - centre).norm() - part.shape.bounding_radius() > best.distance {
+            continue;
+        }
+        let (on, normal) = part.closest(p);
+        let distance = (p - on).norm();
+        if distance < best.distance || (distance == best.distance && i < best.part) {
+            best = Nearest { on, normal, distance, fitted: part.fitted, part: i };
+        }
+    }
+    best
+}
+
+/// What [`nearest`] finds.
+struct Nearest {
+    on: Point3<f64>,
+    normal: Vector3<f64>,
+    distance: f64,
+    fitted: bool,
+    part: usize,
 }
 
 /// Registers the claw whose parts (camera frame) are `expected` in `depth`: the rigid motion (a
@@ -437,7 +459,9 @@ pub fn register_claw(
         return Err("the claw is expected outside the image".into());
     }
     let reach = settings.search_m + settings.max_offset_m;
-    let mut points = Vec::new();
+    // Each reading with the part nearest it, the hint of its next search.
+    let (mut points, mut hints) = (Vec::new(), Vec::new());
+    let mut hint = 0;
     for v in (v0 as u32)..=(v1 as u32) {
         for u in (u0 as u32)..=(u1 as u32) {
             let z = depth.get(u, v) as f64;
@@ -445,9 +469,11 @@ pub fn register_claw(
                 continue;
             }
             let p = camera.back_project(u as f64, v as f64, z);
-            let (_, _, d, fitted) = nearest(expected, &p);
-            if fitted && d <= reach && !excluded(&p) {
+            let found = nearest(expected, &p, hint);
+            hint = found.part;
+            if found.fitted && found.distance <= reach && !excluded(&p) {
                 points.push(p);
+                hints.push(found.part);
             }
         }
     }
@@ -471,9 +497,10 @@ pub fn register_claw(
         let mut a = Matrix6::zeros();
         let mut b = Vector6::zeros();
         let (mut n_in, mut sq) = (0usize, 0.0);
-        for p in &points {
+        for (p, hint) in points.iter().zip(&mut hints) {
             let q = pivot + rotation.inverse() * (p - pivot - offset);
-            let (on, n, d, fitted) = nearest(expected, &q);
+            let Nearest { on, normal: n, distance: d, fitted, part } = nearest(expected, &q, *hint);
+            *hint = part;
             if d > gate || !fitted {
                 continue;
             }
@@ -531,4 +558,57 @@ pub fn register_claw(
         ));
     }
     Ok(ClawSighting { offset, rotation, pivot, points: fitted.0, rms_m: fitted.1 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+    use proptest::prelude::*;
+
+    fn shape(kind: u8, a: f64, b: f64) -> Shape {
+        match kind % 4 {
+            0 => Shape::Box { half_extents: Vector3::new(a, b, 0.5 * (a + b)) },
+            1 => Shape::Cylinder { radius: a, half_length: b },
+            2 => Shape::Capsule { radius: a, half_length: b },
+            _ => Shape::Sphere { radius: a },
+        }
+    }
+
+    proptest! {
+        /// Starting from any part and skipping those whose bounding sphere is too far changes
+        /// nothing: the same part, surface point and distance as testing every part in turn.
+        #[test]
+        fn the_pruned_search_finds_what_testing_every_part_finds(
+            parts in prop::collection::vec(
+                (0u8..4, 0.005..0.08f64, 0.005..0.1f64, prop::array::uniform3(-0.2..0.2f64),
+                 prop::array::uniform3(-3.2..3.2f64), any::<bool>()),
+                1..12),
+            p in prop::array::uniform3(-0.3..0.3f64),
+            hint in 0usize..12,
+        ) {
+            let parts: Vec<ClawPart> = parts
+                .into_iter()
+                .map(|(kind, a, b, t, r, fitted)| ClawPart {
+                    pose: Isometry3::from_parts(
+                        Translation3::new(t[0], t[1], t[2]),
+                        UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
+                    ),
+                    shape: shape(kind, a, b),
+                    fitted,
+                })
+                .collect();
+            let p = Point3::from(p);
+            let every = parts
+                .iter()
+                .enumerate()
+                .map(|(i, part)| ((p - part.closest(&p).0).norm(), i))
+                .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+            let found = nearest(&parts, &p, hint % parts.len());
+            prop_assert_eq!(found.distance, every.0);
+            prop_assert_eq!(found.part, every.1);
+            prop_assert_eq!(found.fitted, parts[every.1].fitted);
+            prop_assert!(((p - found.on).norm() - found.distance).abs() < 1e-12);
+        }
+    }
 }

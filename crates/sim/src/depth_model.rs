@@ -18,6 +18,7 @@ use crate::config::DepthConfig;
 use crate::filter::{gaussian_kernel, Blur, BAND_ROWS};
 use crate::render::{Layer, Trace, NO_EDGE};
 use crate::seed::{row_rng, Normals, Stream};
+use crate::shading::power;
 
 /// The depth image of frame `frame`; `failed`: the projector's pattern is not decoded this
 /// frame and only `failed_frame_survival_fraction` of the pixels, at random, read.
@@ -150,12 +151,12 @@ pub fn return_read_probability(ret: f64, config: &DepthConfig) -> f64 {
         if ret <= 0.0 {
             return 0.0;
         }
-        1.0 / (1.0 + (config.dark_return_half / ret).powf(k))
+        1.0 / (1.0 + power(config.dark_return_half / ret, k))
     } else {
         1.0
     };
     let saturated = if config.saturated_return_half > 0.0 {
-        1.0 / (1.0 + (ret / config.saturated_return_half).powf(k))
+        1.0 / (1.0 + power(ret / config.saturated_return_half, k))
     } else {
         1.0
     };

@@ -165,13 +165,7 @@ impl Lighting {
                 let c = n.dot(&h);
                 // Below exp(-16 / shininess) the sheen is under 1e-7: skip the power.
                 if c > 0.0 && c * material.shininess > material.shininess - 16.0 {
-                    // Integer exponents (the usual ones) by repeated multiplication.
-                    let sheen = if material.shininess.fract() == 0.0 && material.shininess.abs() <= 64.0 {
-                        c.powi(material.shininess as i32)
-                    } else {
-                        c.powf(material.shininess)
-                    };
-                    specular += intensity * sheen;
+                    specular += intensity * power(c, material.shininess);
                 }
             }
         }
@@ -302,6 +296,16 @@ pub(crate) fn sense_color(
     ColorImage { width: width as u32, height: height as u32, data }
 }
 
+/// `x^k`: by multiplication when `k` is a whole number, as the usual exponents are (a sheen's
+/// shininess, a return's steepness: drawn per pixel, where `powf` is an order slower).
+pub(crate) fn power(x: f64, k: f64) -> f64 {
+    if k.fract() == 0.0 && k.abs() <= 64.0 {
+        x.powi(k as i32)
+    } else {
+        x.powf(k)
+    }
+}
+
 /// `255 * x^(1/gamma)` for `x` in [0, 1], tabulated and linearly interpolated.
 struct GammaTable {
     table: Vec<f32>,
@@ -327,6 +331,16 @@ impl GammaTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn power_agrees_with_powf_for_whole_and_fractional_exponents() {
+        for x in [1e-6, 0.021, 0.5, 1.0, 3.7, 250.0] {
+            for k in [0.0, 1.0, 2.0, 9.0, -3.0, 2.5, 9.3] {
+                let (fast, exact) = (power(x, k), f64::powf(x, k));
+                assert!((fast - exact).abs() <= 1e-12 * exact.abs(), "{x}^{k}: {fast} vs {exact}");
+            }
+        }
+    }
 
     #[test]
     fn gamma_table_matches_the_power_law() {

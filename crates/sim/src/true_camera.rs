@@ -21,6 +21,33 @@ pub struct LensWarp {
     width: u32,
     height: u32,
     source: Vec<Option<(f32, f32)>>,
+    /// Per distorted pixel, the pinhole pixels its colour is interpolated from.
+    taps: Vec<Option<Bilinear>>,
+}
+
+/// One distorted pixel's bilinear interpolation in the pinhole image: the index of its upper
+/// left pinhole pixel, the steps to the pixel right of it and below it (0 on the image's last
+/// column or row) and the fractions along each axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Bilinear {
+    index: u32,
+    right: u32,
+    down: u32,
+    fu: f32,
+    fv: f32,
+}
+
+impl Bilinear {
+    /// The interpolation at pinhole point `(pu, pv)`, clamped into a `width` x `height` image.
+    fn at(pu: f32, pv: f32, width: u32, height: u32) -> Bilinear {
+        let (pu, pv) = (pu.clamp(0.0, width as f32 - 1.0), pv.clamp(0.0, height as f32 - 1.0));
+        let (u0, v0) = (pu.floor(), pv.floor());
+        let (fu, fv) = (pu - u0, pv - v0);
+        let (u0, v0) = (u0 as u32, v0 as u32);
+        let right = u32::from(u0 + 1 < width);
+        let down = if v0 + 1 < height { width } else { 0 };
+        Bilinear { index: v0 * width + u0, right, down, fu, fv }
+    }
 }
 
 impl LensWarp {
@@ -56,8 +83,9 @@ impl LensWarp {
                 let inside = pu > -0.5 && pv > -0.5 && pu < w as f64 - 0.5 && pv < h as f64 - 0.5;
                 inside.then_some((pu as f32, pv as f32))
             })
-            .collect();
-        Some(LensWarp { width: w, height: h, source })
+            .collect::<Vec<_>>();
+        let taps = source.iter().map(|src| src.map(|(pu, pv)| Bilinear::at(pu, pv, w, h))).collect();
+        Some(LensWarp { width: w, height: h, source, taps })
     }
 
     /// Where pixel `(u, v)` of the distorted image looks in the pinhole image.
@@ -80,23 +108,18 @@ impl LensWarp {
     /// The distorted colour image of a pinhole one (bilinear, edge pixels clamped).
     pub fn color(&self, pinhole: &ColorImage) -> ColorImage {
         let mut out = ColorImage::new(self.width, self.height);
-        let (wm, hm) = (self.width as f32 - 1.0, self.height as f32 - 1.0);
-        for (k, src) in self.source.iter().enumerate() {
-            let Some((pu, pv)) = src else { continue };
-            let (pu, pv) = (pu.clamp(0.0, wm), pv.clamp(0.0, hm));
-            let (u0, v0) = (pu.floor(), pv.floor());
-            let (fu, fv) = (pu - u0, pv - v0);
-            let (u0, v0) = (u0 as u32, v0 as u32);
-            let (u1, v1) = ((u0 + 1).min(self.width - 1), (v0 + 1).min(self.height - 1));
-            let [a, b, c, d] = [pinhole.get(u0, v0), pinhole.get(u1, v0), pinhole.get(u0, v1), pinhole.get(u1, v1)];
-            let mut rgb = [0u8; 3];
-            for i in 0..3 {
-                let top = a[i] as f32 * (1.0 - fu) + b[i] as f32 * fu;
-                let bottom = c[i] as f32 * (1.0 - fu) + d[i] as f32 * fu;
-                rgb[i] = (top * (1.0 - fv) + bottom * fv).round() as u8;
+        let p = &pinhole.data;
+        for (rgb, tap) in out.data.chunks_exact_mut(3).zip(&self.taps) {
+            let Some(Bilinear { index, right, down, fu, fv }) = *tap else { continue };
+            let a = 3 * index as usize;
+            let (b, c) = (a + 3 * right as usize, a + 3 * down as usize);
+            let d = c + 3 * right as usize;
+            for (i, out) in rgb.iter_mut().enumerate() {
+                let top = p[a + i] as f32 * (1.0 - fu) + p[b + i] as f32 * fu;
+                let bottom = p[c + i] as f32 * (1.0 - fu) + p[d + i] as f32 * fu;
+                // Non-negative: adding a half and truncating rounds to the nearest level.
+                *out = (top * (1.0 - fv) + bottom * fv + 0.5) as u8;
             }
-            let i = k * 3;
-            out.data[i..i + 3].copy_from_slice(&rgb);
         }
         out
     }
@@ -155,5 +178,70 @@ impl TrueCamera {
     pub fn project(&self, base: &Pose2, point: &Point3<f64>, nominal: &SensorConfig) -> Option<(f64, f64)> {
         let optical = (base.isometry() * self.camera_in_base).inverse_transform_point(point);
         self.faults.true_camera(nominal).project(&optical)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 64 x 48 camera whose lens pulls the corners in (`k1` > 0).
+    fn barrel() -> CameraModel {
+        let mut c = CameraModel::pinhole(64, 48, 57.0, 57.0, 31.5, 23.5);
+        c.distortion_model = "plumb_bob".into();
+        c.distortion = vec![0.05, 0.0, 0.0, 0.0, 0.0];
+        c
+    }
+
+    #[test]
+    fn the_warped_colour_is_the_pinhole_image_interpolated_where_each_ray_lands() {
+        let warp = LensWarp::new(&barrel()).unwrap();
+        // Linear in both axes, so bilinear interpolation is exact up to the rounding.
+        let mut pinhole = ColorImage::new(64, 48);
+        for v in 0..48u32 {
+            for u in 0..64u32 {
+                let i = 3 * (v * 64 + u) as usize;
+                pinhole.data[i..i + 3].copy_from_slice(&[(2 * u) as u8, (5 * v) as u8, 77]);
+            }
+        }
+        let warped = warp.color(&pinhole);
+        let mut compared = 0;
+        for v in 0..48u32 {
+            for u in 0..64u32 {
+                let i = 3 * (v * 64 + u) as usize;
+                let got = &warped.data[i..i + 3];
+                match warp.source(u, v) {
+                    Some((pu, pv)) => {
+                        let (pu, pv) = (pu.clamp(0.0, 63.0), pv.clamp(0.0, 47.0));
+                        assert!((got[0] as f32 - 2.0 * pu).abs() <= 0.5 + 1e-3, "({u}, {v}) red {got:?} at {pu}");
+                        assert!((got[1] as f32 - 5.0 * pv).abs() <= 0.5 + 1e-3, "({u}, {v}) green {got:?} at {pv}");
+                        assert_eq!(got[2], 77);
+                        compared += 1;
+                    }
+                    None => assert_eq!(got, [0, 0, 0], "({u}, {v}) has no source"),
+                }
+            }
+        }
+        assert!(compared > 64 * 48 * 9 / 10, "{compared}");
+    }
+
+    #[test]
+    fn the_warped_depth_takes_the_nearest_pinhole_reading() {
+        let warp = LensWarp::new(&barrel()).unwrap();
+        let mut pinhole = DepthImage::new(64, 48);
+        for (k, z) in pinhole.data.iter_mut().enumerate() {
+            *z = 1.0 + k as f32 * 1e-4;
+        }
+        let warped = warp.depth(&pinhole);
+        for (k, z) in warped.data.iter().enumerate() {
+            let (u, v) = (k as u32 % 64, k as u32 / 64);
+            match warp.source(u, v) {
+                Some((pu, pv)) => {
+                    let nearest = ((pv + 0.5) as u32).min(47) * 64 + ((pu + 0.5) as u32).min(63);
+                    assert_eq!(*z, pinhole.data[nearest as usize], "({u}, {v})");
+                }
+                None => assert_eq!(*z, 0.0),
+            }
+        }
     }
 }
