@@ -339,7 +339,7 @@ impl Checker<'_> {
         let mut best = (f64::INFINITY, String::new());
         let targets = scene.targets.iter().filter(|t| with_targets && t.role == TargetRole::Envelope);
         for o in scene.obstacles.iter().chain(targets.map(|t| &t.obstacle)) {
-            let d = self.collisions.distance_to(&poses, links, o)?;
+            let d = self.collisions.distance_below(&poses, links, o, best.0)?;
             if d < best.0 {
                 best = (d, o.name.clone());
             }

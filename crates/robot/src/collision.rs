@@ -178,15 +178,46 @@ impl CollisionModel {
     /// The smallest distance (m) between the given links' primitives and an obstacle;
     /// `links` empty means every link. Infinite when no primitive is considered.
     pub fn distance_to(&self, link_poses: &[Isometry3<f64>], links: &[usize], obstacle: &Obstacle) -> Result<f64> {
+        self.distance_below(link_poses, links, obstacle, f64::INFINITY)
+    }
+
+    /// [`CollisionModel::distance_to`] when it is below `limit`, else a distance of at least
+    /// `limit`: a primitive whose bounding sphere lies `limit` or more from the obstacle's (or
+    /// from the nearest primitive measured so far) is not measured, for the nearest of many
+    /// obstacles.
+    ///
+    /// ```
+    /// use rung_robot::{CollisionModel, Obstacle, RobotModel, Shape, pose_from_xyz_rpy};
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/rung_robot.urdf");
+    /// let robot = RobotModel::from_urdf_file(path).unwrap();
+    /// let collisions = CollisionModel::new(&robot);
+    /// let poses = robot.link_poses(&vec![0.0; robot.dof()]).unwrap();
+    /// let ball = Obstacle { name: "ball".into(), shape: Shape::Sphere { radius: 0.05 }, pose: pose_from_xyz_rpy(3.0, 0.0, 0.5, 0.0, 0.0, 0.0) };
+    /// let d = collisions.distance_to(&poses, &[], &ball).unwrap();
+    /// assert_eq!(collisions.distance_below(&poses, &[], &ball, d + 1e-9).unwrap(), d);
+    /// assert!(collisions.distance_below(&poses, &[], &ball, 0.5).unwrap() >= 0.5);
+    /// ```
+    pub fn distance_below(
+        &self,
+        link_poses: &[Isometry3<f64>],
+        links: &[usize],
+        obstacle: &Obstacle,
+        limit: f64,
+    ) -> Result<f64> {
         self.check_poses(link_poses)?;
         check_obstacle(obstacle)?;
-        let po = ParryShape::new(&obstacle.shape);
-        Ok(self
-            .elements
-            .iter()
-            .filter(|e| links.is_empty() || links.contains(&e.link))
-            .map(|e| parry_bridge::distance(&e.parry, &self.placed(e, link_poses), &po, &obstacle.pose))
-            .fold(f64::INFINITY, f64::min))
+        let (oc, ro) = (obstacle.pose.translation.vector, obstacle.shape.bounding_radius());
+        let mut po = None;
+        let mut nearest = f64::INFINITY;
+        for e in self.elements.iter().filter(|e| links.is_empty() || links.contains(&e.link)) {
+            let pe = self.placed(e, link_poses);
+            if (pe.translation.vector - oc).norm() - e.radius - ro >= nearest.min(limit) {
+                continue;
+            }
+            let po = po.get_or_insert_with(|| ParryShape::new(&obstacle.shape));
+            nearest = nearest.min(parry_bridge::distance(&e.parry, &pe, po, &obstacle.pose));
+        }
+        Ok(nearest)
     }
 
     fn check_poses(&self, link_poses: &[Isometry3<f64>]) -> Result<()> {

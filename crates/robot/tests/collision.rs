@@ -70,3 +70,37 @@ fn obstacles_and_distances() {
         Obstacle { name: "flat".into(), shape: Shape::Sphere { radius: -1.0 }, pose: nalgebra::Isometry3::identity() };
     assert!(matches!(c.obstacle_contacts(&poses, &[bad]), Err(RobotError::InvalidObstacle { .. })));
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+    /// The pruned distance is the exact one whenever it is below its limit, and never claims a
+    /// distance under the limit that the exact one does not have.
+    #[test]
+    fn a_distance_below_a_limit_is_the_exact_distance(
+        q in proptest::array::uniform6(-1.5f64..1.5),
+        centre in proptest::array::uniform3(-0.8f64..0.8),
+        half in proptest::array::uniform3(0.01f64..0.3),
+        limit in 0.0f64..0.6,
+        claw_only in proptest::bool::ANY,
+    ) {
+        let r = robot();
+        let c = CollisionModel::new(&r);
+        let mut joints = vec![0.0; r.dof()];
+        let n = joints.len();
+        joints[n - 6..].copy_from_slice(&q);
+        let poses = r.link_poses(&joints).unwrap();
+        let links = if claw_only { vec![r.link_index("claw_link").unwrap()] } else { Vec::new() };
+        let box_ = Obstacle {
+            name: "box".into(),
+            shape: Shape::Box { half_extents: nalgebra::Vector3::from(half) },
+            pose: pose_from_xyz_rpy(0.3 + centre[0], centre[1], 0.6 + centre[2], 0.3, -0.2, 0.1),
+        };
+        let exact = c.distance_to(&poses, &links, &box_).unwrap();
+        let below = c.distance_below(&poses, &links, &box_, limit).unwrap();
+        if exact < limit {
+            proptest::prop_assert_eq!(below, exact);
+        } else {
+            proptest::prop_assert!(below >= limit, "{below} under the limit {limit}, exact {exact}");
+        }
+    }
+}
