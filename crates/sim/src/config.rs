@@ -18,10 +18,13 @@ use crate::SimError;
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorConfig {
+    /// The camera's image size and intrinsics.
     pub camera: CameraConfig,
+    /// The depth image: its model, noise, losses and range.
     pub depth: DepthConfig,
     /// The structured-light sensor built from its principle (`depth.model = "speckle"`).
     pub speckle: SpeckleConfig,
+    /// The colour image: its sampling, blur, gain and noise.
     pub color: ColorConfig,
 }
 
@@ -149,11 +152,17 @@ impl Default for SpeckleConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CameraConfig {
+    /// Image width (pixels).
     pub width_px: u32,
+    /// Image height (pixels).
     pub height_px: u32,
+    /// Focal length along x (pixels).
     pub fx_px: f64,
+    /// Focal length along y (pixels).
     pub fy_px: f64,
+    /// Principal point's column (pixels, 0 at the first pixel's centre).
     pub cx_px: f64,
+    /// Principal point's row (pixels).
     pub cy_px: f64,
 }
 
@@ -185,6 +194,7 @@ pub struct DepthConfig {
     pub model: DepthModel,
     /// Projector-camera baseline; disparity = fx * baseline / z.
     pub baseline_m: f64,
+    /// Which side of the camera the projector sits on, as the image is viewed.
     pub projector_side: ProjectorSide,
     /// Disparity resolution (the Xtion resolves 1/8 px).
     pub disparity_step_px: f64,

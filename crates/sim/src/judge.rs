@@ -106,7 +106,9 @@ impl FailureReason {
 /// A failure and what exactly happened.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Failure {
+    /// The kind of failure, as the trials summary counts them.
     pub reason: FailureReason,
+    /// What exactly happened, in one line.
     pub detail: String,
 }
 

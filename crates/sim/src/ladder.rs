@@ -50,6 +50,7 @@ pub const URDF_CAMERA_HEIGHT_M: f64 = 1.0;
 /// The ranges ladder scenes are drawn from (uniform unless stated).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LadderProtocol {
+    /// Frames (scenes) drawn.
     pub frames: usize,
     /// Horizontal distance from the camera to the ladder's foot line.
     pub distance_m: (f64, f64),
@@ -57,11 +58,15 @@ pub struct LadderProtocol {
     pub lateral_m: f64,
     /// The robot's heading relative to the ladder's normal, within +- this.
     pub heading_deg: f64,
+    /// The camera's height above the floor (m).
     pub camera_height_m: (f64, f64),
+    /// The camera's pitch below the horizontal (deg; negative looks up).
     pub camera_pitch_down_deg: (f64, f64),
     /// Camera roll about its forward axis, within +- this.
     pub camera_roll_deg: f64,
+    /// The ladder's number of rungs.
     pub rungs: (usize, usize),
+    /// The rungs' diameter (m), one per ladder.
     pub rung_diameter_m: (f64, f64),
     /// Spacing of the rungs along the rails.
     pub rung_spacing_m: (f64, f64),
@@ -71,6 +76,7 @@ pub struct LadderProtocol {
     pub ladder_width_m: (f64, f64),
     /// The share of ladders that lean (the rest stand upright), and how far they lean.
     pub leaning_fraction: f64,
+    /// A leaning ladder's angle from the vertical (deg).
     pub lean_deg: (f64, f64),
     /// A rung must show this many pixels (and its centre) to be visible.
     pub visible_min_pixels: usize,
@@ -209,9 +215,11 @@ pub struct RungTruth {
     /// The rung's surface: `plastic` (PVC), `dark` or `shiny` ([`Surface`]).
     #[serde(default = "plastic")]
     pub surface: String,
+    /// The rung's diameter (mm).
     pub diameter_mm: f64,
     /// End points of the axis between the rails' inner faces.
     pub end_a_m: [f64; 3],
+    /// The other end point.
     pub end_b_m: [f64; 3],
     /// The middle of the axis.
     pub center_m: [f64; 3],
@@ -241,16 +249,22 @@ pub struct RungTruth {
 pub struct DistractorTruth {
     /// `vertical-pipe`, `handrail`, `box`, `table` or `rail`.
     pub kind: String,
+    /// Pixels whose centre ray hits it first.
     pub visible_pixels: usize,
 }
 
 /// A ladder frame's ground truth: the sidecar `<stem>_truth.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LadderTruth {
+    /// The camera's height above the floor (m).
     pub camera_height_m: f64,
+    /// The camera's pitch below the horizontal (deg).
     pub camera_pitch_down_deg: f64,
+    /// The camera's roll about its forward axis (deg).
     pub camera_roll_deg: f64,
+    /// Horizontal distance from the camera to the ladder's foot line (m).
     pub ladder_distance_m: f64,
+    /// The ladder's lean from the vertical (deg; 0 upright).
     pub lean_deg: f64,
     /// A second ladder stands beside the first (its rungs follow the first's in `rungs`).
     #[serde(default)]
@@ -258,13 +272,16 @@ pub struct LadderTruth {
     /// Index (into `rungs`) of the visible rung with the most pixels, whose centre pixel is the
     /// frame's `u,v`.
     pub target: Option<usize>,
+    /// Every rung of the scene, seen or not.
     pub rungs: Vec<RungTruth>,
+    /// Every distractor of the scene.
     pub distractors: Vec<DistractorTruth>,
 }
 
 /// A ladder scene and what it holds.
 #[derive(Debug, Clone)]
 pub struct LadderScene {
+    /// The scene to render.
     pub scene: Scene,
     /// The primitive index of each rung, in the order of `truth.rungs`.
     pub rung_primitives: Vec<usize>,
@@ -776,9 +793,13 @@ impl LadderScene {
 /// What [`write_ladder_dataset`] wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LadderSummary {
+    /// The dataset's folder.
     pub root: PathBuf,
+    /// Frames written.
     pub frames: usize,
+    /// Rungs over all frames.
     pub rungs: usize,
+    /// Visible rungs over all frames.
     pub visible_rungs: usize,
     /// Frames without a visible rung.
     pub frames_without_rung: usize,

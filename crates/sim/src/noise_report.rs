@@ -12,6 +12,7 @@ pub const PAPER_REPEATABILITY: [(f64, f64); 2] = [(0.8, 0.005), (1.5, 0.012)];
 /// The noise report at one distance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NoiseReportRow {
+    /// The wall's distance (m).
     pub distance_m: f64,
     /// Mean over pixels of the standard deviation of the pixel's depth over frames.
     pub std_m: f64,

@@ -30,6 +30,7 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// The preset's name on the command line (`--preset`).
     pub fn name(self) -> &'static str {
         match self {
             Preset::PaperCalibration => "paper-calibration",
@@ -64,11 +65,14 @@ impl fmt::Display for Preset {
 /// How the pipe lies before any tilt: along the camera's x axis or its y axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Orientation {
+    /// Along the camera's x axis: level, across the image.
     Horizontal,
+    /// Along the camera's y axis: upright in the image.
     Vertical,
 }
 
 impl Orientation {
+    /// The orientation's name on the command line and in `frames.csv`.
     pub fn name(self) -> &'static str {
         match self {
             Orientation::Horizontal => "horizontal",
@@ -98,11 +102,15 @@ impl fmt::Display for Orientation {
 /// A measurement protocol: which pipes, where, how often, and how they are placed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Protocol {
+    /// The pipes' diameters (m).
     pub diameters_m: Vec<f64>,
     /// Depths of the pipe's axis at its middle (see the module docs).
     pub distances_m: Vec<f64>,
+    /// Placements per (diameter, distance) cell.
     pub measurements_per_cell: usize,
+    /// Frames rendered of each placement.
     pub frames_per_measurement: usize,
+    /// How the pipes lie before any tilt.
     pub orientation: Orientation,
     /// Rotation of the axis in the image plane, counter-clockwise as the image is viewed (a
     /// horizontal pipe's right end goes up, a vertical pipe's top goes left).
@@ -110,6 +118,7 @@ pub struct Protocol {
     /// Rotation of the axis toward the camera (a horizontal pipe's right end, a vertical pipe's
     /// top end comes nearer).
     pub tilt_toward_deg: f64,
+    /// The pipes' length (m).
     pub pipe_length_m: f64,
     /// Random roll (in the image plane) and yaw (toward the camera) of each placement, uniform
     /// within +- this: nobody places a pipe perfectly level.
@@ -376,12 +385,17 @@ pub struct Placement {
     pub measurement: usize,
     /// Measurement within the whole protocol.
     pub index: usize,
+    /// The pipe's diameter (m).
     pub diameter_m: f64,
+    /// The depth of the pipe's axis at its middle (m).
     pub distance_m: f64,
+    /// How the pipe lies before any tilt.
     pub orientation: Orientation,
     /// The requested tilts (the random jitter comes on top, see `axis`).
     pub tilt_image_deg: f64,
+    /// The requested tilt toward the camera (deg).
     pub tilt_toward_deg: f64,
+    /// The pipe's length (m).
     pub pipe_length_m: f64,
     /// Unit axis of the pipe, optical frame.
     pub axis: Vector3<f64>,
@@ -389,15 +403,21 @@ pub struct Placement {
     pub center: Point3<f64>,
     /// The wall's distance behind `center` along the optical axis.
     pub wall_gap_m: f64,
+    /// The wall's turn about the vertical from facing the camera (rad).
     pub wall_yaw_rad: f64,
+    /// The camera's height above the floor (m).
     pub camera_height_m: f64,
     /// Where `center` images.
     pub true_click: (f64, f64),
     /// The operator's click: `true_click` plus the click error (clamped into the image).
     pub click: (f64, f64),
+    /// The pipe's colour (linear RGB reflectance).
     pub pipe_albedo: [f64; 3],
+    /// The wall's colour.
     pub wall_albedo: [f64; 3],
+    /// The floor's colour.
     pub floor_albedo: [f64; 3],
+    /// The room's lighting.
     pub lighting: LightingPreset,
     /// The background edges, when the protocol has them.
     pub clutter: Option<Clutter>,
@@ -408,7 +428,9 @@ pub struct Placement {
 pub struct Clutter {
     /// Middle of the second pipe's axis; the pipe is parallel to the measured one, as long.
     pub second_pipe_center: Point3<f64>,
+    /// The second pipe's diameter (m).
     pub second_pipe_diameter_m: f64,
+    /// The second pipe's colour.
     pub second_pipe_albedo: [f64; 3],
     /// Shortest distance from the second pipe's surface to the measured pipe's axis (at least
     /// [`SECOND_PIPE_MIN_GAP_M`]).
@@ -419,7 +441,9 @@ pub struct Clutter {
     pub corner_angle_rad: f64,
     /// The side wall: a point on the corner's edge and its unit normal toward the camera.
     pub side_wall_point: Point3<f64>,
+    /// The side wall's unit normal toward the camera.
     pub side_wall_normal: Vector3<f64>,
+    /// The side wall's colour.
     pub side_wall_albedo: [f64; 3],
 }
 
@@ -547,9 +571,13 @@ impl Placement {
 /// What [`write_dataset`] wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetSummary {
+    /// The dataset's folder.
     pub root: PathBuf,
+    /// Frames written.
     pub frames: usize,
+    /// Placements written.
     pub measurements: usize,
+    /// (diameter, distance) cells written.
     pub cells: usize,
 }
 

@@ -11,17 +11,38 @@ use crate::{Hit, Ray, SimError};
 pub enum Shape {
     /// A finite cylinder with flat caps: the points within `radius` of the segment
     /// `center +- half_length * axis`.
-    Cylinder { center: Point3<f64>, axis: Unit<Vector3<f64>>, radius: f64, half_length: f64 },
+    Cylinder {
+        /// The middle of the axis.
+        center: Point3<f64>,
+        /// The axis's unit direction.
+        axis: Unit<Vector3<f64>>,
+        /// The radius (m).
+        radius: f64,
+        /// Half the length (m).
+        half_length: f64,
+    },
     /// A box of `half_extents` along the axes of `pose` (box frame to this frame).
-    Cuboid { pose: Isometry3<f64>, half_extents: Vector3<f64> },
+    Cuboid {
+        /// The box's frame (centred, axes along its edges) in this frame.
+        pose: Isometry3<f64>,
+        /// Half the box's size along each of its axes (m).
+        half_extents: Vector3<f64>,
+    },
     /// The infinite plane through `point` with unit `normal` (seen from both sides).
-    Plane { point: Point3<f64>, normal: Unit<Vector3<f64>> },
+    Plane {
+        /// A point on the plane.
+        point: Point3<f64>,
+        /// The plane's unit normal.
+        normal: Unit<Vector3<f64>>,
+    },
 }
 
 /// A shape with the material it is shaded with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Primitive {
+    /// Its geometry.
     pub shape: Shape,
+    /// How it reflects light.
     pub material: Material,
 }
 

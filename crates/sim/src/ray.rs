@@ -6,11 +6,14 @@ use nalgebra::{Point3, Vector3};
 /// `dir.z = 1` so that `t` is the depth along the optical axis).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray {
+    /// Where the ray starts.
     pub origin: Point3<f64>,
+    /// Its direction (any length: `t` is measured in multiples of it).
     pub dir: Vector3<f64>,
 }
 
 impl Ray {
+    /// The ray from `origin` along `dir`.
     pub fn new(origin: Point3<f64>, dir: Vector3<f64>) -> Self {
         Ray { origin, dir }
     }
@@ -30,6 +33,8 @@ impl Ray {
 /// Where a ray meets a surface: its parameter and the outward unit normal there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
+    /// The ray's parameter at the hit.
     pub t: f64,
+    /// The surface's outward unit normal there.
     pub normal: Vector3<f64>,
 }

@@ -31,7 +31,9 @@ const SHADOW_OFFSET_M: f64 = 1e-6;
 /// One simulated RGB-D frame: colour and depth registered to it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
+    /// The colour image.
     pub color: ColorImage,
+    /// The depth image, registered to the colour image.
     pub depth: DepthImage,
 }
 

@@ -11,7 +11,9 @@ pub struct Scene {
     /// The camera's optical frame in the world (REP-103 optical axes: x right, y down,
     /// z forward): it maps optical-frame coordinates to world coordinates.
     pub camera_pose: Isometry3<f64>,
+    /// What the scene holds.
     pub primitives: Vec<Primitive>,
+    /// How it is lit.
     pub lighting: Lighting,
     /// Linear radiance of rays that hit nothing.
     pub background: [f64; 3],

@@ -12,6 +12,7 @@ use crate::seed::{row_rng, Normals, Stream};
 /// How a surface reflects light: diffuse albedo (linear RGB in [0, 1]) and a Blinn-Phong sheen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
+    /// Diffuse reflectance per colour channel (linear RGB, 0 to 1).
     pub albedo: [f64; 3],
     /// Specular reflectance (0 = matte).
     pub specular: f64,
@@ -54,9 +55,19 @@ impl Material {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Light {
     /// A distant light; `towards_light` points from the scene to the light.
-    Directional { towards_light: Unit<Vector3<f64>>, intensity: f64 },
+    Directional {
+        /// Unit direction from the scene toward the light.
+        towards_light: Unit<Vector3<f64>>,
+        /// The light's intensity.
+        intensity: f64,
+    },
     /// A point light whose `intensity` is the one at 1 m (falls off with the distance squared).
-    Point { position: Point3<f64>, intensity: f64 },
+    Point {
+        /// Where the light is.
+        position: Point3<f64>,
+        /// The light's intensity at 1 m.
+        intensity: f64,
+    },
 }
 
 impl Light {
@@ -75,8 +86,12 @@ impl Light {
 /// come from the projector either way (see the depth model).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lighting {
+    /// Light reaching every surface from everywhere (a surface shows `ambient * albedo` in
+    /// shadow).
     pub ambient: f64,
+    /// The light sources.
     pub lights: Vec<Light>,
+    /// Whether primitives shadow each other in the colour image.
     pub cast_shadows: bool,
 }
 
@@ -197,15 +212,20 @@ pub enum LightingPreset {
     /// Today's default lighting ([`Lighting::default`]), with cast shadows.
     #[default]
     Room,
+    /// Brighter ambient and an overhead light.
     Bright,
+    /// A dim room: the camera raises its gain, and its noise with it.
     Dim,
+    /// A low light from the camera's left: long shadows, a dark side to each rung.
     Side,
 }
 
 impl LightingPreset {
+    /// Every preset, in the order of the table above.
     pub const ALL: [LightingPreset; 4] =
         [LightingPreset::Room, LightingPreset::Bright, LightingPreset::Dim, LightingPreset::Side];
 
+    /// The preset's name on the command line (`--lighting`).
     pub fn name(self) -> &'static str {
         match self {
             LightingPreset::Room => "room",
