@@ -138,7 +138,7 @@ impl Line<'_> {
             .joints()
             .iter()
             .zip(q)
-            .map(|(j, &v)| (j.name.as_str(), (v - j.limits.lower).min(j.limits.upper - v)))
+            .map(|(j, &v)| (j.name.as_str(), j.limits.room(v)))
             .filter(|(_, room)| room.is_finite())
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }

@@ -79,9 +79,9 @@ pub struct ArmPathConfig {
     pub cartesian_step_m: f64,
     /// Largest joint change between consecutive Cartesian waypoints (rad).
     pub max_joint_step_rad: f64,
-    /// Distance every waypoint of the insertion and lift lines keeps from each joint's limits
-    /// (rad): a command that near a limit puts the joint past it under the arm's joint-zero
-    /// error and backlash.
+    /// Distance every waypoint of the Cartesian lines (the legs to pre-insert, the insertion and
+    /// the lift) keeps from each joint's limits (rad): a command that near a limit puts the joint
+    /// past it under the arm's joint-zero error and backlash.
     pub limit_margin_rad: f64,
     /// Largest joint change between checked configurations (rad).
     pub collision_joint_resolution_rad: f64,

@@ -136,7 +136,7 @@ pub(crate) fn limit_margin(chain: &Chain, q: &[f64]) -> (f64, usize) {
         .enumerate()
         .map(|(i, (j, &v))| {
             let (lo, hi) = (j.limits.lower, j.limits.upper);
-            let m = if lo.is_finite() && hi.is_finite() && hi > lo { (v - lo).min(hi - v) / (hi - lo) } else { 0.5 };
+            let m = if lo.is_finite() && hi.is_finite() && hi > lo { j.limits.room(v) / (hi - lo) } else { 0.5 };
             (m, i)
         })
         .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })

@@ -38,6 +38,20 @@ impl Limits {
     pub fn contains(&self, value: f64) -> bool {
         value >= self.lower && value <= self.upper
     }
+
+    /// How far `value` lies inside its nearer limit (negative outside; `+inf` for a continuous
+    /// joint).
+    ///
+    /// ```
+    /// let l = rung_robot::Limits { lower: -1.0, upper: 1.0, velocity: 2.0 };
+    /// assert_eq!(l.room(0.75), 0.25);
+    /// assert_eq!(l.room(-1.5), -0.5);
+    /// let continuous = rung_robot::Limits { lower: f64::NEG_INFINITY, upper: f64::INFINITY, velocity: 2.0 };
+    /// assert_eq!(continuous.room(3.0), f64::INFINITY);
+    /// ```
+    pub fn room(&self, value: f64) -> f64 {
+        (value - self.lower).min(self.upper - value)
+    }
 }
 
 /// One URDF joint.
