@@ -187,6 +187,11 @@ pub struct RungConfig {
     /// this angle from facing the camera (deg; a wall behind a rung faces it) and that reach
     /// within 3 diameters behind its axis at its outline is refused; 0 turns it off.
     pub receding_surface_deg: f64,
+    /// With a colour image ([`crate::Detector::measure_edges`]), a candidate's outlines wider
+    /// apart than its point count's width by more than this many pixels give its diameter: the
+    /// count loses the readings of a dark or polished rung's flanks, the outline does not; a
+    /// single frame's count scatters by about half a pixel of width. 0 keeps the point count.
+    pub count_short_px: f64,
 }
 
 impl Default for RungConfig {
@@ -198,6 +203,7 @@ impl Default for RungConfig {
             max_inclination_deg: 40.0,
             min_roundness: 0.3,
             receding_surface_deg: 63.0,
+            count_short_px: 1.0,
         }
     }
 }
@@ -367,6 +373,12 @@ impl DetectionConfig {
                 self.rung.min_roundness
             ));
         }
+        if !(self.rung.count_short_px.is_finite() && (0.0..=20.0).contains(&self.rung.count_short_px)) {
+            return Err(format!(
+                "[rung] count_short_px is {}; give 0 to 20 px (0: keep the point count)",
+                self.rung.count_short_px
+            ));
+        }
         if !(0.0..90.0).contains(&self.rung.receding_surface_deg) {
             return Err(format!(
                 "[rung] receding_surface_deg is {}; give an angle from facing the camera within [0, 90) deg (0: off)",
@@ -412,6 +424,7 @@ mod tests {
             ("[target]\nrule = \"highest\"\n", "unknown variant"),
             ("[rung]\nmin_roundness = 1.5\n", "min_roundness is 1.5"),
             ("[rung]\nreceding_surface_deg = 90\n", "receding_surface_deg is 90"),
+            ("[rung]\ncount_short_px = -1\n", "count_short_px is -1"),
             ("[cluster]\nmax_extent_m = 0.1\n", "min_extent_m < max_extent_m"),
         ] {
             std::fs::write(&path, text).unwrap();

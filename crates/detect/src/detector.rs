@@ -1,8 +1,10 @@
 //! The detector: grid cells, clustering, each cluster's geometry and diameter, the target.
 
 use nalgebra::{Point3, Unit, Vector3};
-use rung_cylinder::{DiameterModel, IntrinsicsModel, PointCountConfig, PointCounter, SensorLosses};
-use rung_rgbd::{CameraModel, DepthImage, PixelRays};
+use rung_cylinder::{
+    DiameterModel, EdgeEstimator, EdgeSeed, IntrinsicsModel, PointCountConfig, PointCounter, SensorLosses,
+};
+use rung_rgbd::{CameraModel, ColorImage, DepthImage, PixelRays};
 
 use crate::backdrop::FRONT_SIGMAS;
 use crate::beside::Beside;
@@ -31,8 +33,15 @@ pub struct Candidate {
     pub cells: usize,
     /// The representative pixel: where the middle of the visible surface images.
     pub pixel: (f64, f64),
-    /// The point-count diameter at `pixel` (m).
+    /// The rung's diameter (m): the point count's at `pixel`, or with a colour image
+    /// ([`Detector::measure_edges`]) the outlines' where the count is short of them.
     pub diameter_m: f64,
+    /// The point-count diameter at `pixel` (m).
+    pub point_diameter_m: f64,
+    /// The diameter between the rung's outlines in the colour image (m), once measured.
+    pub edge_diameter_m: Option<f64>,
+    /// Where the outlines are looked for: the point count's sphere at `pixel`.
+    pub edge_seed: EdgeSeed,
     /// Points in the point-count sphere.
     pub sphere_points: usize,
     /// The axis's angle from the horizontal plane (rad).
@@ -88,6 +97,11 @@ impl Detection {
     }
 }
 
+/// The widths, as multiples of the point count's, at which [`Detector::measure_edges`] looks
+/// for a candidate's outlines: a dark rung at 1.5-2 m can lose a third of its width in depth,
+/// a polished one more than half (it reads near its highlight only).
+pub const OUTLINE_WIDENINGS: [f64; 5] = [1.0, 4.0 / 3.0, 5.0 / 3.0, 2.0, 2.5];
+
 /// Finds rungs in depth images of one camera.
 #[derive(Debug, Clone)]
 pub struct Detector {
@@ -133,6 +147,32 @@ impl Detector {
             losses: SensorLosses::default(),
         });
         Detector::new(camera, DetectionConfig::default(), point_count, model)
+    }
+
+    /// Measures each candidate's diameter between its outlines in `color` (registered to the
+    /// depth image) as well, and takes it where the point count falls short of it by more than
+    /// `[rung] count_short_px`: readings lost on a dark or polished rung's flanks shorten the
+    /// count, not the outline. The outlines are looked for at the count's width first, then at
+    /// the wider ones of [`OUTLINE_WIDENINGS`] while none is found or only a pair narrower than
+    /// the count; the first pair that agrees with the count or is wider is kept.
+    pub fn measure_edges(&self, detection: &mut Detection, color: &ColorImage, edges: &EdgeEstimator) {
+        let short_px = self.config.rung.count_short_px;
+        if short_px <= 0.0 {
+            return;
+        }
+        let max_radius = 0.5e-3 * self.config.rung.max_diameter_mm;
+        for c in &mut detection.candidates {
+            let pixel_m = c.center_m.coords.norm() / (0.5 * (self.camera.fx + self.camera.fy));
+            let outline = OUTLINE_WIDENINGS.iter().find_map(|widening| {
+                let radius_m = (c.edge_seed.radius_m * widening).min(max_radius);
+                let e = edges.estimate_seeded(color, &EdgeSeed { radius_m, ..c.edge_seed }).ok()?;
+                ((e.diameter_m - c.point_diameter_m) / pixel_m >= -short_px).then_some(e.diameter_m)
+            });
+            c.edge_diameter_m = outline;
+            if let Some(d) = outline.filter(|d| (d - c.point_diameter_m) / pixel_m > short_px) {
+                c.diameter_m = d;
+            }
+        }
     }
 
     /// Detects the rungs in `depth` seen with the camera mounted as `mounting`.
@@ -454,6 +494,9 @@ impl Detector {
             cells,
             pixel: (u, v),
             diameter_m: diameter,
+            point_diameter_m: diameter,
+            edge_diameter_m: None,
+            edge_seed: EdgeSeed::new(&measurement, diameter),
             sphere_points: measurement.points,
             tilt_rad: tilt,
             height_m: mounting.camera_height_m - along_down,

@@ -13,6 +13,7 @@ use std::time::Instant;
 
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
+use rung_cylinder::EdgeEstimator;
 use rung_rgbd::{Dataset, DepthImage, FrameRow};
 use serde::Deserialize;
 
@@ -462,6 +463,7 @@ pub fn evaluate(
     dataset: &Dataset,
     detector: &Detector,
     mounting_of: &(dyn Fn(&FrameRow, &DepthImage) -> MountingConfig + Sync),
+    edges: Option<&EdgeEstimator>,
 ) -> Result<DetectionReport, DetectError> {
     let outcomes = dataset
         .rows
@@ -476,7 +478,10 @@ pub fn evaluate(
             let depth = dataset.depth(row)?;
             let start = Instant::now();
             let mounting = mounting_of(row, &depth);
-            let detection = detector.detect(&depth, &mounting);
+            let mut detection = detector.detect(&depth, &mounting);
+            if let (Some(edges), Ok(found)) = (edges, detection.as_mut()) {
+                detector.measure_edges(found, &dataset.color(row)?, edges);
+            }
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let outcome = match detection {
                 Ok(d) => match_frame(&d, &truth),

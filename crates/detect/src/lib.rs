@@ -58,7 +58,7 @@ pub use config::{
     ClusterConfig, DetectionConfig, GridConfig, HorizontalityConfig, MountingConfig, RungConfig, TargetConfig,
     TargetRule,
 };
-pub use detector::{Candidate, Detection, Detector, Rejected, Target};
+pub use detector::{Candidate, Detection, Detector, Rejected, Target, OUTLINE_WIDENINGS};
 pub use error::DetectError;
 pub use evaluate::{
     evaluate, frame_mounting, match_frame, read_truth, DetectionReport, FrameOutcome, FrameTruth, TruthRung,

@@ -371,3 +371,72 @@ fn a_board_seen_from_above_is_refused_for_its_top_receding_beside_it() {
     let found = ideal_detector(config).detect(&depth, &LEVEL).unwrap();
     assert_eq!(found.candidates.len(), 1, "{:#?}", found.rejected);
 }
+
+/// A 32 mm rung 1.2 m ahead before a wall, its colour image (a dark pipe on a light wall) and
+/// its depth with the readings beyond `read_fraction` of its half-width from its axis lost (a
+/// dark rung's flanks return too little light; 1 reads them all).
+fn rung_with_flanks_read(read_fraction: f64) -> (DepthImage, rung_rgbd::ColorImage) {
+    let camera = camera();
+    let rung = Point3::new(-0.05, -0.1, 1.2);
+    let mut pipe = DepthImage::new(640, 480);
+    paint_pipe(&camera, &mut pipe, &rung, &Vector3::x(), 0.032, 0.5);
+    let (_, v_axis) = camera.project(&rung).unwrap();
+    let half_width_px = camera.fy * 0.016 / 1.2;
+    let mut depth = DepthImage::new(640, 480);
+    let mut color = rung_rgbd::ColorImage::new(640, 480);
+    for v in 0..480 {
+        for u in 0..640 {
+            let on_pipe = pipe.get(u, v) > 0.0;
+            color.set(u, v, if on_pipe { [40, 40, 40] } else { [200, 200, 200] });
+            if on_pipe && (v as f64 - v_axis).abs() <= read_fraction * half_width_px {
+                depth.set(u, v, pipe.get(u, v));
+            }
+        }
+    }
+    with_wall_and_floor(&camera, &mut depth, 1.6);
+    // The lost flanks read the wall behind them: refill them as unread.
+    for v in 0..480 {
+        for u in 0..640 {
+            if pipe.get(u, v) > 0.0 && depth.get(u, v) > pipe.get(u, v) + 0.1 {
+                depth.set(u, v, 0.0);
+            }
+        }
+    }
+    (depth, color)
+}
+
+#[test]
+fn a_rung_whose_flanks_do_not_read_is_measured_between_its_outlines_and_a_matte_one_by_its_count() {
+    let edges = rung_cylinder::EdgeEstimator::new(&camera(), Default::default());
+    let detector = ideal_detector(DetectionConfig::default());
+    // Its flanks lost (the outer quarter of each side): the count comes out short by millimetres,
+    // the outlines give the diameter, within half a pixel (1 mm at 1.2 m: the colour's outline is
+    // a hard step at the pixels' edges).
+    let (depth, color) = rung_with_flanks_read(0.75);
+    let mut found = detector.detect(&depth, &LEVEL).unwrap();
+    let count = found.target_candidate().unwrap().point_diameter_m;
+    assert!(count < 0.029, "the count {:.1} mm should be short of 32 mm", count * 1e3);
+    detector.measure_edges(&mut found, &color, &edges);
+    let c = found.target_candidate().unwrap();
+    assert!((c.diameter_m - 0.032).abs() < 0.001, "diameter {:.2} mm", c.diameter_m * 1e3);
+    assert_eq!(c.edge_diameter_m, Some(c.diameter_m));
+    assert_eq!(c.point_diameter_m, count);
+    // Read across its whole width: the outlines agree with the count, which is kept.
+    let (depth, color) = rung_with_flanks_read(1.0);
+    let mut found = detector.detect(&depth, &LEVEL).unwrap();
+    detector.measure_edges(&mut found, &color, &edges);
+    let c = found.target_candidate().unwrap();
+    assert_eq!(c.diameter_m, c.point_diameter_m);
+    assert!((c.diameter_m - 0.032).abs() < 0.0015, "diameter {:.2} mm", c.diameter_m * 1e3);
+    let edge = c.edge_diameter_m.expect("the outlines are found");
+    assert!((edge - 0.032).abs() < 0.001, "outline diameter {:.2} mm", edge * 1e3);
+    // `count_short_px = 0` keeps the count and does not look for outlines.
+    let mut config = DetectionConfig::default();
+    config.rung.count_short_px = 0.0;
+    let detector = ideal_detector(config);
+    let (depth, color) = rung_with_flanks_read(0.75);
+    let mut found = detector.detect(&depth, &LEVEL).unwrap();
+    detector.measure_edges(&mut found, &color, &edges);
+    let c = found.target_candidate().unwrap();
+    assert_eq!((c.diameter_m, c.edge_diameter_m), (count, None));
+}

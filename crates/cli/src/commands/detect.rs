@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use rayon::prelude::*;
+use rung_cylinder::EdgeEstimator;
 use rung_detect::{
     evaluate, frame_mounting, CellVerdict, Detection, DetectionConfig, Detector, MountingConfig, TargetRule,
 };
@@ -118,14 +119,21 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
         anyhow::bail!("--mounting-roll-prior-deg {}: give 0 to 45 deg", args.mounting_roll_prior_deg);
     }
     let mounting_of = frame_mountings(dataset, &detector, args.mounting_prior_deg, args.mounting_roll_prior_deg);
+    // The colour image's outlines measure the rungs whose point count falls short of them.
+    let edges = EdgeEstimator::new(&dataset.camera, estimator.edge.clone());
+    let outlines = (detector.config.rung.count_short_px > 0.0).then_some(&edges);
     if args.report {
-        let report =
-            evaluate(dataset, &detector, &mounting_of).with_context(|| format!("evaluating {}", input.label))?;
+        let report = evaluate(dataset, &detector, &mounting_of, outlines)
+            .with_context(|| format!("evaluating {}", input.label))?;
         println!(
-            "{}: {} frames, diameters {}, target rule {:?}",
+            "{}: {} frames, diameters {}{}, target rule {:?}",
             input.label,
             report.frames,
             detector.model.name(),
+            outlines.map_or(String::new(), |_| format!(
+                " (the colour image's outlines where the point count is more than {} px short of them)",
+                detector.config.rung.count_short_px
+            )),
             detector.config.target.rule
         );
         println!("{report}");
@@ -148,9 +156,12 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
             let mounting = mounting_of(row, &depth);
             let name = input.name(i);
             let text = match detector.detect(&depth, &mounting) {
-                Ok(found) => {
-                    if !args.no_overlay {
-                        let color = input.color(i)?;
+                Ok(mut found) => {
+                    let color = if outlines.is_some() || !args.no_overlay { Some(input.color(i)?) } else { None };
+                    if let (Some(edges), Some(color)) = (outlines, &color) {
+                        detector.measure_edges(&mut found, color, edges);
+                    }
+                    if let Some(color) = color.filter(|_| !args.no_overlay) {
                         let stem =
                             Path::new(&name).file_stem().map_or("frame".into(), |s| s.to_string_lossy().to_string());
                         let path = out_dir.join(format!("{stem}_detect.png"));
@@ -183,9 +194,10 @@ fn describe(name: &str, found: &Detection, cells: bool) -> String {
     }
     for (i, c) in found.candidates.iter().enumerate() {
         text += &format!(
-            "\n  #{i} centre ({:+.3}, {:+.3}, {:.3}) m, axis ({:+.3}, {:+.3}, {:+.3}), {:.0} mm long, {} points, pixel ({:.1}, {:.1}), diameter {:.1} mm, {:.2} m high",
+            "\n  #{i} centre ({:+.3}, {:+.3}, {:.3}) m, axis ({:+.3}, {:+.3}, {:+.3}), {:.0} mm long, {} points, pixel ({:.1}, {:.1}), diameter {:.1} mm (point count {:.1}, outlines {}), {:.2} m high",
             c.center_m.x, c.center_m.y, c.center_m.z, c.axis.x, c.axis.y, c.axis.z, c.extent_m * 1e3, c.points,
-            c.pixel.0, c.pixel.1, c.diameter_m * 1e3, c.height_m
+            c.pixel.0, c.pixel.1, c.diameter_m * 1e3, c.point_diameter_m * 1e3,
+            c.edge_diameter_m.map_or("not found".to_string(), |d| format!("{:.1}", d * 1e3)), c.height_m
         );
     }
     for cell in found.cells.iter().filter(|c| cells && c.verdict != CellVerdict::Empty) {
