@@ -381,6 +381,12 @@ impl<'a> Mission<'a> {
         self.estimate.as_ref()
     }
 
+    /// The obstacles seen around the rung (odom), as the next plan avoids them: moved with the
+    /// rung by the last look at the claw.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
     /// Whether the mission has ended.
     pub fn is_finished(&self) -> bool {
         matches!(self.stage, Stage::Finished(_))
@@ -922,9 +928,12 @@ impl<'a> Mission<'a> {
             corrected.centre = estimate.centre + across;
             look.correction_m = across.norm();
             // What the camera saw around the rung shares the rung's error against the arm (the
-            // same camera, the same frames, the same drive): moved with it.
+            // same camera, the same frames, the same drive): moved with it, and along the rung
+            // by the claw's offset too, which the rung's own place along its axis cannot tell
+            // but a rail's is (the claw meets the rails there).
+            let along = -axis * axis.dot(&offset);
             for o in &mut self.obstacles {
-                o.pose.translation.vector += across;
+                o.pose.translation.vector += across + along;
             }
             tracing::info!(
                 "mission: claw seen {:.1} mm off the arm's model in {} frames of {} views, the rung in {} frames; the rung moved {:.1} mm",

@@ -44,6 +44,8 @@ struct FakeRobot<'a> {
     commands: Vec<String>,
     /// The arm's joints at each look at the claw.
     looked_from: Vec<Vec<f64>>,
+    /// Boxes (odom pose, half extents) standing in the scene: the ladder's rails.
+    rails: Vec<(nalgebra::Isometry3<f64>, Vector3<f64>)>,
 }
 
 impl<'a> FakeRobot<'a> {
@@ -61,6 +63,7 @@ impl<'a> FakeRobot<'a> {
             claw_offset: Vector3::zeros(),
             commands: Vec::new(),
             looked_from: Vec::new(),
+            rails: Vec::new(),
         }
     }
 
@@ -91,6 +94,7 @@ impl<'a> FakeRobot<'a> {
                 rung_robot::Shape::Box { half_extents } => Some((to_camera * p.pose, half_extents)),
                 _ => None,
             })
+            .chain(self.rails.iter().map(|(pose, h)| (camera_odom.inverse() * pose, *h)))
             .collect();
         for v in 0..camera.height {
             for u in 0..camera.width {
@@ -279,6 +283,35 @@ fn the_last_look_moves_the_rung_by_the_claw_s_offset_from_the_arm_s_model() {
     let d = e.centre - robot.rung;
     let across = d - Vector3::y() * d.y;
     assert!((across + robot.claw_offset).norm() < 3e-3, "{across:?}");
+}
+
+#[test]
+fn the_obstacles_seen_move_with_the_claw_s_offset_along_the_rung_too() {
+    let stack = stack_with(|_| {});
+    // The rung's rails, 3 cm square and 1.2 m tall, 22 cm either side of its middle.
+    let rail = |y: f64| (nalgebra::Isometry3::translation(1.0, 0.05 + y, 0.6), Vector3::new(0.015, 0.015, 0.6));
+    let obstacles_after = |claw_offset: Vector3<f64>| {
+        let mut robot = FakeRobot::new(&stack, [1.0, 0.05, 0.6], 0.032);
+        robot.rails = vec![rail(-0.22), rail(0.22)];
+        robot.claw_offset = claw_offset;
+        let mut mission = Mission::new(&stack, MissionMode::Auto);
+        robot.play(&mut mission, TargetChoice::Detected);
+        assert!(matches!(mission.ending(), Some(Ending::Hooked)), "{:?}", mission.ending());
+        assert_eq!(mission.record().claw_look.as_ref().unwrap().claw_frames(), 3);
+        let on_rails: Vec<Vector3<f64>> = mission
+            .obstacles()
+            .iter()
+            .map(|o| o.pose.translation.vector)
+            .filter(|p| ((p.y - 0.05).abs() - 0.22).abs() < 0.05)
+            .collect();
+        assert!(on_rails.len() >= 4, "{} obstacles on the rails", on_rails.len());
+        on_rails.iter().sum::<Vector3<f64>>() / on_rails.len() as f64
+    };
+    // The claw truly 8 mm along the rung from where the arm's model puts it: the look tells,
+    // and the rails, seen by the same camera, are where the arm's model has to avoid them
+    // 8 mm the other way, although the rung, the same along its axis, moves not at all.
+    let shift = obstacles_after(Vector3::new(0.0, 0.008, 0.0)) - obstacles_after(Vector3::zeros());
+    assert!((shift - Vector3::new(0.0, -0.008, 0.0)).norm() < 1.5e-3, "{shift:?}");
 }
 
 #[test]
