@@ -31,6 +31,22 @@ pub struct CheckReport {
     pub max_joint_step_rad: f64,
     /// The base's links to the nearest obstacle at the goal (m); `None` without obstacles.
     pub base_clearance_m: Option<f64>,
+    /// The arm's closest approach to an obstacle other than the target over the trajectory's
+    /// points; `None` without such obstacles.
+    pub arm_clearance: Option<ArmClearance>,
+}
+
+/// Where along a plan its arm comes nearest an obstacle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmClearance {
+    /// The distance (m) from the arm's links to the obstacle.
+    pub distance_m: f64,
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// When (s from the plan's start).
+    pub time_s: f64,
+    /// In which phase.
+    pub phase: String,
 }
 
 /// Re-validates `plan` against `obstacles` (odom) with the robot `model`.
@@ -74,6 +90,7 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         min_limit_distance_rad: f64::INFINITY,
         max_joint_step_rad: 0.0,
         base_clearance_m: None,
+        arm_clearance: None,
     };
     let pts = &plan.arm.points;
     for (k, p) in pts.iter().enumerate() {
@@ -138,6 +155,16 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
             .collect();
         report.configurations_checked +=
             checker.check_path(&waypoints, base, &scene, segment, &mut StartContacts::default())?;
+        let in_phase = pts
+            .iter()
+            .filter(|p| p.time_from_start_s >= phase.start_s - 1e-9 && p.time_from_start_s <= phase.end_s + 1e-9);
+        for p in in_phase {
+            let (distance_m, obstacle) = checker.min_distance(&p.positions, base, &scene, &[], false)?;
+            if distance_m.is_finite() && report.arm_clearance.as_ref().is_none_or(|c| distance_m < c.distance_m) {
+                let (time_s, phase) = (p.time_from_start_s, segment.name().to_string());
+                report.arm_clearance = Some(ArmClearance { distance_m, obstacle, time_s, phase });
+            }
+        }
     }
     let held = plan
         .phase(Phase::BasePath)

@@ -37,7 +37,7 @@ pub mod scene_file;
 pub mod trajectory;
 
 pub use arm_path::joint_line;
-pub use check::{check_plan, CheckReport};
+pub use check::{check_plan, ArmClearance, CheckReport};
 pub use claw::{ClawGeometry, ClawPart};
 pub use config::{
     ApproachConfig, ArmPathConfig, BasePathConfig, BasePathKind, ClawConfig, GoalConfig, HookConfig, PlannerConfig,

@@ -471,3 +471,31 @@ fn from_the_view_the_claw_comes_down_over_the_rung_where_the_look_put_it() {
     }
     assert!(came_down);
 }
+
+#[test]
+fn check_plan_reports_where_the_arm_comes_nearest_an_obstacle() {
+    let (planner, model, _) = planner(fixed_goal_config());
+    let plan = planner.plan(&known_request()).unwrap();
+    // The other rungs and the rails: the arm passes them, nearer than a metre, never touching.
+    let near = check_plan(&plan, &known_request().obstacles, &model).unwrap().arm_clearance.unwrap();
+    assert!(near.distance_m > 0.0 && near.distance_m < 1.0, "{near:?}");
+    // The target alone is no obstacle of the arm's.
+    let target: Vec<Obstacle> = known_request().obstacles.into_iter().filter(|o| o.name == "rung 1").collect();
+    assert_eq!(check_plan(&plan, &target, &model).unwrap().arm_clearance, None);
+    // A ball 25 cm above the flange's origin (on link7, inside its collision box) where the
+    // lift ends: the arm comes at least that near it, 23 cm to its surface, and never touches.
+    let flange = model.chain("base_link", "link7").unwrap();
+    let last = plan.arm.points.last().unwrap();
+    let goal = Pose2::from(plan.base_goal).isometry();
+    let above = goal * (flange.fk(&last.positions).unwrap() * nalgebra::Point3::origin()) + Vector3::z() * 0.25;
+    let ball = Obstacle {
+        name: "ball".into(),
+        shape: Shape::Sphere { radius: 0.02 },
+        pose: nalgebra::Isometry3::translation(above.x, above.y, above.z),
+    };
+    let near = check_plan(&plan, &[ball], &model).unwrap().arm_clearance.unwrap();
+    assert_eq!(near.obstacle, "ball");
+    assert!(near.distance_m <= 0.25 - 0.02 + 1e-9 && near.distance_m > 0.0, "{near:?}");
+    let phase = plan.phase(Phase::ARM.into_iter().find(|p| p.name() == near.phase).unwrap()).unwrap();
+    assert!((phase.start_s - 1e-9..=phase.end_s + 1e-9).contains(&near.time_s), "{near:?}");
+}

@@ -230,5 +230,14 @@ pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
         report.max_joint_step_rad,
         report.base_clearance_m.map_or("-".into(), |d| format!("{:.0} mm", d * 1e3))
     );
+    if let Some(c) = &report.arm_clearance {
+        println!(
+            "  the arm comes nearest `{}`: {:.1} mm at {:.2} s ({})",
+            c.obstacle,
+            c.distance_m * 1e3,
+            c.time_s,
+            c.phase
+        );
+    }
     Ok(())
 }
