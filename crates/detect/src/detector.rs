@@ -154,7 +154,8 @@ impl Detector {
     /// `[rung] count_short_px`: readings lost on a dark or polished rung's flanks shorten the
     /// count, not the outline. The outlines are looked for at the count's width first, then at
     /// the wider ones of [`OUTLINE_WIDENINGS`] while none is found or only a pair narrower than
-    /// the count; the first pair that agrees with the count or is wider is kept.
+    /// the count; the first pair that agrees with the count or is wider is kept. The centre and
+    /// height stay the count's (a rung whose flanks were lost lies a few millimetres farther).
     pub fn measure_edges(&self, detection: &mut Detection, color: &ColorImage, edges: &EdgeEstimator) {
         let short_px = self.config.rung.count_short_px;
         if short_px <= 0.0 {
