@@ -157,7 +157,13 @@ pub fn run(args: DetectArgs) -> anyhow::Result<()> {
             let name = input.name(i);
             let text = match detector.detect(&depth, &mounting) {
                 Ok(mut found) => {
-                    let color = if outlines.is_some() || !args.no_overlay { Some(input.color(i)?) } else { None };
+                    let color = if outlines.is_some() || !args.no_overlay {
+                        Some(input.color(i).context(
+                            "the colour image draws the overlay and measures the rungs' outlines (`--no-overlay` and `[rung] count_short_px = 0` go without it)",
+                        )?)
+                    } else {
+                        None
+                    };
                     if let (Some(edges), Some(color)) = (outlines, &color) {
                         detector.measure_edges(&mut found, color, edges);
                     }
