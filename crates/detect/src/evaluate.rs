@@ -458,7 +458,9 @@ impl fmt::Display for DetectionReport {
 }
 
 /// Detects rungs in every frame of `dataset` (frames in parallel) and compares them with the
-/// truth sidecars; frames are seen with the mounting of [`frame_mounting`].
+/// truth sidecars; frames are seen with the mounting of [`frame_mounting`]. With `edges`, each
+/// candidate is measured between its outlines in the frame's colour image too
+/// ([`Detector::measure_edges`]).
 pub fn evaluate(
     dataset: &Dataset,
     detector: &Detector,
@@ -476,11 +478,12 @@ pub fn evaluate(
                 })?;
             let truth = read_truth(&dataset.root.join(truth_name))?;
             let depth = dataset.depth(row)?;
+            let color = edges.map(|_| dataset.color(row)).transpose()?;
             let start = Instant::now();
             let mounting = mounting_of(row, &depth);
             let mut detection = detector.detect(&depth, &mounting);
-            if let (Some(edges), Ok(found)) = (edges, detection.as_mut()) {
-                detector.measure_edges(found, &dataset.color(row)?, edges);
+            if let (Some(edges), Some(color), Ok(found)) = (edges, &color, detection.as_mut()) {
+                detector.measure_edges(found, color, edges);
             }
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let outcome = match detection {
