@@ -100,7 +100,7 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         }
         chain.check(&p.positions).map_err(|e| violation(format!("point {k} at {t:.3} s: {e}")))?;
         for (j, (&q, l)) in p.positions.iter().zip(&limits).enumerate() {
-            report.min_limit_distance_rad = report.min_limit_distance_rad.min((q - l.lower).min(l.upper - q));
+            report.min_limit_distance_rad = report.min_limit_distance_rad.min(l.room(q));
             let f = p.velocities[j].abs() / s.velocity_limits_rad_per_s[j];
             report.max_velocity_fraction = report.max_velocity_fraction.max(f);
             if f > 1.0 + 1e-9 {
@@ -148,16 +148,13 @@ pub fn check_plan(plan: &HookPlan, obstacles: &[Obstacle], model: &RobotModel) -
         let Some(phase) = plan.phase(segment) else {
             return Err(violation(format!("the plan has no `{}` phase", segment.name())));
         };
-        let waypoints: Vec<Vec<f64>> = pts
+        let in_phase: Vec<_> = pts
             .iter()
             .filter(|p| p.time_from_start_s >= phase.start_s - 1e-9 && p.time_from_start_s <= phase.end_s + 1e-9)
-            .map(|p| p.positions.clone())
             .collect();
+        let waypoints: Vec<Vec<f64>> = in_phase.iter().map(|p| p.positions.clone()).collect();
         report.configurations_checked +=
             checker.check_path(&waypoints, base, &scene, segment, &mut StartContacts::default())?;
-        let in_phase = pts
-            .iter()
-            .filter(|p| p.time_from_start_s >= phase.start_s - 1e-9 && p.time_from_start_s <= phase.end_s + 1e-9);
         for p in in_phase {
             let (distance_m, obstacle) = checker.min_distance(&p.positions, base, &scene, &[], false)?;
             if distance_m.is_finite() && report.arm_clearance.as_ref().is_none_or(|c| distance_m < c.distance_m) {
